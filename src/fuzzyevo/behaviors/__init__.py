@@ -1,0 +1,1 @@
+"""Behaviors: primitive rulesets, hierarchies, monolithic controllers, abstractions, grammars."""

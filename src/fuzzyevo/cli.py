@@ -1,0 +1,160 @@
+"""The ``fuzzyevo`` command: parses arguments and calls the library, nothing more.
+
+Every error the library raises on purpose (:class:`~fuzzyevo.errors.FuzzyevoError`)
+and every argument error is printed as one line on stderr, with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from fuzzyevo import __version__
+from fuzzyevo.errors import FuzzyevoError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise FuzzyevoError(f"{self.prog}: {message}")
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from fuzzyevo.ge.grammar import load_grammar
+    from fuzzyevo.ge.mapping import MappingLimits, map_genome, parse_codons
+
+    grammar = load_grammar(args.grammar)
+    codons = parse_codons(args.codons, args.codon_bits)
+    limits = None if args.no_limits else MappingLimits(args.max_expansions, args.max_count)
+    result = map_genome(grammar, codons, args.max_wraps, limits)
+    if not result.valid:
+        print(
+            f"invalid: nonterminals remain after {result.codons_used} codons and "
+            f"{result.wraps} wraps",
+            file=sys.stderr,
+        )
+        return 1
+    print(result.phenotype)
+    return 0
+
+
+def _cmd_infer(args: argparse.Namespace) -> int:
+    from fuzzyevo.fuzzy.serialization import load_ruleset
+    from fuzzyevo.fuzzy.tabular import infer_csv
+
+    ruleset = load_ruleset(args.rules)
+    sys.stdout.write(infer_csv(ruleset, sys.stdin.read()))
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from fuzzyevo.fuzzy.fcl import to_fcl
+    from fuzzyevo.fuzzy.language import format_phenotype, format_ruleset
+    from fuzzyevo.fuzzy.serialization import dumps, load_ruleset
+
+    ruleset = load_ruleset(args.rules)
+    writers = {
+        "json": dumps,
+        "fcl": lambda r: to_fcl(r, Path(args.rules).stem),
+        "text": lambda r: format_ruleset(r, declarations=True),
+        "phenotype": format_phenotype,
+    }
+    text = writers[args.format](ruleset)
+    if args.out:
+        _write_atomically(Path(args.out), text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write the whole file or nothing (a temporary file renamed into place)."""
+    temporary = path.with_name(f".{path.name}.tmp")
+    try:
+        temporary.write_text(text, encoding="utf-8")
+        temporary.replace(path)
+    except OSError as error:
+        temporary.unlink(missing_ok=True)
+        raise FuzzyevoError(f"{path}: cannot write ({error.strerror})") from None
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from fuzzyevo.demo import run_demo
+
+    print(run_demo(seed=args.seed))
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from fuzzyevo.bench import format_report, run_benchmarks
+
+    figures = run_benchmarks(repeats=args.repeats)
+    print(json.dumps(figures, indent=2) if args.json else format_report(figures))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"fuzzyevo {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = commands.add_parser("map", help="map codons through a grammar and print the phenotype")
+    p.add_argument("grammar", help="a .bnf grammar file")
+    p.add_argument("--codons", required=True, help="comma-separated codon values, e.g. 3,250,17")
+    p.add_argument("--max-wraps", type=int, default=2, help="wraps allowed (default 2)")
+    p.add_argument("--codon-bits", type=int, default=8, help="bits per codon (default 8)")
+    p.add_argument(
+        "--max-expansions",
+        type=int,
+        default=1000,
+        help="expansions before only terminating alternatives are chosen (default 1000)",
+    )
+    p.add_argument(
+        "--max-count",
+        type=int,
+        default=30,
+        help="most expansions of the start symbol, i.e. rules (default 30)",
+    )
+    p.add_argument(
+        "--no-limits", action="store_true", help="the standard GE mapping: a genome may be invalid"
+    )
+    p.set_defaults(handler=_cmd_map)
+
+    p = commands.add_parser("infer", help="CSV of inputs on stdin -> CSV of crisp outputs")
+    p.add_argument("rules", help="a ruleset: .json definition or ruleset-language text")
+    p.set_defaults(handler=_cmd_infer)
+
+    p = commands.add_parser("export", help="write a ruleset as JSON, FCL, text or phenotype")
+    p.add_argument("rules", help="a ruleset: .json definition or ruleset-language text")
+    p.add_argument("--format", choices=["json", "fcl", "text", "phenotype"], default="json")
+    p.add_argument("--out", help="write to this file (default: standard output)")
+    p.set_defaults(handler=_cmd_export)
+
+    p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--repeats", type=int, default=5, help="timed runs per figure (default 5)")
+    p.set_defaults(handler=_cmd_bench)
+
+    p = commands.add_parser("demo", help="a short demonstration of the GE and fuzzy engines")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(handler=_cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.handler(args))
+    except FuzzyevoError as error:
+        print(f"fuzzyevo: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("fuzzyevo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

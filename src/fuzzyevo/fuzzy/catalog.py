@@ -1,0 +1,273 @@
+"""Variable definitions of the paper's navigation tasks.
+
+The paper names the variables and terms (its Figures 3 and 4) but gives no
+breakpoints. The direction, time, steering and DOA points below are those of
+the authors' later fuzzy library (quoted in the project's foundation issue);
+absolute angles fold the direction terms onto ``[0, 1]``; elevation, priority and
+runaway-strength points are ours, chosen in the same style. Every direction is a
+relative angle normalized to ``[-1, 1]`` (azimuth: -1 is straight back on the
+left, 0 dead ahead; elevation: -1 straight down, 1 straight up); negative is left
+or down.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from fuzzyevo.fuzzy.terms import Term
+from fuzzyevo.fuzzy.variables import Variable
+
+Points = tuple[tuple[float, float], ...]
+
+
+def _mirror(points: Points) -> Points:
+    return tuple((-x, m) for x, m in reversed(points))
+
+
+def _symmetric(names: Iterable[str], left_half: list[Points]) -> tuple[Term, ...]:
+    """Terms from the left half (ending with the centre term) mirrored to the right."""
+    names = list(names)
+    n_side = len(left_half) - 1
+    points = left_half + [_mirror(p) for p in reversed(left_half[:-1])]
+    assert len(names) == 2 * n_side + 1
+    return tuple(Term(n, p) for n, p in zip(names, points, strict=True))
+
+
+DIRECTION_TERMS = (
+    "BACK_LEFT",
+    "LEFT",
+    "SMALL_LEFT",
+    "CENTER",
+    "SMALL_RIGHT",
+    "RIGHT",
+    "BACK_RIGHT",
+)
+ELEVATION_TERMS = ("DOWN", "SMALL_DOWN", "CENTER", "SMALL_UP", "UP")
+TIME_TERMS = ("NOW", "REAL_SOON", "SOON", "LONG_TIME", "DISTANT")
+STEER_DIR_TERMS = ("LEFT", "SMALL_LEFT", "CENTER", "SMALL_RIGHT", "RIGHT")
+STEER_PITCH_TERMS = ELEVATION_TERMS
+STEER_SPEED_TERMS = ("MUCH_SLOWER", "SLOWER", "SAME", "FASTER", "MUCH_FASTER")
+ABSOLUTE_TERMS = ("ZERO", "SMALL", "MEDIUM", "LARGE")
+PRIORITY_TERMS = ("ZERO", "LOW", "MEDIUM", "HIGH")
+DOA_TERMS = ("ZERO", "LOW", "MEDIUM", "HIGH", "FULL")
+
+
+def direction(name: str) -> Variable:
+    """A relative azimuth on [-1, 1] with the seven direction terms."""
+    return Variable(
+        name,
+        -1.0,
+        1.0,
+        _symmetric(
+            DIRECTION_TERMS,
+            [
+                ((-1, 1), (-0.55, 1), (-0.45, 0)),
+                ((-0.55, 0), (-0.45, 1), (-0.2, 1), (-0.1, 0)),
+                ((-0.2, 0), (-0.1, 1), (0, 0)),
+                ((-0.1, 0), (0, 1), (0.1, 0)),
+            ],
+        ),
+    )
+
+
+def elevation(name: str) -> Variable:
+    """A relative elevation on [-1, 1] (±1 = straight down/up) with five terms (ours)."""
+    return Variable(
+        name,
+        -1.0,
+        1.0,
+        _symmetric(
+            ELEVATION_TERMS,
+            [
+                ((-1, 1), (-0.2, 1), (-0.1, 0)),
+                ((-0.2, 0), (-0.1, 1), (0, 0)),
+                ((-0.1, 0), (0, 1), (0.1, 0)),
+            ],
+        ),
+    )
+
+
+def absolute_angle(name: str) -> Variable:
+    """An absolute angle on [0, 1]: the direction terms folded at 0."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        (
+            Term("ZERO", ((0, 1), (0.1, 0))),
+            Term("SMALL", ((0, 0), (0.1, 1), (0.2, 0))),
+            Term("MEDIUM", ((0.1, 0), (0.2, 1), (0.45, 1), (0.55, 0))),
+            Term("LARGE", ((0.45, 0), (0.55, 1), (1, 1))),
+        ),
+    )
+
+
+def time_till_collision(name: str = "time-till-collision") -> Variable:
+    """A normalized time on [0, 1] (1 = at or beyond the sensing horizon)."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                TIME_TERMS,
+                [
+                    ((0, 1), (0.08, 1), (0.12, 0)),
+                    ((0.08, 0), (0.12, 1), (0.2, 1), (0.25, 0)),
+                    ((0.2, 0), (0.25, 1), (0.4, 1), (0.5, 0)),
+                    ((0.4, 0), (0.5, 1), (0.75, 1), (0.85, 0)),
+                    ((0.75, 0), (0.85, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+    )
+
+
+def arrival_time(name: str = "goal-arrival-time") -> Variable:
+    """A normalized estimated time of arrival on [0, 1]."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                TIME_TERMS,
+                [
+                    ((0, 1), (0.03, 1), (0.06, 0)),
+                    ((0.03, 0), (0.06, 1), (0.15, 1), (0.2, 0)),
+                    ((0.15, 0), (0.2, 1), (0.4, 1), (0.5, 0)),
+                    ((0.4, 0), (0.5, 1), (0.75, 1), (0.85, 0)),
+                    ((0.75, 0), (0.85, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+    )
+
+
+def steer_direction(name: str = "steer-dir") -> Variable:
+    """A turn command on [-1, 1] (a share of the maximal turn rate); no rule fired: 0."""
+    return Variable(
+        name,
+        -1.0,
+        1.0,
+        _symmetric(
+            STEER_DIR_TERMS,
+            [
+                ((-1, 1), (-0.1, 1), (-0.05, 0)),
+                ((-0.1, 0), (-0.05, 1), (0, 0)),
+                ((-0.05, 0), (0, 1), (0.05, 0)),
+            ],
+        ),
+        default=0.0,
+    )
+
+
+def steer_pitch(name: str = "steer-dir-phi") -> Variable:
+    """A pitch command on [-1, 1] with the elevation term names; no rule fired: 0."""
+    base = steer_direction(name)
+    terms = tuple(Term(n, t.points) for n, t in zip(STEER_PITCH_TERMS, base.terms, strict=True))
+    return Variable(name, -1.0, 1.0, terms, default=0.0)
+
+
+def steer_speed(name: str = "steer-speed") -> Variable:
+    """A relative speed change on [-1, 1]; no rule fired: 0 (keep the speed)."""
+    return Variable(
+        name,
+        -1.0,
+        1.0,
+        _symmetric(
+            STEER_SPEED_TERMS,
+            [
+                ((-1, 1), (-0.3, 1), (-0.15, 0)),
+                ((-0.3, 0), (-0.15, 1), (0, 0)),
+                ((-0.15, 0), (0, 1), (0.15, 0)),
+            ],
+        ),
+        default=0.0,
+    )
+
+
+def priority(name: str) -> Variable:
+    """A dynamic priority or a strength on [0, 1] (points are ours)."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                PRIORITY_TERMS,
+                [
+                    ((0, 1), (0.05, 1), (0.15, 0)),
+                    ((0.05, 0), (0.15, 1), (0.35, 1), (0.45, 0)),
+                    ((0.35, 0), (0.45, 1), (0.6, 1), (0.7, 0)),
+                    ((0.6, 0), (0.7, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+    )
+
+
+def degree_of_applicability(name: str) -> Variable:
+    """A behavior's DOA on [0, 1]; no rule fired: 0 (the behavior does not act)."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                DOA_TERMS,
+                [
+                    ((0, 1), (0.025, 1), (0.05, 0)),
+                    ((0.025, 0), (0.05, 1), (0.3, 1), (0.45, 0)),
+                    ((0.3, 0), (0.45, 1), (0.65, 1), (0.8, 0)),
+                    ((0.65, 0), (0.75, 1), (0.95, 1), (0.975, 0)),
+                    ((0.95, 0), (0.975, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+        default=0.0,
+    )
+
+
+#: The behaviors whose state the paper's tasks combine, with their short prefixes.
+BEHAVIORS = {"collision-avoidance": "collision", "goal-seek": "goal", "runaway": "runaway"}
+
+
+def output_names() -> frozenset[str]:
+    """The catalog variables that are commands (outputs), lower case; the rest are inputs."""
+    names = {"steer-dir", "steer-dir-theta", "steer-dir-phi", "steer-speed"}
+    return frozenset(names | {f"{b}-doa" for b in BEHAVIORS})
+
+
+def catalog() -> dict[str, Variable]:
+    """Every variable the paper's tasks use, in 2D and 3D, keyed by lower-case name."""
+    variables: list[Variable] = [
+        time_till_collision(),
+        arrival_time(),
+        priority("runaway-strength"),
+        steer_direction(),
+        steer_direction("steer-dir-theta"),
+        steer_pitch(),
+        steer_speed(),
+    ]
+    for prefix in BEHAVIORS.values():
+        variables += [
+            direction(f"{prefix}-dir"),
+            direction(f"{prefix}-dir-theta"),
+            elevation(f"{prefix}-dir-phi"),
+            absolute_angle(f"{prefix}-dir-abs"),
+            absolute_angle(f"{prefix}-dir-theta-abs"),
+            absolute_angle(f"{prefix}-dir-phi-abs"),
+            absolute_angle(f"{prefix}-dir-max-abs"),
+        ]
+    for behavior in BEHAVIORS:
+        variables += [priority(f"{behavior}-priority"), degree_of_applicability(f"{behavior}-doa")]
+    return {v.name.lower(): v for v in variables}

@@ -1,0 +1,875 @@
+"""Rulesets compiled to flat arrays, and the numba kernels that evaluate them.
+
+A :class:`CompiledPack` holds any number of rulesets over one shared *schema*
+(the same input and output variables, in the same order): the hot path of every
+simulation evaluates a different evolved ruleset per agent, so the kernels take
+a ruleset index per state. Nothing in it is a Python object per rule.
+
+How a state is evaluated (all arrays in the :class:`PackArrays` named tuple):
+
+1. *Columns.* For each input the ruleset tests, the crisp value is clamped to
+   the variable's range and its interval among the merged breakpoints of all the
+   variable's terms is found (a uniform grid gives the first candidate; at most a
+   few steps follow). On that interval every term is linear, so a term's degree
+   is ``value_at_left + slope * (x - left)``.
+2. *Hedged terms.* Every ``(term, chain of NOT/VERY)`` that the rules use is a
+   *virtual term*, computed once per state (``NOT v = 1 - v``, ``VERY v = v * v``).
+3. *Rules.* VERY is pushed through AND at compile time (exact: squaring is
+   monotone, so ``min(a, b) ** 2 = min(a ** 2, b ** 2)``). A rule that is then a
+   conjunction of virtual terms is a plain minimum over a list; only a rule with
+   NOT over a conjunction keeps a postfix program (``ATOM v``, ``NOT``, ``VERY``,
+   ``AND n``) for a small stack machine.
+4. *Center of Sums.* Each consequent entry (output, term, VERY count) has its
+   exact area and first moment precomputed; a rule of strength ``w`` adds
+   ``w * moment`` and ``w * area``. Min implication has its own kernel, which
+   integrates the clipped set exactly instead.
+
+Kernel design notes, measured on this project's machines: everything on the hot
+path is inlined and each array is taken out of the tuple once; an out-of-line call
+anywhere in the kernel (even a libm ``pow`` in a branch never taken) stops numba
+pruning reference counts and costs threefold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from fuzzyevo.errors import DefinitionError
+from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very
+from fuzzyevo.fuzzy.integrals import clipped_integrals, quadrature_tables
+from fuzzyevo.fuzzy.rules import Implication, Ruleset
+from fuzzyevo.fuzzy.variables import Variable
+
+OP_ATOM, OP_NOT, OP_VERY, OP_AND = 0, 1, 2, 3
+HEDGE_NOT, HEDGE_VERY = 1, 2
+
+#: Deepest antecedent stack a kernel supports (the GE limits keep rules far shallower).
+MAX_STACK = 64
+
+
+class PackArrays(NamedTuple):
+    # per input column c
+    col_low: np.ndarray
+    col_high: np.ndarray
+    col_inv_cell: np.ndarray  # grid cells per unit of x
+    col_cell_start: np.ndarray  # cells of column c: cell_interval[col_cell_start[c]:...[c + 1]]
+    cell_interval: np.ndarray  # first interval that a grid cell overlaps
+    col_bp_start: np.ndarray  # breakpoints of column c: bp_x[col_bp_start[c]:...[c + 1]]
+    bp_x: np.ndarray
+    col_terms: np.ndarray  # number of terms of column c
+    col_coef_start: np.ndarray  # coefficient pair of (interval j, local term t) at
+    coef: np.ndarray  # 2 * (start + j * col_terms + t): degree at the left end, slope
+    # input terms g
+    term_input: np.ndarray
+    term_local: np.ndarray
+    # virtual terms v: term and hedge chain (applied first to last)
+    vterm_term: np.ndarray
+    vterm_chain_start: np.ndarray
+    chain_op: np.ndarray
+    # per ruleset s: the columns and virtual terms it needs, its rules
+    used_col_start: np.ndarray
+    used_cols: np.ndarray
+    used_vterm_start: np.ndarray  # ruleset s computes entries used_vterm_start[s]:[s + 1]:
+    entry_vterm: np.ndarray  # the virtual term, and its column, local term, hedge chain
+    entry_col: np.ndarray
+    entry_local: np.ndarray
+    entry_chain_start: np.ndarray
+    entry_chain_stop: np.ndarray
+    rule_start: np.ndarray
+    # per rule r: flat conjunction or program, and consequent entries
+    flat_start: np.ndarray
+    flat_vterm: np.ndarray
+    prog_start: np.ndarray
+    prog_op: np.ndarray
+    prog_arg: np.ndarray
+    cons_ptr: np.ndarray
+    rule_cons: np.ndarray
+    # consequent entries c
+    cons_output: np.ndarray
+    cons_area: np.ndarray
+    cons_moment: np.ndarray
+    cons_start: np.ndarray
+    cons_stop: np.ndarray
+    cons_power: np.ndarray
+    out_x: np.ndarray
+    out_mu: np.ndarray
+    # per output
+    fallback: np.ndarray
+    quad_nodes: np.ndarray
+    quad_weights: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """Per-thread working memory of the kernels (allocate once, reuse for every state)."""
+
+    col_dx: np.ndarray
+    col_base: np.ndarray
+    degree: np.ndarray
+    stack: np.ndarray
+    num: np.ndarray
+    den: np.ndarray
+
+
+@dataclass(frozen=True)
+class Schema:
+    """The ordered input and output variables that a pack's rulesets share."""
+
+    inputs: tuple[Variable, ...]
+    outputs: tuple[Variable, ...]
+
+    @classmethod
+    def of(cls, ruleset: Ruleset) -> Schema:
+        return cls(ruleset.inputs, ruleset.outputs)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.outputs)
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledPack:
+    """Rulesets in flat-array form; see the module docstring."""
+
+    schema: Schema
+    arrays: PackArrays
+    size: int
+    implication: Implication = Implication.PRODUCT
+    max_stack: int = 1
+
+
+# ------------------------------------------------------------------ compile time
+
+
+@dataclass(frozen=True)
+class _Leaf:
+    atom: Atom
+    hedges: tuple[int, ...]  # applied first to last
+
+
+@dataclass(frozen=True)
+class _Conjunction:
+    operands: tuple[object, ...]
+
+
+@dataclass(frozen=True)
+class _Hedged:
+    hedges: tuple[int, ...]  # applied first to last; the first is always NOT
+    operand: object
+
+
+def normalize(expression: Expression, outer: tuple[int, ...] = ()) -> object:
+    """The expression with VERY pushed through AND and hedge chains gathered on atoms.
+
+    ``outer`` lists hedges applied to ``expression``, first to last.
+    """
+    if isinstance(expression, Atom):
+        return _Leaf(expression, outer)
+    if isinstance(expression, Not | Very):
+        code = HEDGE_NOT if isinstance(expression, Not) else HEDGE_VERY
+        return normalize(expression.operand, (code, *outer))
+    # A leading run of VERY distributes over the conjunction; the rest stays above it.
+    split = 0
+    while split < len(outer) and outer[split] == HEDGE_VERY:
+        split += 1
+    pushed, remaining = outer[:split], outer[split:]
+    operands: list[object] = []
+    for operand in expression.operands:
+        node = normalize(operand, pushed)
+        operands.extend(node.operands if isinstance(node, _Conjunction) else [node])
+    conjunction = _Conjunction(tuple(operands))
+    return _Hedged(remaining, conjunction) if remaining else conjunction
+
+
+class _Builder:
+    def __init__(self, schema: Schema) -> None:
+        self.schema = schema
+        self.term_id: dict[tuple[str, str], int] = {}
+        self.term_input: list[int] = []
+        self.term_local: list[int] = []
+        lows, highs, inv_cells, cell_starts, cells = [], [], [], [0], []
+        bp_starts, bps, n_terms, coef_starts, values, slopes = [0], [], [], [], [], []
+        for column, variable in enumerate(schema.inputs):
+            for local, term in enumerate(variable.terms):
+                self.term_id[(variable.name.lower(), term.name.upper())] = len(self.term_input)
+                self.term_input.append(column)
+                self.term_local.append(local)
+            points = sorted(
+                {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
+            )
+            intervals = len(points) - 1
+            n_cells = max(16, 4 * intervals)
+            width = (variable.high - variable.low) / n_cells
+            for cell in range(n_cells):
+                left = variable.low + cell * width
+                j = 0
+                while j < intervals - 1 and points[j + 1] <= left:
+                    j += 1
+                cells.append(j)
+            lows.append(variable.low)
+            highs.append(variable.high)
+            inv_cells.append(1.0 / width)
+            cell_starts.append(len(cells))
+            bps.extend(points)
+            bp_starts.append(len(bps))
+            n_terms.append(len(variable.terms))
+            coef_starts.append(len(values))
+            for j in range(intervals):
+                a, b = points[j], points[j + 1]
+                for term in variable.terms:
+                    ma, mb = term.membership(a), term.membership(b)
+                    values.append(ma)
+                    slopes.append((mb - ma) / (b - a))
+        self.columns = dict(
+            col_low=np.array(lows, float),
+            col_high=np.array(highs, float),
+            col_inv_cell=np.array(inv_cells, float),
+            col_cell_start=np.array(cell_starts, np.int64),
+            cell_interval=np.array(cells or [0], np.int64),
+            col_bp_start=np.array(bp_starts, np.int64),
+            bp_x=np.array(bps or [0.0], float),
+            col_terms=np.array(n_terms, np.int64),
+            col_coef_start=np.array(coef_starts, np.int64),
+            coef=np.array(
+                [x for pair in zip(values, slopes, strict=True) for x in pair] or [0.0], float
+            ),
+        )
+        self.vterm_id: dict[tuple[int, tuple[int, ...]], int] = {}
+        self.vterm_term: list[int] = []
+        self.vterm_chain_start: list[int] = [0]
+        self.chain_op: list[int] = []
+        self.output_column = {v.name.lower(): i for i, v in enumerate(schema.outputs)}
+        self.cons_id: dict[tuple[str, str, int], int] = {}
+        self.cons_rows: list[tuple[int, float, float, int, int, int]] = []
+        self.out_x: list[float] = []
+        self.out_mu: list[float] = []
+
+    def vterm(self, leaf: _Leaf) -> int:
+        g = self.term_id[(leaf.atom.variable.lower(), leaf.atom.term.upper())]
+        key = (g, leaf.hedges)
+        if key not in self.vterm_id:
+            self.vterm_id[key] = len(self.vterm_term)
+            self.vterm_term.append(g)
+            self.chain_op.extend(leaf.hedges)
+            self.vterm_chain_start.append(len(self.chain_op))
+        return self.vterm_id[key]
+
+    def consequent(self, variable_name: str, term_name: str, very: int) -> int:
+        key = (variable_name.lower(), term_name.upper(), very)
+        found = self.cons_id.get(key)
+        if found is not None:
+            return found
+        column = self.output_column[key[0]]
+        variable = self.schema.outputs[column]
+        term = variable.term(term_name)
+        area, moment = term.integrals(variable.low, variable.high, very)
+        xs, ms = term.covering_points(variable.low, variable.high)
+        start = len(self.out_x)
+        self.out_x.extend(xs)
+        self.out_mu.extend(ms)
+        self.cons_rows.append((column, area, moment, start, len(self.out_x), 2**very))
+        self.cons_id[key] = len(self.cons_rows) - 1
+        return self.cons_id[key]
+
+    def program(self, node: object, ops: list[int], args: list[int], used: set[int]) -> int:
+        """Append the postfix program of ``node``; returns the stack depth it needs."""
+        if isinstance(node, _Leaf):
+            v = self.vterm(node)
+            used.add(v)
+            ops.append(OP_ATOM)
+            args.append(v)
+            return 1
+        if isinstance(node, _Conjunction):
+            need = 0
+            for i, operand in enumerate(node.operands):
+                need = max(need, i + self.program(operand, ops, args, used))
+            ops.append(OP_AND)
+            args.append(len(node.operands))
+            return need
+        assert isinstance(node, _Hedged)
+        need = self.program(node.operand, ops, args, used)
+        for hedge in node.hedges:
+            ops.append(OP_NOT if hedge == HEDGE_NOT else OP_VERY)
+            args.append(0)
+        return need
+
+
+def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) -> CompiledPack:
+    """Compile ``rulesets`` (which must all use ``schema``'s variables) into one pack."""
+    if not rulesets and schema is None:
+        raise DefinitionError("compile_rulesets needs a ruleset or a schema")
+    schema = schema or Schema.of(rulesets[0])
+    builder = _Builder(schema)
+    input_names = {v.name.lower() for v in schema.inputs}
+    output_names = {v.name.lower() for v in schema.outputs}
+    used_col_start, used_cols, used_vterm_start, used_vterms = [0], [], [0], []
+    entry_col, entry_local, entry_chain_start, entry_chain_stop = [], [], [], []
+    rule_start, flat_start, flat_vterm = [0], [0], []
+    prog_start, ops, args, cons_ptr, rule_cons = [0], [], [], [0], []
+    implications: set[Implication] = set()
+    max_stack = 1
+    for ruleset in rulesets:
+        if {v.name.lower() for v in ruleset.inputs} - input_names or {
+            v.name.lower() for v in ruleset.outputs
+        } - output_names:
+            raise DefinitionError("a ruleset in the pack uses variables outside the pack's schema")
+        implications.add(ruleset.implication)
+        used: set[int] = set()
+        for rule in ruleset.rules:
+            node = normalize(rule.antecedent)
+            operands = node.operands if isinstance(node, _Conjunction) else (node,)
+            if all(isinstance(o, _Leaf) for o in operands):
+                for operand in operands:
+                    v = builder.vterm(operand)  # type: ignore[arg-type]
+                    used.add(v)
+                    flat_vterm.append(v)
+            else:
+                depth = builder.program(node, ops, args, used)
+                if depth > MAX_STACK:
+                    raise DefinitionError(f"a rule nests deeper than {MAX_STACK} levels")
+                max_stack = max(max_stack, depth)
+            flat_start.append(len(flat_vterm))
+            prog_start.append(len(ops))
+            rule_cons.extend(
+                builder.consequent(c.variable, c.term, c.very) for c in rule.consequents
+            )
+            cons_ptr.append(len(rule_cons))
+        rule_start.append(len(flat_start) - 1)
+        ordered = sorted(used)
+        used_vterms.extend(ordered)
+        used_vterm_start.append(len(used_vterms))
+        for v in ordered:
+            g = builder.vterm_term[v]
+            entry_col.append(builder.term_input[g])
+            entry_local.append(builder.term_local[g])
+            entry_chain_start.append(builder.vterm_chain_start[v])
+            entry_chain_stop.append(builder.vterm_chain_start[v + 1])
+        used_cols.extend(sorted({builder.term_input[builder.vterm_term[v]] for v in ordered}))
+        used_col_start.append(len(used_cols))
+    if len(implications) > 1:
+        raise DefinitionError("the rulesets of one pack must share their implication operator")
+    rows = builder.cons_rows or [(0, 0.0, 0.0, 0, 0, 1)]
+    nodes, weights = quadrature_tables()
+
+    def ints(values: list[int]) -> np.ndarray:
+        return np.array(values or [0], np.int64)
+
+    arrays = PackArrays(
+        **builder.columns,
+        term_input=ints(builder.term_input),
+        term_local=ints(builder.term_local),
+        vterm_term=ints(builder.vterm_term),
+        vterm_chain_start=ints(builder.vterm_chain_start),
+        chain_op=ints(builder.chain_op),
+        used_col_start=ints(used_col_start),
+        used_cols=ints(used_cols),
+        used_vterm_start=ints(used_vterm_start),
+        entry_vterm=ints(used_vterms),
+        entry_col=ints(entry_col),
+        entry_local=ints(entry_local),
+        entry_chain_start=ints(entry_chain_start),
+        entry_chain_stop=ints(entry_chain_stop),
+        rule_start=ints(rule_start),
+        flat_start=ints(flat_start),
+        flat_vterm=ints(flat_vterm),
+        prog_start=ints(prog_start),
+        prog_op=ints(ops),
+        prog_arg=ints(args),
+        cons_ptr=ints(cons_ptr),
+        rule_cons=ints(rule_cons),
+        cons_output=ints([r[0] for r in rows]),
+        cons_area=np.array([r[1] for r in rows], float),
+        cons_moment=np.array([r[2] for r in rows], float),
+        cons_start=ints([r[3] for r in rows]),
+        cons_stop=ints([r[4] for r in rows]),
+        cons_power=ints([r[5] for r in rows]),
+        out_x=np.array(builder.out_x or [0.0], float),
+        out_mu=np.array(builder.out_mu or [0.0], float),
+        fallback=np.array([v.fallback for v in schema.outputs], float),
+        quad_nodes=nodes,
+        quad_weights=weights,
+    )
+    implication = implications.pop() if implications else Implication.PRODUCT
+    return CompiledPack(schema, arrays, len(rulesets), implication, max_stack)
+
+
+# ------------------------------------------------------------------ kernels
+
+
+@nb.njit(cache=True, inline="always")
+def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
+    n_cols = p.col_low.shape[0]
+    return Scratch(
+        np.zeros(n_cols),
+        np.zeros(n_cols, np.int64),
+        np.zeros(max(p.vterm_term.shape[0], 1)),
+        np.zeros(MAX_STACK),
+        np.zeros(n_outputs),
+        np.zeros(n_outputs),
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
+    """Degrees of the virtual terms that ruleset ``s`` uses, into ``w.degree``."""
+    col_low = p.col_low
+    col_high = p.col_high
+    col_inv_cell = p.col_inv_cell
+    col_cell_start = p.col_cell_start
+    cell_interval = p.cell_interval
+    col_bp_start = p.col_bp_start
+    col_coef_start = p.col_coef_start
+    col_terms = p.col_terms
+    bp_x = p.bp_x
+    col_dx = w.col_dx
+    col_base = w.col_base
+    used_cols = p.used_cols
+    for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
+        c = used_cols[k]
+        low = col_low[c]
+        x = state[c]
+        if not x >= low:  # below the range, or NaN: memberships hold their low-end values
+            x = low
+        elif x > col_high[c]:
+            x = col_high[c]
+        cell_start = col_cell_start[c]
+        cell = int((x - low) * col_inv_cell[c])
+        last_cell = col_cell_start[c + 1] - cell_start - 1
+        if cell > last_cell:
+            cell = last_cell
+        j = cell_interval[cell_start + cell]
+        bp = col_bp_start[c]
+        last_interval = col_bp_start[c + 1] - bp - 2
+        while j < last_interval and x > bp_x[bp + j + 1]:
+            j += 1
+        col_dx[c] = x - bp_x[bp + j]
+        col_base[c] = col_coef_start[c] + j * col_terms[c]
+    coef = p.coef
+    entry_vterm = p.entry_vterm
+    entry_col = p.entry_col
+    entry_local = p.entry_local
+    entry_chain_start = p.entry_chain_start
+    entry_chain_stop = p.entry_chain_stop
+    chain_op = p.chain_op
+    degree = w.degree
+    for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
+        c = entry_col[k]
+        i = 2 * (col_base[c] + entry_local[k])
+        d = coef[i] + coef[i + 1] * col_dx[c]
+        if entry_chain_start[k] != entry_chain_stop[k]:
+            for h in range(entry_chain_start[k], entry_chain_stop[k]):
+                d = 1.0 - d if chain_op[h] == HEDGE_NOT else d * d
+        degree[entry_vterm[k]] = d
+
+
+@nb.njit(cache=True, inline="always")
+def conjunction_strength(
+    first: int, stop: int, flat_vterm: np.ndarray, degree: np.ndarray
+) -> float:
+    """min over the virtual terms ``flat_vterm[first:stop]``: a flat rule's strength."""
+    value = 1.0
+    for k in range(first, stop):
+        d = degree[flat_vterm[k]]
+        if d < value:
+            value = d
+    return value
+
+
+@nb.njit(cache=True)
+def program_strength(
+    first: int,
+    stop: int,
+    prog_op: np.ndarray,
+    prog_arg: np.ndarray,
+    degree: np.ndarray,
+    stack: np.ndarray,
+) -> float:
+    """Run the postfix program ``first:stop`` over the virtual-term degrees.
+
+    Deliberately not inlined: inlined, the stack machine slowed the flat-rule loop
+    beside it by 40% when measured, and only rules with NOT over a conjunction need it.
+    """
+    top = -1
+    for i in range(first, stop):
+        op = prog_op[i]
+        if op == OP_ATOM:
+            top += 1
+            stack[top] = degree[prog_arg[i]]
+        elif op == OP_AND:
+            n = prog_arg[i]
+            low = stack[top]
+            for j in range(top - n + 1, top):
+                if stack[j] < low:
+                    low = stack[j]
+            top -= n - 1
+            stack[top] = low
+        elif op == OP_NOT:
+            stack[top] = 1.0 - stack[top]
+        else:
+            stack[top] = stack[top] * stack[top]
+    return stack[0]
+
+
+@nb.njit(cache=True, inline="always")
+def accumulate(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratch) -> None:
+    """Add ruleset ``s``'s Center-of-Sums sums into ``w.num``/``w.den``, times ``scale``
+    (product implication)."""
+    term_degrees(p, s, state, w)
+    # Arrays leave the tuples once, here: a field read per rule costs reference
+    # counting in the loop (measured: several times slower).
+    num = w.num
+    den = w.den
+    degree = w.degree
+    stack = w.stack
+    prog_start = p.prog_start
+    flat_start = p.flat_start
+    flat_vterm = p.flat_vterm
+    prog_op = p.prog_op
+    prog_arg = p.prog_arg
+    cons_ptr = p.cons_ptr
+    rule_cons = p.rule_cons
+    cons_output = p.cons_output
+    cons_moment = p.cons_moment
+    cons_area = p.cons_area
+    for r in range(p.rule_start[s], p.rule_start[s + 1]):
+        # The branch stays here: inside an inlined helper with a return per arm, this
+        # loop ran five times slower when measured.
+        if prog_start[r] == prog_start[r + 1]:
+            strength = conjunction_strength(flat_start[r], flat_start[r + 1], flat_vterm, degree)
+        else:
+            strength = program_strength(
+                prog_start[r], prog_start[r + 1], prog_op, prog_arg, degree, stack
+            )
+        strength *= scale
+        for k in range(cons_ptr[r], cons_ptr[r + 1]):
+            c = rule_cons[k]
+            o = cons_output[c]
+            num[o] += strength * cons_moment[c]
+            den[o] += strength * cons_area[c]
+
+
+@nb.njit(cache=True, inline="always")
+def accumulate_clipped(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratch) -> None:
+    """As :func:`accumulate`, with min implication (sets clipped at the firing strength)."""
+    term_degrees(p, s, state, w)
+    for r in range(p.rule_start[s], p.rule_start[s + 1]):
+        if p.prog_start[r] == p.prog_start[r + 1]:
+            strength = conjunction_strength(
+                p.flat_start[r], p.flat_start[r + 1], p.flat_vterm, w.degree
+            )
+        else:
+            strength = program_strength(
+                p.prog_start[r], p.prog_start[r + 1], p.prog_op, p.prog_arg, w.degree, w.stack
+            )
+        if strength <= 0.0:
+            continue
+        for k in range(p.cons_ptr[r], p.cons_ptr[r + 1]):
+            c = p.rule_cons[k]
+            o = p.cons_output[c]
+            a, m = clipped_integrals(
+                p.out_x,
+                p.out_mu,
+                p.cons_start[c],
+                p.cons_stop[c],
+                p.cons_power[c],
+                strength,
+                p.quad_nodes,
+                p.quad_weights,
+            )
+            w.num[o] += scale * m
+            w.den[o] += scale * a
+
+
+@nb.njit(cache=True, inline="always")
+def defuzzify(
+    num: np.ndarray, den: np.ndarray, fallback: np.ndarray, out: np.ndarray, fired: np.ndarray
+) -> None:
+    """Center of Sums from the accumulated sums; the fallback where nothing fired."""
+    for o in range(num.shape[0]):
+        if den[o] > 0.0:
+            out[o] = num[o] / den[o]
+            fired[o] = True
+        else:
+            out[o] = fallback[o]
+            fired[o] = False
+
+
+@nb.njit(cache=True)
+def _infer_rows(
+    p: PackArrays,
+    which: np.ndarray,
+    states: np.ndarray,
+    out: np.ndarray,
+    fired: np.ndarray,
+    lo: int,
+    hi: int,
+) -> None:
+    w = make_scratch(p, out.shape[1])
+    num = w.num
+    den = w.den
+    fallback = p.fallback
+    for row in range(lo, hi):
+        num[:] = 0.0
+        den[:] = 0.0
+        accumulate(p, which[row], states[row], 1.0, w)
+        defuzzify(num, den, fallback, out[row], fired[row])
+
+
+@nb.njit(cache=True)
+def _infer_rows_clipped(
+    p: PackArrays,
+    which: np.ndarray,
+    states: np.ndarray,
+    out: np.ndarray,
+    fired: np.ndarray,
+    lo: int,
+    hi: int,
+) -> None:
+    w = make_scratch(p, out.shape[1])
+    num = w.num
+    den = w.den
+    fallback = p.fallback
+    for row in range(lo, hi):
+        num[:] = 0.0
+        den[:] = 0.0
+        accumulate_clipped(p, which[row], states[row], 1.0, w)
+        defuzzify(num, den, fallback, out[row], fired[row])
+
+
+@nb.njit(cache=True, parallel=True)
+def _infer_parallel(
+    p: PackArrays,
+    which: np.ndarray,
+    states: np.ndarray,
+    out: np.ndarray,
+    fired: np.ndarray,
+    chunks: int,
+    clipped: bool,
+) -> None:
+    n = states.shape[0]
+    for c in nb.prange(chunks):
+        lo, hi = c * n // chunks, (c + 1) * n // chunks
+        if clipped:
+            _infer_rows_clipped(p, which, states, out, fired, lo, hi)
+        else:
+            _infer_rows(p, which, states, out, fired, lo, hi)
+
+
+#: States per block in the batch kernel: big enough to amortize each rule's loop
+#: overhead, small enough that a block's degrees stay in cache.
+BLOCK = 128
+
+
+@nb.njit(cache=True)
+def _infer_blocks(
+    p: PackArrays,
+    order: np.ndarray,
+    group_start: np.ndarray,
+    group_ruleset: np.ndarray,
+    states: np.ndarray,
+    out: np.ndarray,
+    fired: np.ndarray,
+    lo: int,
+    hi: int,
+) -> None:
+    """Product-implication inference, many states per ruleset at a time.
+
+    Rows ``order[group_start[q]:group_start[q + 1]]`` all use ruleset
+    ``group_ruleset[q]``; this call handles the positions ``lo:hi`` of ``order``.
+    Each rule runs once per block of states, with inner loops over the block that
+    the compiler vectorizes; the arithmetic is that of :func:`accumulate`.
+    """
+    n_cols = p.col_low.shape[0]
+    n_outputs = out.shape[1]
+    dx = np.zeros((n_cols, BLOCK))
+    base = np.zeros((n_cols, BLOCK), np.int64)
+    degree = np.zeros((max(p.vterm_term.shape[0], 1), BLOCK))
+    strength = np.zeros(BLOCK)
+    num = np.zeros((n_outputs, BLOCK))
+    den = np.zeros((n_outputs, BLOCK))
+    one = np.zeros(MAX_STACK)
+    column = np.zeros(max(p.vterm_term.shape[0], 1))
+    col_low = p.col_low
+    col_high = p.col_high
+    coef = p.coef
+    bp_x = p.bp_x
+    flat_vterm = p.flat_vterm
+    for q in range(group_ruleset.shape[0]):
+        first = max(group_start[q], lo)
+        stop = min(group_start[q + 1], hi)
+        if first >= stop:
+            continue
+        s = group_ruleset[q]
+        for b0 in range(first, stop, BLOCK):
+            m = min(BLOCK, stop - b0)
+            for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
+                c = p.used_cols[k]
+                low = col_low[c]
+                high = col_high[c]
+                cell_start = p.col_cell_start[c]
+                last_cell = p.col_cell_start[c + 1] - cell_start - 1
+                bp = p.col_bp_start[c]
+                last_interval = p.col_bp_start[c + 1] - bp - 2
+                inv_cell = p.col_inv_cell[c]
+                coef_start = p.col_coef_start[c]
+                n_terms = p.col_terms[c]
+                for t in range(m):
+                    x = states[order[b0 + t], c]
+                    if not x >= low:
+                        x = low
+                    elif x > high:
+                        x = high
+                    cell = int((x - low) * inv_cell)
+                    if cell > last_cell:
+                        cell = last_cell
+                    j = p.cell_interval[cell_start + cell]
+                    while j < last_interval and x > bp_x[bp + j + 1]:
+                        j += 1
+                    dx[c, t] = x - bp_x[bp + j]
+                    base[c, t] = 2 * (coef_start + j * n_terms)
+            for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
+                c = p.entry_col[k]
+                v = p.entry_vterm[k]
+                local = 2 * p.entry_local[k]
+                for t in range(m):
+                    i = base[c, t] + local
+                    degree[v, t] = coef[i] + coef[i + 1] * dx[c, t]
+                for h in range(p.entry_chain_start[k], p.entry_chain_stop[k]):
+                    if p.chain_op[h] == HEDGE_NOT:
+                        for t in range(m):
+                            degree[v, t] = 1.0 - degree[v, t]
+                    else:
+                        for t in range(m):
+                            degree[v, t] = degree[v, t] * degree[v, t]
+            num[:, :m] = 0.0
+            den[:, :m] = 0.0
+            for r in range(p.rule_start[s], p.rule_start[s + 1]):
+                if p.prog_start[r] == p.prog_start[r + 1]:
+                    strength[:m] = 1.0
+                    for k in range(p.flat_start[r], p.flat_start[r + 1]):
+                        v = flat_vterm[k]
+                        for t in range(m):
+                            strength[t] = min(strength[t], degree[v, t])
+                else:
+                    for t in range(m):
+                        for v in range(degree.shape[0]):
+                            column[v] = degree[v, t]
+                        strength[t] = program_strength(
+                            p.prog_start[r], p.prog_start[r + 1], p.prog_op, p.prog_arg, column, one
+                        )
+                for k in range(p.cons_ptr[r], p.cons_ptr[r + 1]):
+                    c = p.rule_cons[k]
+                    o = p.cons_output[c]
+                    moment = p.cons_moment[c]
+                    area = p.cons_area[c]
+                    for t in range(m):
+                        num[o, t] += strength[t] * moment
+                        den[o, t] += strength[t] * area
+            for t in range(m):
+                row = order[b0 + t]
+                for o in range(n_outputs):
+                    if den[o, t] > 0.0:
+                        out[row, o] = num[o, t] / den[o, t]
+                        fired[row, o] = True
+                    else:
+                        out[row, o] = p.fallback[o]
+                        fired[row, o] = False
+
+
+@nb.njit(cache=True, parallel=True)
+def _infer_blocks_parallel(
+    p: PackArrays,
+    order: np.ndarray,
+    group_start: np.ndarray,
+    group_ruleset: np.ndarray,
+    states: np.ndarray,
+    out: np.ndarray,
+    fired: np.ndarray,
+    chunks: int,
+) -> None:
+    n = order.shape[0]
+    for c in nb.prange(chunks):
+        _infer_blocks(
+            p,
+            order,
+            group_start,
+            group_ruleset,
+            states,
+            out,
+            fired,
+            c * n // chunks,
+            (c + 1) * n // chunks,
+        )
+
+
+def _groups(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows sorted by ruleset (stable), group boundaries, and each group's ruleset."""
+    if rows[0] == rows.min() == rows.max():
+        return (
+            np.arange(len(rows), dtype=np.int64),
+            np.array([0, len(rows)], np.int64),
+            rows[:1].astype(np.int64),
+        )
+    order = np.argsort(rows, kind="stable")
+    sorted_rows = rows[order]
+    cuts = np.flatnonzero(np.diff(sorted_rows)) + 1
+    group_start = np.concatenate([[0], cuts, [len(rows)]]).astype(np.int64)
+    return order.astype(np.int64), group_start, sorted_rows[group_start[:-1]].astype(np.int64)
+
+
+def infer_batch(
+    pack: CompiledPack,
+    states: np.ndarray,
+    which: np.ndarray | int = 0,
+    parallel: bool = False,
+    per_state: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Crisp outputs for each row of ``states`` (columns: the schema's inputs).
+
+    ``which`` gives the ruleset of the pack for each row (or one index for all).
+    Returns ``(values, fired)`` of shape ``(n_states, n_outputs)``; where ``fired``
+    is False no rule fired for that output and the value is its fallback.
+
+    ``parallel`` spreads the rows over numba's threads. ``per_state`` evaluates one
+    state at a time with :func:`accumulate`, the path the simulators take, instead
+    of the block kernel (product implication only; the numbers agree).
+    """
+    states = np.ascontiguousarray(states, dtype=np.float64)
+    if states.ndim != 2 or states.shape[1] != len(pack.schema.inputs):
+        raise DefinitionError(
+            f"states must have shape (n, {len(pack.schema.inputs)}), got {states.shape}"
+        )
+    n = states.shape[0]
+    rows = np.broadcast_to(np.asarray(which, np.int64), (n,)).copy()
+    if n and (rows.min() < 0 or rows.max() >= pack.size):
+        raise DefinitionError(f"ruleset index outside 0..{pack.size - 1}")
+    out = np.empty((n, len(pack.schema.outputs)))
+    fired = np.empty((n, len(pack.schema.outputs)), np.bool_)
+    if n == 0:
+        return out, fired
+    clipped = pack.implication is Implication.MINIMUM
+    threads = nb.get_num_threads() if parallel else 1
+    if clipped or per_state:
+        if threads > 1 and n >= 2:
+            _infer_parallel(pack.arrays, rows, states, out, fired, min(n, 8 * threads), clipped)
+        elif clipped:
+            _infer_rows_clipped(pack.arrays, rows, states, out, fired, 0, n)
+        else:
+            _infer_rows(pack.arrays, rows, states, out, fired, 0, n)
+        return out, fired
+    groups = _groups(rows)
+    if threads > 1 and n >= 2 * BLOCK:
+        _infer_blocks_parallel(
+            pack.arrays, *groups, states, out, fired, min(4 * threads, n // BLOCK)
+        )
+    else:
+        _infer_blocks(pack.arrays, *groups, states, out, fired, 0, n)
+    return out, fired

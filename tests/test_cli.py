@@ -1,0 +1,125 @@
+"""The command line: outputs, exit codes, one-line errors."""
+
+import subprocess
+import sys
+
+import pytest
+from test_grammar import FIGURE_3
+
+from fuzzyevo.cli import main
+
+RULES = "IF goal-dir IS LEFT THEN steer-dir IS LEFT\nIF goal-dir IS RIGHT THEN steer-dir IS RIGHT\n"
+
+
+@pytest.fixture
+def files(tmp_path):
+    (tmp_path / "g.bnf").write_text(FIGURE_3)
+    (tmp_path / "r.rules").write_text(RULES)
+    return tmp_path
+
+
+def run(capsys, *args, stdin=None, monkeypatch=None):
+    if stdin is not None:
+        import io
+
+        monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_map_prints_the_phenotype(files, capsys):
+    code, out, err = run(capsys, "map", str(files / "g.bnf"), "--codons", "2,6,1,3,2")
+    assert code == 0 and err == ""
+    assert out.strip() == "goal-arrival-time( REAL_SOON ) steer-dir( CENTER )"
+
+
+def test_map_reports_invalid_genomes_with_status_1(files, capsys):
+    code, out, err = run(
+        capsys, "map", str(files / "g.bnf"), "--codons", "0", "--no-limits", "--max-wraps", "0"
+    )
+    assert code == 1 and out == "" and "invalid" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["map", "MISSING.bnf", "--codons", "1"], "MISSING.bnf: cannot read"),
+        (["map", "{g}", "--codons", "1,x"], "item 2"),
+        (["map", "{g}", "--codons", "999"], "does not fit"),
+        (["map", "{g}", "--codons", "1", "--max-wraps", "-1"], "max_wraps"),
+        (["map", "{g}"], "required"),
+        (["map", "{dir}", "--codons", "1"], "is a directory"),
+        (["infer", "{bad}"], "bad.rules:1:4: unknown variable"),
+        (["export", "{r}", "--format", "yaml"], "invalid choice"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_gives_one_line_and_status_2(files, capsys, args, message):
+    (files / "bad.rules").write_text("IF nope IS X THEN steer-dir IS LEFT\n")
+    args = [
+        a.format(g=files / "g.bnf", r=files / "r.rules", bad=files / "bad.rules", dir=files)
+        for a in args
+    ]
+    code, out, err = run(capsys, *args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and message in err
+    assert "Traceback" not in err
+
+
+def test_infer_reads_csv_and_writes_outputs_and_flags(files, capsys, monkeypatch):
+    code, out, err = run(
+        capsys,
+        "infer",
+        str(files / "r.rules"),
+        stdin="id,goal-dir\n1,-0.3\n2,0.0\n",
+        monkeypatch=monkeypatch,
+    )
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert lines[0] == "steer-dir,steer-dir.fired"
+    value, flag = lines[1].split(",")
+    assert float(value) < -0.5 and flag == "1"
+    assert lines[2] == "0.0,0"
+
+
+@pytest.mark.parametrize(
+    ("stdin", "message"),
+    [
+        ("x\n1\n", "no column goal-dir"),
+        ("goal-dir\nabc\n", "<stdin>:2: column goal-dir"),
+        ("goal-dir\nnan\n", "not finite"),
+        ("goal-dir,x\n1\n", "1 fields"),
+        ("", "no CSV header"),
+    ],
+)
+def test_infer_rejects_bad_csv(files, capsys, monkeypatch, stdin, message):
+    code, out, err = run(
+        capsys, "infer", str(files / "r.rules"), stdin=stdin, monkeypatch=monkeypatch
+    )
+    assert code == 2 and message in err and out == ""
+
+
+def test_export_formats_round_trip(files, capsys):
+    code, json_text, _ = run(capsys, "export", str(files / "r.rules"), "--format", "json")
+    assert code == 0 and '"center-of-sums"' in json_text
+    (files / "r.json").write_text(json_text)
+    code, text, _ = run(capsys, "export", str(files / "r.json"), "--format", "text")
+    assert code == 0 and "INPUT goal-dir -1 1" in text and "IF goal-dir IS LEFT" in text
+    code, _, _ = run(
+        capsys, "export", str(files / "r.json"), "--format", "fcl", "--out", str(files / "r.fcl")
+    )
+    assert code == 0 and (files / "r.fcl").read_text().startswith("FUNCTION_BLOCK r")
+    code, _, err = run(
+        capsys, "export", str(files / "r.rules"), "--out", str(files / "missing-dir" / "x.json")
+    )
+    assert code == 2 and "cannot write" in err
+    assert not (files / "missing-dir").exists()
+
+
+def test_the_installed_command_runs_the_demo():
+    result = subprocess.run(
+        [sys.executable, "-m", "fuzzyevo.cli", "demo"], capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stderr
+    assert "mapped 50 random genomes" in result.stdout
