@@ -1,0 +1,169 @@
+"""The paper's tasks, their variables, and the state each controller sees.
+
+* ``ca-gs``: COLLISIONAVOIDANCE + GOALSEEK, obstacles, no hazards.
+* ``ca-gs-ra``: adds RUNAWAY and hazards.
+* ``goalseek``: the GOALSEEK primitive evolved alone (the paper's Figure 7), in
+  environments without obstacles or hazards.
+
+Controllers: ``monolithic`` (one ruleset over the joint state, giving motor
+commands), the composite levels ``full``, ``large``, ``medium``, ``small`` (a
+ruleset giving each primitive's DOA, over an abstraction of the state; paper,
+section 6), and ``primitive`` (the goalseek task's ruleset).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.fuzzy.catalog import catalog
+from fuzzyevo.fuzzy.compiled import Schema
+from fuzzyevo.fuzzy.language import parse_ruleset
+from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.fuzzy.variables import Variable
+from fuzzyevo.world.environments import Environment, standard_environments
+from fuzzyevo.world.features import PRIORITIES, features, motors
+from fuzzyevo.world.params import WorldParams
+
+LEVELS = ("full", "large", "medium", "small")
+CONTROLLERS = ("monolithic", *LEVELS, "primitive")
+BEHAVIOR_PREFIX = {"collision-avoidance": "collision", "goal-seek": "goal", "runaway": "runaway"}
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    primitives: tuple[str, ...]
+    obstacles: bool
+    hazards: bool
+    controllers: tuple[str, ...]
+
+
+TASKS = {
+    "ca-gs": Task(
+        "ca-gs", ("collision-avoidance", "goal-seek"), True, False, ("monolithic", *LEVELS)
+    ),
+    "ca-gs-ra": Task(
+        "ca-gs-ra",
+        ("collision-avoidance", "goal-seek", "runaway"),
+        True,
+        True,
+        ("monolithic", *LEVELS),
+    ),
+    "goalseek": Task("goalseek", ("goal-seek",), False, False, ("primitive",)),
+}
+
+
+def get_task(name: str) -> Task:
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise FuzzyevoError(f"unknown task {name!r} (tasks: {', '.join(TASKS)})") from None
+
+
+def check_dims(dims: int) -> int:
+    if dims not in (2, 3):
+        raise FuzzyevoError(f"dims must be 2 or 3, not {dims}")
+    return dims
+
+
+def _variables(names: tuple[str, ...] | list[str]) -> tuple[Variable, ...]:
+    table = catalog()
+    return tuple(table[n] for n in names)
+
+
+def schema(dims: int) -> Schema:
+    """The joint schema of every ruleset in a task: the simulator's features as inputs;
+    motor commands, priorities and DOAs as outputs."""
+    outputs = (*motors(dims), *PRIORITIES, *(f"{b}-doa" for b in BEHAVIOR_PREFIX))
+    return Schema(_variables(features(dims)), _variables(outputs))
+
+
+def primitive_state(behavior: str, dims: int) -> tuple[str, ...]:
+    """The unabstracted state of one primitive task."""
+    prefix = BEHAVIOR_PREFIX[behavior]
+    directions = (f"{prefix}-dir",) if dims == 2 else (f"{prefix}-dir-theta", f"{prefix}-dir-phi")
+    other = {
+        "collision-avoidance": "time-till-collision",
+        "goal-seek": "goal-arrival-time",
+        "runaway": "runaway-strength",
+    }[behavior]
+    return (*directions, other)
+
+
+def abstracted_state(behavior: str, dims: int, level: str) -> tuple[str, ...]:
+    """A primitive's state as a composite at ``level`` sees it (paper, section 6)."""
+    prefix = BEHAVIOR_PREFIX[behavior]
+    if level == "full":
+        return primitive_state(behavior, dims)
+    if level == "small":
+        return (f"{behavior}-priority",)
+    other = primitive_state(behavior, dims)[-1]
+    if dims == 2:  # Medium is Large in 2D
+        return (f"{prefix}-dir-abs", other)
+    if level == "large":
+        return (f"{prefix}-dir-theta-abs", f"{prefix}-dir-phi-abs", other)
+    if level == "medium":
+        return (f"{prefix}-dir-max-abs", other)
+    raise FuzzyevoError(f"unknown abstraction level {level!r}")
+
+
+def controller_variables(
+    task: Task, dims: int, controller: str
+) -> tuple[tuple[Variable, ...], tuple[Variable, ...]]:
+    """(inputs, outputs) of the ruleset that a controller evolves."""
+    check_dims(dims)
+    if controller not in task.controllers:
+        raise FuzzyevoError(
+            f"task {task.name} has no controller {controller!r} "
+            f"(it has: {', '.join(task.controllers)})"
+        )
+    if controller in ("monolithic", "primitive"):
+        names = [n for b in task.primitives for n in primitive_state(b, dims)]
+        return _variables(names), _variables(motors(dims))
+    names = [n for b in task.primitives for n in abstracted_state(b, dims, controller)]
+    return _variables(names), _variables([f"{b}-doa" for b in task.primitives])
+
+
+def composite_inputs(task: Task, dims: int) -> tuple[Variable, ...]:
+    """Every input any composite level of the task may read."""
+    names: dict[str, None] = {}
+    for level in LEVELS:
+        for b in task.primitives:
+            names.update(dict.fromkeys(abstracted_state(b, dims, level)))
+    return _variables(list(names))
+
+
+def _data(*parts: str) -> str:
+    return resources.files("fuzzyevo.behaviors").joinpath("data", *parts).read_text("utf-8")
+
+
+def primitive_ruleset(behavior: str, dims: int) -> Ruleset:
+    """The shipped hand-designed primitive (motor commands and its priority)."""
+    check_dims(dims)
+    inputs = _variables(primitive_state(behavior, dims))
+    outputs = _variables([*motors(dims), f"{behavior}-priority"])
+    name = f"{behavior}-{dims}d.rules"
+    return parse_ruleset(
+        _data("primitives", name), f"primitives/{name}", inputs=inputs, outputs=outputs
+    )
+
+
+def example_composite(task: Task, dims: int) -> Ruleset:
+    """The shipped hand-written composite ruleset (Full state) of a task."""
+    inputs, outputs = controller_variables(task, dims, "full")
+    name = f"{task.name}-{dims}d.rules"
+    return parse_ruleset(
+        _data("examples", name), f"examples/{name}", inputs=inputs, outputs=outputs
+    )
+
+
+def task_environments(
+    task: Task, dims: int, params: WorldParams | None = None
+) -> list[Environment]:
+    """The task's 40 standard environments."""
+    params = params or WorldParams()
+    if not task.obstacles:
+        params = WorldParams(**{**params.as_dict(), "obstacles_min": 0, "obstacles_max": 0})
+    return standard_environments(task.name, check_dims(dims), params, task.hazards)

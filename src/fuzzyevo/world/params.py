@@ -1,0 +1,174 @@
+"""Every parameter of the worlds, in one documented place.
+
+Units: lengths in world units, time in steps (one step = one control decision),
+angles in radians. The paper gives none of these values; the defaults below are
+ours, chosen so that the hand-designed hierarchy is effective (see the README).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from fuzzyevo.errors import FuzzyevoError
+
+
+class WorldParameterError(FuzzyevoError):
+    """A world parameter outside its allowed range."""
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """World, agent, sensor, fitness and generator parameters.
+
+    Agent and motion:
+        agent_radius: the agent is a disc (2D) or ball (3D) of this radius.
+        min_speed, max_speed: the speed stays in this range (units per step).
+        initial_speed: the speed at the start of an episode.
+        max_turn: the heading change per step for a steering command of magnitude 1
+            (in 3D for yaw and for pitch each).
+        max_speed_change: the speed change per step for a steer-speed of magnitude 1.
+        max_steps: an episode ends after this many steps (the paper: 1500).
+    Sensors (normalized to [0, 1], capped at 1):
+        collision_horizon: steps of travel at the current speed within which a
+            collision is predicted; time-till-collision = steps / horizon.
+        sensing_margin: for predicting collisions (not for detecting them), obstacles
+            are inflated by the agent's radius plus this margin.
+        arrival_horizon: goal-arrival-time = (distance / speed) / horizon.
+    Fitness (paper, Table 2; accumulated per step, hence "dense"):
+        goal_reward, collision_penalty: on reaching the goal, on a collision.
+        distance_weight: per step, minus weight * min(goal distance / distance_cap, 1).
+        runaway_weight: per step, minus weight * runaway strength (in [0, 1]).
+    Environment generator:
+        goal_distance_min/max: start-goal distance.
+        goal_radius: the goal is reached within this distance of its centre.
+        obstacles_min/max, obstacle_radius_min/max: count and size of obstacles.
+        hazards_min/max, hazard_radius_min/max: count and sensing radius of hazards.
+        lateral_spread: obstacles and hazards are placed near the start-goal segment,
+            their centre offset sideways by up to this many of their radii.
+        heading_spread: the initial heading is off the goal direction by up to this
+            angle (uniform; in 3D for yaw, and a third of it for pitch).
+        max_elevation: in 3D, the goal's elevation seen from the start is within this.
+        clearance: the least gap between an obstacle and the start or the goal area.
+    """
+
+    agent_radius: float = 0.5
+    min_speed: float = 0.1
+    max_speed: float = 1.0
+    initial_speed: float = 0.5
+    max_turn: float = 0.25
+    max_speed_change: float = 0.05
+    max_steps: int = 1500
+    collision_horizon: float = 30.0
+    sensing_margin: float = 1.0
+    arrival_horizon: float = 300.0
+    goal_reward: float = 150.0
+    collision_penalty: float = 150.0
+    distance_weight: float = 0.03
+    runaway_weight: float = 0.06
+    distance_cap: float = 100.0
+    goal_distance_min: float = 60.0
+    goal_distance_max: float = 90.0
+    goal_radius: float = 2.0
+    obstacles_min: int = 3
+    obstacles_max: int = 7
+    obstacle_radius_min: float = 2.0
+    obstacle_radius_max: float = 6.0
+    hazards_min: int = 2
+    hazards_max: int = 4
+    hazard_radius_min: float = 8.0
+    hazard_radius_max: float = 15.0
+    lateral_spread: float = 1.2
+    heading_spread: float = math.pi / 2
+    max_elevation: float = math.pi / 6
+    clearance: float = 3.0
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                raise WorldParameterError(f"world parameter {field.name} must be a number")
+            if not math.isfinite(value):
+                raise WorldParameterError(f"world parameter {field.name} must be finite")
+        positive = [
+            "agent_radius",
+            "max_speed",
+            "max_turn",
+            "collision_horizon",
+            "arrival_horizon",
+            "distance_cap",
+            "goal_distance_min",
+            "goal_radius",
+            "obstacle_radius_min",
+            "hazard_radius_min",
+            "max_steps",
+        ]
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise WorldParameterError(f"world parameter {name} must be positive")
+        non_negative = [
+            "min_speed",
+            "max_speed_change",
+            "goal_reward",
+            "collision_penalty",
+            "distance_weight",
+            "runaway_weight",
+            "obstacles_min",
+            "hazards_min",
+            "lateral_spread",
+            "heading_spread",
+            "max_elevation",
+            "clearance",
+            "sensing_margin",
+        ]
+        for name in non_negative:
+            if getattr(self, name) < 0:
+                raise WorldParameterError(f"world parameter {name} must not be negative")
+        ordered = [
+            ("min_speed", "max_speed"),
+            ("goal_distance_min", "goal_distance_max"),
+            ("obstacles_min", "obstacles_max"),
+            ("obstacle_radius_min", "obstacle_radius_max"),
+            ("hazards_min", "hazards_max"),
+            ("hazard_radius_min", "hazard_radius_max"),
+        ]
+        for low, high in ordered:
+            if getattr(self, low) > getattr(self, high):
+                raise WorldParameterError(f"world parameter {low} is above {high}")
+        if not self.min_speed <= self.initial_speed <= self.max_speed:
+            raise WorldParameterError("initial_speed must lie in [min_speed, max_speed]")
+        if self.heading_spread > math.pi or self.max_elevation >= math.pi / 2:
+            raise WorldParameterError("heading_spread must be at most pi, max_elevation below pi/2")
+        for name in ("max_steps", "obstacles_min", "obstacles_max", "hazards_min", "hazards_max"):
+            if int(getattr(self, name)) != getattr(self, name):
+                raise WorldParameterError(f"world parameter {name} must be a whole number")
+
+    def kernel_array(self) -> np.ndarray:
+        """The parameters the simulator kernel reads, in :data:`KERNEL_FIELDS` order."""
+        return np.array([float(getattr(self, name)) for name in KERNEL_FIELDS])
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+#: The fields the kernel reads, by position (see ``simulator.P_*``).
+KERNEL_FIELDS = (
+    "agent_radius",
+    "min_speed",
+    "max_speed",
+    "initial_speed",
+    "max_turn",
+    "max_speed_change",
+    "max_steps",
+    "collision_horizon",
+    "arrival_horizon",
+    "goal_reward",
+    "collision_penalty",
+    "distance_weight",
+    "runaway_weight",
+    "distance_cap",
+    "goal_radius",
+    "sensing_margin",
+)

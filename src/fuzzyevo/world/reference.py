@@ -1,0 +1,228 @@
+"""A slow, plain-Python simulator of the same model as :mod:`fuzzyevo.world.simulator`.
+
+Written for clarity: one agent, one step at a time, with the plain-Python fuzzy
+inference of :mod:`fuzzyevo.fuzzy.inference`. The tests hold the numba kernel to
+it (same trajectories and fitness); it also serves to inspect an episode.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fuzzyevo.fuzzy.inference import infer
+from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.world.environments import Environment
+from fuzzyevo.world.features import PRIORITIES, features, motors
+from fuzzyevo.world.params import WorldParams
+
+
+@dataclass
+class Node:
+    """A behavior: a ruleset, its children (with the output giving each child's DOA),
+    and for a primitive the output that is its priority."""
+
+    ruleset: Ruleset
+    children: list[tuple[str, Node]] = field(default_factory=list)
+    priority_output: str | None = None
+
+
+@dataclass
+class Episode:
+    outcome: str
+    steps: int
+    fitness: float
+    positions: list[tuple[float, float, float]]
+    states: list[dict[str, float]]
+    commands: list[tuple[float, ...]]
+
+
+def relative(d: np.ndarray, yaw: float, pitch: float, three: bool) -> tuple[float, float]:
+    if not three:
+        if d[0] == 0 and d[1] == 0:
+            return 0.0, 0.0
+        angle = math.atan2(d[1], d[0]) - yaw
+        angle = (angle + math.pi) % (2 * math.pi) - math.pi
+        if angle == -math.pi:
+            angle = math.pi
+        return -angle / math.pi, 0.0
+    f = np.array(
+        [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
+    )
+    left = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
+    up = np.cross(f, left)
+    df, dl, du = d.dot(f), d.dot(left), d.dot(up)
+    horizontal = math.hypot(df, dl)
+    if horizontal == 0 and du == 0:
+        return 0.0, 0.0
+    theta = math.atan2(dl, df) if horizontal > 0 else 0.0
+    return -theta / math.pi, math.atan2(du, horizontal) / (math.pi / 2)
+
+
+def sense(
+    env: Environment,
+    position: np.ndarray,
+    yaw: float,
+    pitch: float,
+    speed: float,
+    params: WorldParams,
+) -> tuple[dict[str, float], float, float]:
+    three = env.dims == 3
+    heading = np.array(
+        [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
+    )
+    moving = max(speed, 1e-9)
+    best, best_center = math.inf, None
+    for center, radius in zip(env.obstacle_centers, env.obstacle_radii, strict=True):
+        to_center = center - position
+        reach = radius + params.agent_radius + params.sensing_margin
+        c = to_center.dot(to_center) - reach * reach
+        b = to_center.dot(heading)
+        if b > 0 and c <= 0:
+            best, best_center = 0.0, center
+            break
+        if b > 0 and b * b - c >= 0:
+            t = b - math.sqrt(b * b - c)
+            if t < best:
+                best, best_center = t, center
+    ttc, collision = 1.0, (0.0, 0.0)
+    if best_center is not None and best / moving / params.collision_horizon < 1.0:
+        ttc = best / moving / params.collision_horizon
+        collision = relative(best_center - position, yaw, pitch, three)
+    to_goal = env.goal - position
+    distance = float(np.linalg.norm(to_goal))
+    goal = relative(to_goal, yaw, pitch, three)
+    arrival = min(1.0, distance / moving / params.arrival_horizon)
+    force = np.zeros(3)
+    for center, radius in zip(env.hazard_centers, env.hazard_radii, strict=True):
+        away = position - center
+        d = float(np.linalg.norm(away))
+        if d < radius:
+            force += (1 - d / radius) * away / d if d > 0 else -heading
+    strength = min(1.0, float(np.linalg.norm(force)))
+    runaway = relative(force, yaw, pitch, three) if strength > 0 else (0.0, 0.0)
+    values: dict[str, float] = {}
+    for prefix, (theta, phi) in (("collision", collision), ("goal", goal), ("runaway", runaway)):
+        if three:
+            values[f"{prefix}-dir-theta"], values[f"{prefix}-dir-phi"] = theta, phi
+            values[f"{prefix}-dir-theta-abs"], values[f"{prefix}-dir-phi-abs"] = (
+                abs(theta),
+                abs(phi),
+            )
+            values[f"{prefix}-dir-max-abs"] = max(abs(theta), abs(phi) / 2)
+        else:
+            values[f"{prefix}-dir"], values[f"{prefix}-dir-abs"] = theta, abs(theta)
+    values.update(
+        {"time-till-collision": ttc, "goal-arrival-time": arrival, "runaway-strength": strength}
+    )
+    values.update(dict.fromkeys(PRIORITIES, 0.0))
+    assert set(values) == set(features(env.dims))
+    return values, distance, strength
+
+
+def _primitives(node: Node) -> list[Node]:
+    if not node.children:
+        return [node]
+    return [p for _, child in node.children for p in _primitives(child)]
+
+
+def control(
+    root: Node, state: dict[str, float], dims: int, needs_priorities: bool
+) -> tuple[float, ...]:
+    """The motor commands of a behavior tree in ``state`` (paper, Eqs. 3 and 4)."""
+    names = motors(dims)
+    done: dict[int, object] = {}
+    if needs_priorities:
+        for primitive in _primitives(root):
+            result = infer(primitive.ruleset, state)
+            done[id(primitive)] = result
+            if primitive.priority_output:
+                state[primitive.priority_output.replace("-priority", "") + "-priority"] = (
+                    result.values[primitive.priority_output]
+                )
+    numerator = dict.fromkeys(names, 0.0)
+    denominator = dict.fromkeys(names, 0.0)
+
+    def visit(node: Node, weight: float) -> None:
+        if weight <= 0:
+            return
+        result = done.get(id(node)) or infer(node.ruleset, state)
+        if node.children:
+            for output, child in node.children:
+                visit(child, weight * result.values[output])
+            return
+        for name in names:
+            if name in result.numerators:
+                numerator[name] += weight * result.numerators[name]
+                denominator[name] += weight * result.denominators[name]
+
+    visit(root, 1.0)
+    return tuple(numerator[n] / denominator[n] if denominator[n] > 0 else 0.0 for n in names)
+
+
+def run_episode(
+    env: Environment,
+    root: Node,
+    params: WorldParams,
+    needs_priorities: bool = False,
+    max_steps: int | None = None,
+    on_step: Callable[[int, dict[str, float], tuple[float, ...]], None] | None = None,
+) -> Episode:
+    three = env.dims == 3
+    position = env.start.astype(float).copy()
+    yaw, pitch = float(env.yaw), float(env.pitch) if three else 0.0
+    speed = params.initial_speed
+    fitness = 0.0
+    positions = [tuple(position)]
+    states: list[dict[str, float]] = []
+    commands: list[tuple[float, ...]] = []
+    limit = params.max_steps if max_steps is None else max_steps
+    for step in range(limit):
+        state, distance, strength = sense(env, position, yaw, pitch, speed, params)
+        fitness -= params.distance_weight * min(distance / params.distance_cap, 1.0)
+        fitness -= params.runaway_weight * strength
+        command = control(root, state, env.dims, needs_priorities)
+        states.append(state)
+        commands.append(command)
+        if on_step:
+            on_step(step, state, command)
+        yaw = yaw - command[0] * params.max_turn
+        yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
+        if three:
+            pitch = min(math.pi / 2, max(-math.pi / 2, pitch + command[1] * params.max_turn))
+        speed = min(
+            params.max_speed, max(params.min_speed, speed + command[-1] * params.max_speed_change)
+        )
+        position = position + speed * np.array(
+            [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
+        )
+        positions.append(tuple(position))
+        for center, radius in zip(env.obstacle_centers, env.obstacle_radii, strict=True):
+            if np.sum((center - position) ** 2) < (radius + params.agent_radius) ** 2:
+                return Episode(
+                    "collision",
+                    step + 1,
+                    fitness - params.collision_penalty,
+                    positions,
+                    states,
+                    commands,
+                )
+        if np.sum((env.goal - position) ** 2) < params.goal_radius**2:
+            return Episode(
+                "goal", step + 1, fitness + params.goal_reward, positions, states, commands
+            )
+    return Episode("timeout", limit, fitness, positions, states, commands)
+
+
+def hierarchy(composite: Ruleset, primitives: Sequence[tuple[str, Ruleset]]) -> Node:
+    """A one-level hierarchy: ``primitives`` are (behavior name, ruleset) pairs."""
+    return Node(
+        composite,
+        [
+            (f"{name}-doa", Node(ruleset, priority_output=f"{name}-priority"))
+            for name, ruleset in primitives
+        ],
+    )
