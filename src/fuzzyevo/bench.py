@@ -15,9 +15,20 @@ from typing import Any
 import numba as nb
 import numpy as np
 
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.tasks import (
+    controller_variables,
+    example_composite,
+    get_task,
+    task_environments,
+)
 from fuzzyevo.fuzzy.catalog import catalog
 from fuzzyevo.fuzzy.compiled import compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.expressions import Atom, conjoin
 from fuzzyevo.fuzzy.language import parse_ruleset
+from fuzzyevo.fuzzy.rules import Consequent, Rule, Ruleset
+from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.params import WorldParams
 
 #: The benchmark ruleset: 10 rules over 2 inputs, in the style of the paper's rules.
 TEN_RULES = """
@@ -65,6 +76,52 @@ def inference_figures(n_states: int = 1_000_000, repeats: int = 5) -> dict[str, 
     return figures
 
 
+def _thirty_rules(dims: int) -> Ruleset:
+    """A fixed, random 30-rule monolithic ruleset over the joint CA-GS-RA state."""
+    rng = np.random.default_rng(30)
+    inputs, outputs = controller_variables(get_task("ca-gs-ra"), dims, "monolithic")
+    rules = []
+    for _ in range(30):
+        conditions = []
+        for variable in rng.choice(np.array(inputs, dtype=object), size=2, replace=False):
+            conditions.append(Atom(variable.name, str(rng.choice(variable.term_names))))
+        consequents = [Consequent(v.name, str(rng.choice(v.term_names))) for v in outputs]
+        rules.append(Rule(conjoin(*conditions), tuple(consequents)))
+    return Ruleset(inputs, outputs, tuple(rules))
+
+
+def simulator_figures(
+    repeats: int = 5, batches: tuple[int, ...] = (200, 10_000)
+) -> dict[str, float]:
+    """Agent-steps per second: hierarchical CA-GS-RA (the shipped example composite) in
+    2D and 3D, and a 30-rule monolithic ruleset in 2D, in the standard environments."""
+    params = WorldParams()
+    task = get_task("ca-gs-ra")
+    figures: dict[str, float] = {}
+    cases = [
+        ("hierarchy_ca_gs_ra_2d", Controller(task, 2, "hierarchy"), example_composite(task, 2)),
+        ("hierarchy_ca_gs_ra_3d", Controller(task, 3, "hierarchy"), example_composite(task, 3)),
+        ("monolithic_30_rules_2d", Controller(task, 2, "single"), _thirty_rules(2)),
+    ]
+    for name, controller, ruleset in cases:
+        envs = EnvironmentBatch.of(task_environments(task, controller.dims, params))
+        for batch in batches:
+            # `batch` agents: copies of the ruleset spread over the 40 environments
+            rulesets = [ruleset] * max(1, batch // len(envs))
+            for parallel, cores in ((False, "one_core"), (True, "all_cores")):
+                if parallel and nb.config.NUMBA_NUM_THREADS < 2:
+                    continue
+                steps = int(controller.run(rulesets, envs, params, parallel=parallel).steps.sum())
+                figures[f"{name}_batch_{batch}_{cores}_agent_steps_per_s"] = median_rate(
+                    lambda c=controller, r=rulesets, p=parallel, e=envs: c.run(
+                        r, e, params, parallel=p
+                    ),
+                    steps,
+                    repeats,
+                )
+    return figures
+
+
 def machine() -> dict[str, Any]:
     return {
         "cpu": platform.processor() or platform.machine(),
@@ -77,7 +134,11 @@ def machine() -> dict[str, Any]:
 
 
 def run_benchmarks(repeats: int = 5) -> dict[str, Any]:
-    return {"machine": machine(), **inference_figures(repeats=repeats)}
+    return {
+        "machine": machine(),
+        **simulator_figures(repeats),
+        **inference_figures(repeats=repeats),
+    }
 
 
 def format_report(figures: dict[str, Any]) -> str:

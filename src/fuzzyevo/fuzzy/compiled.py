@@ -74,7 +74,8 @@ class PackArrays(NamedTuple):
     # per ruleset s: the columns and virtual terms it needs, its rules
     used_col_start: np.ndarray
     used_cols: np.ndarray
-    used_vterm_start: np.ndarray  # ruleset s computes entries used_vterm_start[s]:[s + 1]:
+    used_vterm_start: np.ndarray  # ruleset s computes entries used_vterm_start[s]:[s + 1],
+    used_hedged_start: np.ndarray  # the hedged ones from used_hedged_start[s] on:
     entry_vterm: np.ndarray  # the virtual term, and its column, local term, hedge chain
     entry_col: np.ndarray
     entry_local: np.ndarray
@@ -89,6 +90,9 @@ class PackArrays(NamedTuple):
     prog_arg: np.ndarray
     cons_ptr: np.ndarray
     rule_cons: np.ndarray
+    slot_output: np.ndarray  # per consequent slot k of a rule: rule_cons[k]'s output,
+    slot_moment: np.ndarray  # moment and area, so the product path reads them directly
+    slot_area: np.ndarray
     # consequent entries c
     cons_output: np.ndarray
     cons_area: np.ndarray
@@ -311,6 +315,7 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
     input_names = {v.name.lower() for v in schema.inputs}
     output_names = {v.name.lower() for v in schema.outputs}
     used_col_start, used_cols, used_vterm_start, used_vterms = [0], [], [0], []
+    used_hedged_start: list[int] = []
     entry_col, entry_local, entry_chain_start, entry_chain_stop = [], [], [], []
     rule_start, flat_start, flat_vterm = [0], [0], []
     prog_start, ops, args, cons_ptr, rule_cons = [0], [], [], [0], []
@@ -343,7 +348,22 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
             )
             cons_ptr.append(len(rule_cons))
         rule_start.append(len(flat_start) - 1)
-        ordered = sorted(used)
+        # plain terms first: their loop needs no test for a hedge chain
+        ordered = sorted(
+            used,
+            key=lambda v: (
+                bool(builder.vterm_chain_start[v + 1] - builder.vterm_chain_start[v]),
+                v,
+            ),
+        )
+        used_hedged_start.append(
+            len(used_vterms)
+            + sum(
+                1
+                for v in ordered
+                if builder.vterm_chain_start[v + 1] == builder.vterm_chain_start[v]
+            )
+        )
         used_vterms.extend(ordered)
         used_vterm_start.append(len(used_vterms))
         for v in ordered:
@@ -372,6 +392,7 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
         used_col_start=ints(used_col_start),
         used_cols=ints(used_cols),
         used_vterm_start=ints(used_vterm_start),
+        used_hedged_start=ints(used_hedged_start),
         entry_vterm=ints(used_vterms),
         entry_col=ints(entry_col),
         entry_local=ints(entry_local),
@@ -385,6 +406,9 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
         prog_arg=ints(args),
         cons_ptr=ints(cons_ptr),
         rule_cons=ints(rule_cons),
+        slot_output=ints([rows[c][0] for c in rule_cons]),
+        slot_moment=np.array([rows[c][2] for c in rule_cons] or [0.0], float),
+        slot_area=np.array([rows[c][1] for c in rule_cons] or [0.0], float),
         cons_output=ints([r[0] for r in rows]),
         cons_area=np.array([r[1] for r in rows], float),
         cons_moment=np.array([r[2] for r in rows], float),
@@ -460,13 +484,17 @@ def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
     entry_chain_stop = p.entry_chain_stop
     chain_op = p.chain_op
     degree = w.degree
-    for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
+    hedged = p.used_hedged_start[s]
+    for k in range(p.used_vterm_start[s], hedged):
+        c = entry_col[k]
+        i = 2 * (col_base[c] + entry_local[k])
+        degree[entry_vterm[k]] = coef[i] + coef[i + 1] * col_dx[c]
+    for k in range(hedged, p.used_vterm_start[s + 1]):
         c = entry_col[k]
         i = 2 * (col_base[c] + entry_local[k])
         d = coef[i] + coef[i + 1] * col_dx[c]
-        if entry_chain_start[k] != entry_chain_stop[k]:
-            for h in range(entry_chain_start[k], entry_chain_stop[k]):
-                d = 1.0 - d if chain_op[h] == HEDGE_NOT else d * d
+        for h in range(entry_chain_start[k], entry_chain_stop[k]):
+            d = 1.0 - d if chain_op[h] == HEDGE_NOT else d * d
         degree[entry_vterm[k]] = d
 
 
@@ -519,14 +547,20 @@ def program_strength(
 
 
 @nb.njit(cache=True, inline="always")
-def accumulate(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratch) -> None:
-    """Add ruleset ``s``'s Center-of-Sums sums into ``w.num``/``w.den``, times ``scale``
+def accumulate(
+    p: PackArrays,
+    s: int,
+    state: np.ndarray,
+    scale: float,
+    w: Scratch,
+    num: np.ndarray,
+    den: np.ndarray,
+) -> None:
+    """Add ruleset ``s``'s Center-of-Sums sums into ``num``/``den``, times ``scale``
     (product implication)."""
     term_degrees(p, s, state, w)
     # Arrays leave the tuples once, here: a field read per rule costs reference
     # counting in the loop (measured: several times slower).
-    num = w.num
-    den = w.den
     degree = w.degree
     stack = w.stack
     prog_start = p.prog_start
@@ -535,10 +569,9 @@ def accumulate(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratc
     prog_op = p.prog_op
     prog_arg = p.prog_arg
     cons_ptr = p.cons_ptr
-    rule_cons = p.rule_cons
-    cons_output = p.cons_output
-    cons_moment = p.cons_moment
-    cons_area = p.cons_area
+    slot_output = p.slot_output
+    slot_moment = p.slot_moment
+    slot_area = p.slot_area
     for r in range(p.rule_start[s], p.rule_start[s + 1]):
         # The branch stays here: inside an inlined helper with a return per arm, this
         # loop ran five times slower when measured.
@@ -550,14 +583,21 @@ def accumulate(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratc
             )
         strength *= scale
         for k in range(cons_ptr[r], cons_ptr[r + 1]):
-            c = rule_cons[k]
-            o = cons_output[c]
-            num[o] += strength * cons_moment[c]
-            den[o] += strength * cons_area[c]
+            o = slot_output[k]
+            num[o] += strength * slot_moment[k]
+            den[o] += strength * slot_area[k]
 
 
 @nb.njit(cache=True, inline="always")
-def accumulate_clipped(p: PackArrays, s: int, state: np.ndarray, scale: float, w: Scratch) -> None:
+def accumulate_clipped(
+    p: PackArrays,
+    s: int,
+    state: np.ndarray,
+    scale: float,
+    w: Scratch,
+    num: np.ndarray,
+    den: np.ndarray,
+) -> None:
     """As :func:`accumulate`, with min implication (sets clipped at the firing strength)."""
     term_degrees(p, s, state, w)
     for r in range(p.rule_start[s], p.rule_start[s + 1]):
@@ -584,8 +624,8 @@ def accumulate_clipped(p: PackArrays, s: int, state: np.ndarray, scale: float, w
                 p.quad_nodes,
                 p.quad_weights,
             )
-            w.num[o] += scale * m
-            w.den[o] += scale * a
+            num[o] += scale * m
+            den[o] += scale * a
 
 
 @nb.njit(cache=True, inline="always")
@@ -619,7 +659,7 @@ def _infer_rows(
     for row in range(lo, hi):
         num[:] = 0.0
         den[:] = 0.0
-        accumulate(p, which[row], states[row], 1.0, w)
+        accumulate(p, which[row], states[row], 1.0, w, num, den)
         defuzzify(num, den, fallback, out[row], fired[row])
 
 
@@ -640,7 +680,7 @@ def _infer_rows_clipped(
     for row in range(lo, hi):
         num[:] = 0.0
         den[:] = 0.0
-        accumulate_clipped(p, which[row], states[row], 1.0, w)
+        accumulate_clipped(p, which[row], states[row], 1.0, w, num, den)
         defuzzify(num, den, fallback, out[row], fired[row])
 
 

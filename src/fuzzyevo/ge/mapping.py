@@ -50,6 +50,10 @@ class MappingLimits:
             raise MappingError("max_count must be at least 1")
 
 
+#: The limits used unless told otherwise.
+DEFAULT_LIMITS = MappingLimits()
+
+
 @dataclass(frozen=True)
 class Mapping:
     """The outcome of mapping one genome.
@@ -84,7 +88,7 @@ def map_genome(
     grammar: Grammar,
     codons: Sequence[int] | np.ndarray,
     max_wraps: int = 2,
-    limits: MappingLimits | None = MappingLimits(),
+    limits: MappingLimits | None = DEFAULT_LIMITS,
 ) -> Mapping:
     """Map integer codons through ``grammar``; ``limits=None`` is the standard mapping."""
     if max_wraps < 0:

@@ -280,11 +280,9 @@ def _sense(
 def _evaluate(
     p: PackArrays, s: int, state: np.ndarray, w: Scratch, num: np.ndarray, den: np.ndarray
 ) -> None:
-    w.num[:] = 0.0
-    w.den[:] = 0.0
-    accumulate(p, s, state, 1.0, w)
-    num[:] = w.num
-    den[:] = w.den
+    num[:] = 0.0
+    den[:] = 0.0
+    accumulate(p, s, state, 1.0, w, num, den)
 
 
 @nb.njit(cache=True)
