@@ -123,3 +123,50 @@ def test_the_installed_command_runs_the_demo():
     )
     assert result.returncode == 0, result.stderr
     assert "mapped 50 random genomes" in result.stdout
+
+
+def test_grammar_prints_the_shipped_grammar(capsys):
+    from fuzzyevo.behaviors.grammars import shipped_grammar_text
+
+    code, out, _ = run(capsys, "grammar", "ca-gs-ra", "--dims", "3", "--controller", "medium")
+    assert code == 0 and out == shipped_grammar_text("ca-gs-ra", 3, "medium")
+    code, _, err = run(capsys, "grammar", "goalseek", "--controller", "full")
+    assert code == 2 and "no controller 'full'" in err
+
+
+def test_simulate_reports_and_plots(tmp_path, capsys):
+    import json
+
+    code, out, err = run(
+        capsys, "simulate", "ca-gs", "--envs", "0-3", "--json", "--plot", str(tmp_path / "t.png")
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert [e["index"] for e in data["environments"]] == [0, 1, 2, 3]
+    assert set(data["environments"][0]) == {"index", "outcome", "steps", "fitness"}
+    assert data["mean_fitness"] == pytest.approx(
+        sum(e["fitness"] for e in data["environments"]) / 4
+    )
+    assert (tmp_path / "t.png").stat().st_size > 10_000
+    code, out, _ = run(capsys, "simulate", "goalseek", "--controller", "primitive", "--envs", "5")
+    assert code == 0 and "goal" in out and "mean fitness" in out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["simulate", "ca-gs", "--envs", "0-40"], "outside 0-39"),
+        (["simulate", "ca-gs", "--envs", "x"], "not an index"),
+        (["simulate", "ca-gs", "--world", "max_turn=-1"], "max_turn must be positive"),
+        (["simulate", "ca-gs", "--world", "warp=9"], "not NAME=VALUE"),
+        (["simulate", "ca-gs", "--rules", "{r}"], "unknown variable"),
+        (["simulate", "ca-gs", "--controller", "monolithic"], "--rules is required"),
+        (["simulate", "ca-gs", "--rules", "missing.rules"], "missing.rules: cannot read"),
+        (["simulate", "nowhere"], "unknown task"),
+    ],
+)
+def test_simulate_bad_input(tmp_path, capsys, args, message):
+    (tmp_path / "r.rules").write_text("IF runaway-strength IS HIGH THEN goal-seek-doa IS ZERO\n")
+    args = [a.format(r=tmp_path / "r.rules") for a in args]
+    code, out, err = run(capsys, *args)
+    assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1

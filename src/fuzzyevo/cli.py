@@ -86,6 +86,53 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_grammar(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.grammars import grammar_text
+
+    sys.stdout.write(grammar_text(args.task, args.dims, args.controller))
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from fuzzyevo.behaviors.evaluation import (
+        parse_env_range,
+        parse_world_overrides,
+        run_simulation,
+    )
+
+    indices = parse_env_range(args.envs)
+    params = parse_world_overrides(args.world)
+    report = run_simulation(
+        args.task,
+        args.dims,
+        args.controller,
+        args.rules,
+        indices,
+        params,
+        record=args.plot is not None,
+    )
+    if args.plot:
+        from fuzzyevo.world.plotting import plot_trajectories
+
+        try:
+            plot_trajectories(
+                args.plot,
+                report.environments,
+                report.result.trajectories,
+                report.result.outcome,
+                report.result.steps,
+                [f"env {i}" for i in indices],
+                params,
+                f"{args.task} {args.dims}D, {args.controller}",
+            )
+        except OSError as error:
+            raise FuzzyevoError(f"{args.plot}: cannot write ({error.strerror})") from None
+    print(json.dumps(report.as_json(), indent=2) if args.json else report.table())
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
@@ -133,9 +180,44 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write to this file (default: standard output)")
     p.set_defaults(handler=_cmd_export)
 
+    p = commands.add_parser("grammar", help="print the grammar of a task's controller")
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--controller",
+        required=True,
+        choices=["monolithic", "full", "large", "medium", "small", "primitive"],
+    )
+    p.set_defaults(handler=_cmd_grammar)
+
+    p = commands.add_parser("simulate", help="run a ruleset in a task's standard environments")
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--controller",
+        choices=["hierarchy", "monolithic", "primitive"],
+        default="hierarchy",
+        help="hierarchy: RULES is the composite over the shipped primitives",
+    )
+    p.add_argument(
+        "--rules",
+        help="ruleset file (default: the shipped example composite, or "
+        "GOALSEEK for --controller primitive)",
+    )
+    p.add_argument("--envs", default="0-39", help="standard environments, e.g. 0-39 or 0,5,8-11")
+    p.add_argument(
+        "--world",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a world parameter (repeatable)",
+    )
+    p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(handler=_cmd_simulate)
+
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--repeats", type=int, default=5, help="timed runs per figure (default 5)")
+    p.add_argument("--repeats", type=int, default=3, help="timed runs per figure (default 3)")
     p.set_defaults(handler=_cmd_bench)
 
     p = commands.add_parser("demo", help="a short demonstration of the GE and fuzzy engines")

@@ -32,6 +32,7 @@ pruning reference counts and costs threefold.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -193,59 +194,77 @@ def normalize(expression: Expression, outer: tuple[int, ...] = ()) -> object:
     return _Hedged(remaining, conjunction) if remaining else conjunction
 
 
+@functools.cache
+def _column_tables(schema: Schema) -> tuple[dict, list[int], list[int], dict]:
+    """Per-schema tables (merged breakpoints, grid, linear coefficients): built once and
+    shared by every pack over the schema (the kernels only read them)."""
+    term_id: dict[tuple[str, str], int] = {}
+    term_input: list[int] = []
+    term_local: list[int] = []
+    lows, highs, inv_cells, cell_starts, cells = [], [], [], [0], []
+    bp_starts, bps, n_terms, coef_starts, values, slopes = [0], [], [], [], [], []
+    for column, variable in enumerate(schema.inputs):
+        for local, term in enumerate(variable.terms):
+            term_id[(variable.name.lower(), term.name.upper())] = len(term_input)
+            term_input.append(column)
+            term_local.append(local)
+        points = sorted(
+            {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
+        )
+        intervals = len(points) - 1
+        n_cells = max(16, 4 * intervals)
+        width = (variable.high - variable.low) / n_cells
+        for cell in range(n_cells):
+            left = variable.low + cell * width
+            j = 0
+            while j < intervals - 1 and points[j + 1] <= left:
+                j += 1
+            cells.append(j)
+        lows.append(variable.low)
+        highs.append(variable.high)
+        inv_cells.append(1.0 / width)
+        cell_starts.append(len(cells))
+        bps.extend(points)
+        bp_starts.append(len(bps))
+        n_terms.append(len(variable.terms))
+        coef_starts.append(len(values))
+        for j in range(intervals):
+            a, b = points[j], points[j + 1]
+            for term in variable.terms:
+                ma, mb = term.membership(a), term.membership(b)
+                values.append(ma)
+                slopes.append((mb - ma) / (b - a))
+    columns = dict(
+        col_low=np.array(lows, float),
+        col_high=np.array(highs, float),
+        col_inv_cell=np.array(inv_cells, float),
+        col_cell_start=np.array(cell_starts, np.int64),
+        cell_interval=np.array(cells or [0], np.int64),
+        col_bp_start=np.array(bp_starts, np.int64),
+        bp_x=np.array(bps or [0.0], float),
+        col_terms=np.array(n_terms, np.int64),
+        col_coef_start=np.array(coef_starts, np.int64),
+        coef=np.array(
+            [x for pair in zip(values, slopes, strict=True) for x in pair] or [0.0], float
+        ),
+    )
+    return term_id, term_input, term_local, columns
+
+
+@functools.cache
+def _consequent_set(
+    variable: Variable, term_name: str, very: int
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    term = variable.term(term_name)
+    area, moment = term.integrals(variable.low, variable.high, very)
+    xs, ms = term.covering_points(variable.low, variable.high)
+    return area, moment, xs, ms
+
+
 class _Builder:
     def __init__(self, schema: Schema) -> None:
         self.schema = schema
-        self.term_id: dict[tuple[str, str], int] = {}
-        self.term_input: list[int] = []
-        self.term_local: list[int] = []
-        lows, highs, inv_cells, cell_starts, cells = [], [], [], [0], []
-        bp_starts, bps, n_terms, coef_starts, values, slopes = [0], [], [], [], [], []
-        for column, variable in enumerate(schema.inputs):
-            for local, term in enumerate(variable.terms):
-                self.term_id[(variable.name.lower(), term.name.upper())] = len(self.term_input)
-                self.term_input.append(column)
-                self.term_local.append(local)
-            points = sorted(
-                {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
-            )
-            intervals = len(points) - 1
-            n_cells = max(16, 4 * intervals)
-            width = (variable.high - variable.low) / n_cells
-            for cell in range(n_cells):
-                left = variable.low + cell * width
-                j = 0
-                while j < intervals - 1 and points[j + 1] <= left:
-                    j += 1
-                cells.append(j)
-            lows.append(variable.low)
-            highs.append(variable.high)
-            inv_cells.append(1.0 / width)
-            cell_starts.append(len(cells))
-            bps.extend(points)
-            bp_starts.append(len(bps))
-            n_terms.append(len(variable.terms))
-            coef_starts.append(len(values))
-            for j in range(intervals):
-                a, b = points[j], points[j + 1]
-                for term in variable.terms:
-                    ma, mb = term.membership(a), term.membership(b)
-                    values.append(ma)
-                    slopes.append((mb - ma) / (b - a))
-        self.columns = dict(
-            col_low=np.array(lows, float),
-            col_high=np.array(highs, float),
-            col_inv_cell=np.array(inv_cells, float),
-            col_cell_start=np.array(cell_starts, np.int64),
-            cell_interval=np.array(cells or [0], np.int64),
-            col_bp_start=np.array(bp_starts, np.int64),
-            bp_x=np.array(bps or [0.0], float),
-            col_terms=np.array(n_terms, np.int64),
-            col_coef_start=np.array(coef_starts, np.int64),
-            coef=np.array(
-                [x for pair in zip(values, slopes, strict=True) for x in pair] or [0.0], float
-            ),
-        )
+        self.term_id, self.term_input, self.term_local, self.columns = _column_tables(schema)
         self.vterm_id: dict[tuple[int, tuple[int, ...]], int] = {}
         self.vterm_term: list[int] = []
         self.vterm_chain_start: list[int] = [0]
@@ -273,9 +292,7 @@ class _Builder:
             return found
         column = self.output_column[key[0]]
         variable = self.schema.outputs[column]
-        term = variable.term(term_name)
-        area, moment = term.integrals(variable.low, variable.high, very)
-        xs, ms = term.covering_points(variable.low, variable.high)
+        area, moment, xs, ms = _consequent_set(variable, term_name, very)
         start = len(self.out_x)
         self.out_x.extend(xs)
         self.out_mu.extend(ms)
