@@ -49,6 +49,13 @@ def _cmd_infer(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    if args.csv:
+        from fuzzyevo.experiment.store import Store
+
+        with Store(args.rules, create=False) as store:
+            for path in store.export_csv(args.csv):
+                print(path)
+        return 0
     from fuzzyevo.fuzzy.fcl import to_fcl
     from fuzzyevo.fuzzy.language import format_phenotype, format_ruleset
     from fuzzyevo.fuzzy.serialization import dumps, load_ruleset
@@ -133,6 +140,130 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress_printer(quiet: bool):
+    """A rich progress bar on stderr: runs done, running, ETA, best validation fitness."""
+    if quiet:
+        return None, None
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("[bold]runs"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=False,
+    )
+    task = bar.add_task("runs", total=None, status="")
+
+    def update(progress) -> None:
+        eta = progress.eta_seconds
+        status = (
+            f"running {progress.running}, best validation "
+            f"{progress.best_validation:.1f}, ETA "
+            + (f"{eta / 60:.1f} min" if eta is not None else "?")
+        )
+        bar.update(task, total=progress.total, completed=progress.done, status=status)
+
+    return bar, update
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from fuzzyevo.experiment.grid import load_experiment
+    from fuzzyevo.experiment.runner import run_experiment
+
+    experiment = load_experiment(args.experiment)
+    bar, update = _progress_printer(args.quiet)
+    try:
+        if bar:
+            bar.start()
+        summary = run_experiment(experiment, args.db, args.workers, args.scheduler, update)
+    finally:
+        if bar:
+            bar.stop()
+    state = "interrupted; run the same command again to resume" if summary.interrupted else "done"
+    print(
+        f"{experiment.name}: {summary.already_done + summary.finished_now} of {summary.runs} "
+        f"runs finished ({summary.finished_now} now, {summary.seconds:.1f} s); {state}"
+    )
+    if experiment.skipped:
+        print("skipped: " + ", ".join(experiment.skipped))
+    return 130 if summary.interrupted else 0
+
+
+def _cmd_evolve(args: argparse.Namespace) -> int:
+    from fuzzyevo.experiment.evolution import evolve
+    from fuzzyevo.experiment.parameters import GEParams, RunSpec
+
+    overrides = {
+        k: v
+        for k, v in (("generations", args.generations), ("population", args.population))
+        if v is not None
+    }
+    try:
+        ge = GEParams(**overrides)
+    except FuzzyevoError as error:
+        raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
+    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge)
+    print(
+        f"{spec.label}: folds train {spec.folds[0]}, validation {spec.folds[1]}, "
+        f"test {spec.folds[2]}"
+    )
+    print(
+        f"{'gen':>4} {'best':>8} {'mean':>8} {'median':>8} {'distinct':>8} {'BoG valid':>9} "
+        f"{'rules':>5}"
+    )
+
+    def show(r) -> None:
+        print(
+            f"{r.generation:>4} {r.best:>8.2f} {r.mean:>8.2f} {r.median:>8.2f} "
+            f"{r.distinct:>8.0%} {r.bog_validation:>9.2f} {r.bog_rules:>5}",
+            flush=True,
+        )
+
+    if args.db:
+        from fuzzyevo.experiment.grid import Experiment
+        from fuzzyevo.experiment.runner import run_experiment
+
+        experiment = Experiment(
+            f"evolve {spec.label}", "command line", {"spec": spec.as_dict()}, (spec,), ()
+        )
+        run_experiment(experiment, args.db, workers=1)
+        from fuzzyevo.experiment.store import Store
+
+        with Store(args.db) as store:
+            rows = store.rows(
+                "SELECT g.generation, g.best, g.mean, g.median, g.distinct_share, "
+                "g.bog_validation, g.bog_rules FROM generations g JOIN runs r ON "
+                "r.id = g.run_id WHERE r.spec_key = ? ORDER BY g.generation",
+                (spec.key(),),
+            )
+            result = store.rows(
+                "SELECT bor_generation, bor_validation, bor_test, bor_ruleset "
+                "FROM runs WHERE spec_key = ?",
+                (spec.key(),),
+            )[0]
+        for row in rows:
+            print(
+                f"{row[0]:>4} {row[1]:>8.2f} {row[2]:>8.2f} {row[3]:>8.2f} {row[4]:>8.0%} "
+                f"{row[5]:>9.2f} {row[6]:>5}"
+            )
+        generation, validation, test, ruleset = result
+    else:
+        _, outcome = evolve(spec, parallel=True, on_generation=show)
+        generation, validation, test, ruleset = (
+            outcome.bor_generation,
+            outcome.bor_validation,
+            outcome.bor_test,
+            outcome.bor_ruleset,
+        )
+    print(f"Best of Run: generation {generation}, validation {validation:.2f}, testing {test:.2f}")
+    print(ruleset, end="")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
@@ -174,8 +305,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("rules", help="a ruleset: .json definition or ruleset-language text")
     p.set_defaults(handler=_cmd_infer)
 
-    p = commands.add_parser("export", help="write a ruleset as JSON, FCL, text or phenotype")
-    p.add_argument("rules", help="a ruleset: .json definition or ruleset-language text")
+    p = commands.add_parser(
+        "export",
+        help="write a ruleset as JSON, FCL, text or phenotype, or a results database as CSV",
+    )
+    p.add_argument(
+        "rules", help="a ruleset (.json or ruleset-language text), or with --csv a results database"
+    )
+    p.add_argument("--csv", metavar="DIR", help="write every table of the database RULES to DIR")
     p.add_argument("--format", choices=["json", "fcl", "text", "phenotype"], default="json")
     p.add_argument("--out", help="write to this file (default: standard output)")
     p.set_defaults(handler=_cmd_export)
@@ -214,6 +351,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_cmd_simulate)
+
+    p = commands.add_parser("run", help="run an experiment grid into a results database")
+    p.add_argument("experiment", help="an experiment file (TOML), e.g. experiments/paper.toml")
+    p.add_argument(
+        "--db", required=True, help="the results database (SQLite); resumes if it exists"
+    )
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this Dask distributed scheduler instead",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_run)
+
+    p = commands.add_parser("evolve", help="one evolution run, with a table per generation")
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--controller",
+        required=True,
+        choices=["monolithic", "full", "large", "medium", "small", "primitive"],
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--generations", type=int)
+    p.add_argument("--population", type=int)
+    p.add_argument("--db", help="also store the run in this results database")
+    p.set_defaults(handler=_cmd_evolve)
 
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,0 +1,1 @@
+"""Evolution runs, cross-validation, experiment grids, the results store and executors."""

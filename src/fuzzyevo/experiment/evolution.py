@@ -1,0 +1,277 @@
+"""One evolution run, as explicit state passed in and out.
+
+``start(spec)`` gives the initial :class:`RunState`; ``advance(spec, state, n)``
+evaluates and breeds up to ``n`` generations and returns the new state with one
+:class:`GenerationRecord` per generation; ``finish(spec, state)`` tests the
+Best-of-Run ruleset. The state (genomes, the generator's exact state, the best so
+far) is all a run needs to continue, so a run split into pieces, on any worker,
+resumed after a crash, equals the same run done in one go, bit for bit.
+
+Per generation: every genome is mapped (limits on, so every genome is a valid
+ruleset); identical phenotypes are evaluated once, all in one simulator call, on
+the four training environments; the Best-of-Generation (highest mean training
+fitness, the first on ties) is evaluated on the four validation environments.
+Best of Run is the BoG with the highest validation fitness (the earliest on ties).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.grammars import controller_grammar
+from fuzzyevo.behaviors.tasks import controller_variables, get_task, task_environments
+from fuzzyevo.experiment.parameters import RunSpec
+from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
+from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.ge.mapping import MappingLimits, map_genome
+from fuzzyevo.ge.operators import breed, random_population
+from fuzzyevo.world.environments import EnvironmentBatch, fold_indices
+from fuzzyevo.world.params import WorldParams
+
+
+@dataclass(frozen=True)
+class GenerationRecord:
+    generation: int
+    best: float
+    mean: float
+    median: float
+    distinct: float  # share of distinct phenotypes in the population
+    evaluations: int  # distinct phenotypes, each evaluated once (or taken from the cache)
+    bog_training: float
+    bog_validation: float
+    bog_phenotype: str
+    bog_ruleset: str  # readable text form
+    bog_rules: int
+
+
+@dataclass(frozen=True)
+class RunState:
+    generation: int  # the next generation to evaluate
+    genomes: tuple[np.ndarray, ...]
+    rng_state: dict
+    bor_generation: int = -1
+    bor_validation: float = float("-inf")
+    bor_phenotype: str = ""
+    bor_ruleset: str = ""
+
+    def to_json(self) -> dict:
+        return {
+            "generation": self.generation,
+            "genomes": [g.tolist() for g in self.genomes],
+            "rng_state": self.rng_state,
+            "bor_generation": self.bor_generation,
+            "bor_validation": self.bor_validation if self.bor_generation >= 0 else None,
+            "bor_phenotype": self.bor_phenotype,
+            "bor_ruleset": self.bor_ruleset,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> RunState:
+        return cls(
+            data["generation"],
+            tuple(np.array(g, np.int64) for g in data["genomes"]),
+            data["rng_state"],
+            data["bor_generation"],
+            float("-inf") if data["bor_validation"] is None else data["bor_validation"],
+            data["bor_phenotype"],
+            data["bor_ruleset"],
+        )
+
+
+@dataclass(frozen=True)
+class RunResult:
+    bor_generation: int
+    bor_validation: float
+    bor_test: float
+    bor_test_per_environment: tuple[float, ...]
+    bor_phenotype: str
+    bor_ruleset: str
+
+
+@dataclass
+class _Context:
+    """What a process needs to evaluate a configuration (built once per process)."""
+
+    controller: Controller
+    grammar: object
+    inputs: tuple
+    outputs: tuple
+    world: WorldParams
+    train: EnvironmentBatch
+    validation: EnvironmentBatch
+    test: EnvironmentBatch
+    limits: MappingLimits
+    training_cache: OrderedDict = field(default_factory=OrderedDict)
+    validation_cache: OrderedDict = field(default_factory=OrderedDict)
+
+
+#: Phenotypes whose fitness a process remembers per configuration (an optimization
+#: only: a fitness is a pure function of the phenotype and the environments).
+CACHE_SIZE = 20_000
+
+
+@functools.lru_cache(maxsize=64)
+def _context(
+    task: str,
+    dims: int,
+    controller: str,
+    world: WorldParams,
+    folds: tuple[int, ...],
+    max_expansions: int,
+    max_rules: int,
+) -> _Context:
+    environments = task_environments(get_task(task), dims, world)
+    batches = [EnvironmentBatch.of([environments[i] for i in fold_indices(f)]) for f in folds]
+    inputs, outputs = controller_variables(get_task(task), dims, controller)
+    return _Context(
+        Controller.for_evolution(task, dims, controller),
+        controller_grammar(task, dims, controller),
+        inputs,
+        outputs,
+        world,
+        *batches,
+        MappingLimits(max_expansions=max_expansions, max_count=max_rules),
+    )
+
+
+def context(spec: RunSpec) -> _Context:
+    return _context(
+        spec.task,
+        spec.dims,
+        spec.controller,
+        spec.world,
+        spec.folds,
+        spec.ge.max_expansions,
+        spec.ge.max_rules,
+    )
+
+
+def start(spec: RunSpec) -> RunState:
+    rng = spec.rng()
+    genomes = random_population(
+        rng, spec.ge.population, spec.ge.min_codons, spec.ge.max_codons, spec.ge.codon_bits
+    )
+    return RunState(0, tuple(genomes), rng.bit_generator.state)
+
+
+def _remember(cache: OrderedDict, key: str, value: float) -> None:
+    cache[key] = value
+    if len(cache) > CACHE_SIZE:
+        cache.popitem(last=False)
+
+
+def _fitness(
+    ctx: _Context,
+    cache: OrderedDict,
+    phenotypes: list[str],
+    rulesets: dict[str, Ruleset],
+    environments: EnvironmentBatch,
+    parallel: bool,
+) -> tuple[list[float], int]:
+    """Mean fitness of each phenotype; the uncached ones in one simulator call."""
+    missing = [p for p in dict.fromkeys(phenotypes) if p not in cache]
+    if missing:
+        fitness = ctx.controller.fitness(
+            [rulesets[p] for p in missing], environments, ctx.world, parallel=parallel
+        )
+        for p, row in zip(missing, fitness, strict=True):
+            _remember(cache, p, float(np.mean(row)))
+    return [cache[p] for p in phenotypes], len(missing)
+
+
+def advance(
+    spec: RunSpec, state: RunState, generations: int, parallel: bool = False
+) -> tuple[RunState, list[GenerationRecord]]:
+    """Evaluate and breed up to ``generations`` generations."""
+    ctx = context(spec)
+    ge = spec.ge
+    rng = np.random.default_rng()
+    rng.bit_generator.state = state.rng_state
+    genomes = list(state.genomes)
+    records: list[GenerationRecord] = []
+    bor = (state.bor_generation, state.bor_validation, state.bor_phenotype, state.bor_ruleset)
+    generation = state.generation
+    stop = min(ge.generations, generation + generations)
+    while generation < stop:
+        phenotypes = [
+            map_genome(ctx.grammar, g, ge.max_wraps, ctx.limits).phenotype for g in genomes
+        ]
+        rulesets = {
+            p: parse_phenotype(p, ctx.inputs, ctx.outputs) for p in dict.fromkeys(phenotypes)
+        }
+        fitness, _ = _fitness(
+            ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel
+        )
+        values = np.array(fitness)
+        best = int(np.argmax(values))
+        bog = phenotypes[best]
+        (validation,), _ = _fitness(
+            ctx, ctx.validation_cache, [bog], rulesets, ctx.validation, parallel
+        )
+        text = format_ruleset(rulesets[bog])
+        records.append(
+            GenerationRecord(
+                generation,
+                float(values.max()),
+                float(values.mean()),
+                float(np.median(values)),
+                len(rulesets) / len(phenotypes),
+                len(rulesets),
+                float(values[best]),
+                validation,
+                bog,
+                text,
+                len(rulesets[bog].rules),
+            )
+        )
+        if validation > bor[1]:
+            bor = (generation, validation, bog, text)
+        generation += 1
+        if generation < ge.generations:
+            genomes = breed(
+                rng,
+                genomes,
+                values,
+                tournament_size=ge.tournament_size,
+                crossover_probability=ge.crossover_probability,
+                mutation_probability=ge.mutation_probability,
+                elite_count=ge.elite_count,
+                codon_bits=ge.codon_bits,
+            )
+    new_state = RunState(generation, tuple(genomes), rng.bit_generator.state, *bor)
+    return new_state, records
+
+
+def finish(spec: RunSpec, state: RunState, parallel: bool = False) -> RunResult:
+    """Test the Best-of-Run ruleset on the testing fold."""
+    ctx = context(spec)
+    ruleset = parse_phenotype(state.bor_phenotype, ctx.inputs, ctx.outputs)
+    per_environment = ctx.controller.fitness([ruleset], ctx.test, ctx.world, parallel=parallel)[0]
+    return RunResult(
+        state.bor_generation,
+        state.bor_validation,
+        float(np.mean(per_environment)),
+        tuple(float(x) for x in per_environment),
+        state.bor_phenotype,
+        state.bor_ruleset,
+    )
+
+
+def evolve(
+    spec: RunSpec, parallel: bool = False, on_generation=None
+) -> tuple[list[GenerationRecord], RunResult]:
+    """A whole run in this process (``on_generation(record)`` after each generation)."""
+    state = start(spec)
+    records: list[GenerationRecord] = []
+    while state.generation < spec.ge.generations:
+        state, new = advance(spec, state, 1, parallel)
+        records += new
+        for record in new:
+            if on_generation:
+                on_generation(record)
+    return records, finish(spec, state, parallel)

@@ -1,0 +1,156 @@
+"""Where tasks run: in this process, in worker processes, or on a Dask cluster.
+
+Each executor takes tasks (:func:`~fuzzyevo.experiment.tasks.advance_run` calls)
+and hands back finished ones. Worker processes times kernel threads never exceed
+the cores given: with N local workers each runs its kernels on one thread; in
+this process the kernels use all the threads given.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.tasks import TaskOutcome, advance_run
+
+Job = tuple  # (run_id, spec, state, generations)
+
+
+class ExecutorError(FuzzyevoError):
+    """The executor cannot run (a Dask scheduler that does not answer, ...)."""
+
+
+def available_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class InlineExecutor:
+    """Runs each task in this process, one after another, kernels on ``threads`` threads."""
+
+    def __init__(self, threads: int) -> None:
+        self.threads = threads
+        self.queue: list[Job] = []
+
+    def submit(self, job: Job) -> None:
+        self.queue.append(job)
+
+    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+        while self.queue:
+            job = self.queue.pop(0)
+            yield job, advance_run(*job, self.threads)
+
+    def shutdown(self) -> None:
+        self.queue.clear()
+
+
+def _initialize_worker() -> None:
+    # One kernel thread per worker process: N workers never oversubscribe N cores.
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+
+
+class ProcessExecutor:
+    """Worker processes on this machine. A worker that dies (killed, out of memory)
+    breaks the pool: the pool is rebuilt and the tasks that were in flight are
+    submitted again, from the same committed state."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self.context = multiprocessing.get_context("spawn")
+        self.pool = self._pool()
+        self.futures: dict[Future, Job] = {}
+        self.restarts = 0
+
+    def _pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            self.workers, mp_context=self.context, initializer=_initialize_worker
+        )
+
+    def submit(self, job: Job) -> None:
+        try:
+            self.futures[self.pool.submit(advance_run, *job, 1)] = job
+        except BrokenProcessPool:
+            self._recover([job])
+
+    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+        while self.futures:
+            done, _ = wait(list(self.futures), return_when=FIRST_COMPLETED)
+            lost = []
+            for future in done:
+                job = self.futures.pop(future)
+                try:
+                    outcome = future.result()
+                except BrokenProcessPool:
+                    lost.append(job)
+                    continue
+                yield job, outcome
+            if lost:
+                self._recover(lost)
+
+    def _recover(self, lost: list[Job]) -> None:
+        """A worker died: every task in flight is resubmitted to a new pool."""
+        jobs = lost + list(self.futures.values())
+        self.futures.clear()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        self.pool = self._pool()
+        self.restarts += 1
+        for job in jobs:
+            self.futures[self.pool.submit(advance_run, *job, 1)] = job
+
+    def shutdown(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    """Tasks on a Dask distributed cluster; results come back to this process. Dask
+    reschedules the tasks of a lost worker (and each task may be retried twice)."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ExecutorError(
+                "--scheduler needs dask.distributed: pip install 'fuzzyevo[dask]'"
+            ) from None
+        try:
+            self.client = Client(address, timeout="10s")
+        except (OSError, TimeoutError) as error:
+            raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {error}") from None
+        self.futures: dict = {}
+
+    def submit(self, job: Job) -> None:
+        future = self.client.submit(advance_run, *job, 1, pure=False, retries=2)
+        self.futures[future] = job
+
+    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+        from distributed import as_completed
+
+        while self.futures:
+            iterator = as_completed(list(self.futures))
+            for future in iterator:
+                job = self.futures.pop(future)
+                yield job, future.result()
+                break  # new submissions may have been made: rebuild the iterator
+
+    def shutdown(self) -> None:
+        for future in self.futures:
+            future.cancel()
+        self.client.close()
+
+
+def make_executor(workers: int | None, scheduler: str | None):
+    if scheduler:
+        return DaskExecutor(scheduler)
+    cores = available_cores()
+    workers = cores if workers is None else workers
+    if workers < 1:
+        raise ExecutorError(f"--workers must be at least 1, not {workers}")
+    if workers == 1:
+        return InlineExecutor(cores)
+    return ProcessExecutor(workers)

@@ -1,0 +1,157 @@
+"""Parameters of an evolution run, with the paper's values (Table 1) as defaults,
+and the specification of one run."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+
+from fuzzyevo.behaviors.tasks import controller_variables, get_task
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environments import FOLDS
+from fuzzyevo.world.params import WorldParams
+
+
+class ParameterError(FuzzyevoError):
+    """A GE or run parameter outside its allowed range."""
+
+
+@dataclass(frozen=True)
+class GEParams:
+    """Grammatical-evolution parameters (defaults: the paper's Table 1).
+
+    Attributes:
+        population: genomes per generation (50).
+        generations: generations evaluated, the initial one included (50).
+        codon_bits: bits per codon (8).
+        min_codons, max_codons: initial genome length range (50, 200).
+        tournament_size: tournament selection size (7).
+        crossover_probability: chance that a pair is crossed (1.0, one-point).
+        elite_count: genomes copied unchanged into the next generation (0).
+        mutation_probability: per-bit flip probability (0.01).
+        max_wraps: codon wraps allowed in the mapping (2; not given by the paper).
+        max_expansions: mapping expansions before only terminating choices (1000).
+        max_rules: the most rules a ruleset may have (30; not given by the paper).
+        generations_per_task: how many generations one executor task advances a run
+            between checkpoints (5): a crash loses at most these.
+    """
+
+    population: int = 50
+    generations: int = 50
+    codon_bits: int = 8
+    min_codons: int = 50
+    max_codons: int = 200
+    tournament_size: int = 7
+    crossover_probability: float = 1.0
+    elite_count: int = 0
+    mutation_probability: float = 0.01
+    max_wraps: int = 2
+    max_expansions: int = 1000
+    max_rules: int = 30
+    generations_per_task: int = 5
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            expected = float if f.type in ("float", float) else int
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(f"{f.name} must be a number, not {value!r}")
+            if expected is int and int(value) != value:
+                raise ParameterError(f"{f.name} must be a whole number, not {value!r}")
+        for name in (
+            "population",
+            "generations",
+            "codon_bits",
+            "min_codons",
+            "max_codons",
+            "tournament_size",
+            "max_expansions",
+            "max_rules",
+            "generations_per_task",
+        ):
+            if getattr(self, name) < 1:
+                raise ParameterError(f"{name} must be at least 1, not {getattr(self, name)}")
+        if self.codon_bits > 31:
+            raise ParameterError("codon_bits must be at most 31")
+        if self.min_codons > self.max_codons:
+            raise ParameterError(
+                f"min_codons ({self.min_codons}) is above max_codons ({self.max_codons})"
+            )
+        for name in ("crossover_probability", "mutation_probability"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ParameterError(f"{name} must be in [0, 1], not {getattr(self, name)}")
+        if not 0 <= self.elite_count <= self.population:
+            raise ParameterError("elite_count must be between 0 and the population size")
+        if self.max_wraps < 0:
+            raise ParameterError("max_wraps cannot be negative")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One evolution run: a pure function of these fields.
+
+    Cross-validation (paper, section 6): the 40 standard environments form 10 folds
+    of 4. A run trains on fold ``seed mod 10``, validates on fold ``(seed + 1) mod 10``
+    and tests on fold ``(seed + 2) mod 10``; 30 consecutive seeds use every fold
+    three times in each role. Its random numbers come from a generator seeded with
+    the seed and the configuration's name, so two configurations with the same seed
+    do not share streams.
+    """
+
+    task: str
+    dims: int
+    controller: str
+    seed: int
+    ge: GEParams = field(default_factory=GEParams)
+    world: WorldParams = field(default_factory=WorldParams)
+
+    def __post_init__(self) -> None:
+        controller_variables(get_task(self.task), self.dims, self.controller)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"seed must be a whole number >= 0, not {self.seed!r}")
+
+    @property
+    def folds(self) -> tuple[int, int, int]:
+        return (self.seed % FOLDS, (self.seed + 1) % FOLDS, (self.seed + 2) % FOLDS)
+
+    @property
+    def label(self) -> str:
+        return f"{self.task}/{self.dims}d/{self.controller}/seed{self.seed}"
+
+    def rng(self) -> np.random.Generator:
+        digest = hashlib.sha256(f"{self.task}/{self.dims}/{self.controller}".encode()).digest()
+        return np.random.default_rng(
+            np.random.SeedSequence([self.seed, int.from_bytes(digest[:8], "little")])
+        )
+
+    def as_dict(self) -> dict:
+        return {
+            "task": self.task,
+            "dims": self.dims,
+            "controller": self.controller,
+            "seed": self.seed,
+            "ge": self.ge.as_dict(),
+            "world": self.world.as_dict(),
+        }
+
+    def key(self) -> str:
+        """A stable identity: the same spec always has the same key."""
+        text = json.dumps(self.as_dict(), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RunSpec:
+        return cls(
+            data["task"],
+            data["dims"],
+            data["controller"],
+            data["seed"],
+            GEParams(**data["ge"]),
+            WorldParams(**data["world"]),
+        )

@@ -1,0 +1,110 @@
+"""Running an experiment grid into the results database, resumably.
+
+The main process is the only writer: it registers the runs, sends each unfinished
+run's next piece of work (a few generations from its last checkpoint) to the
+executor, and commits what comes back, one transaction per piece. Stopping it at
+any moment (Ctrl-C, a kill, a crash) loses at most the pieces in flight; running
+the same command again continues from the checkpoints, with the same results.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from fuzzyevo.experiment.executors import make_executor
+from fuzzyevo.experiment.grid import Experiment
+from fuzzyevo.experiment.store import Store
+
+
+@dataclass
+class Progress:
+    total: int
+    done: int
+    running: int
+    best_validation: float
+    generations_done: int
+    generations_total: int
+    started: float
+
+    @property
+    def eta_seconds(self) -> float | None:
+        remaining = self.generations_total - self.generations_done
+        elapsed = time.time() - self.started
+        if self.generations_done == 0 or remaining <= 0:
+            return None
+        return elapsed / self._fresh * remaining if self._fresh else None
+
+    _fresh: int = 0
+
+
+@dataclass(frozen=True)
+class GridSummary:
+    runs: int
+    finished_now: int
+    already_done: int
+    seconds: float
+    interrupted: bool
+    restarts: int
+
+
+def run_experiment(
+    experiment: Experiment,
+    db_path: str,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_progress: Callable[[Progress], None] | None = None,
+) -> GridSummary:
+    started = time.time()
+    with Store(db_path) as store:
+        store.register(
+            experiment.name, experiment.source, experiment.config, list(experiment.specs)
+        )
+        pending = store.pending(experiment.name)
+        total = len(experiment.specs)
+        already = total - len(pending)
+        generations_total = sum(s.ge.generations for s in experiment.specs)
+        generations_done = sum(s.ge.generations for s in experiment.specs) - sum(
+            spec.ge.generations - (state.generation if state else 0) for _, spec, state in pending
+        )
+        progress = Progress(
+            total, already, 0, float("-inf"), generations_done, generations_total, started
+        )
+        if not pending:
+            return GridSummary(total, 0, already, 0.0, False, 0)
+        executor = make_executor(workers, scheduler)
+        specs = {run_id: spec for run_id, spec, _ in pending}
+        finished = 0
+        interrupted = False
+        try:
+            for run_id, spec, state in pending:
+                store.count_attempt(run_id)
+                executor.submit((run_id, spec, state, spec.ge.generations_per_task))
+            progress.running = len(pending)
+            if on_progress:
+                on_progress(progress)
+            for _job, outcome in executor.completed():
+                spec = specs[outcome.run_id]
+                store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
+                progress.generations_done += len(outcome.records)
+                progress._fresh += len(outcome.records)
+                for record in outcome.records:
+                    progress.best_validation = max(progress.best_validation, record.bog_validation)
+                if outcome.result is not None:
+                    store.save_result(outcome.run_id, outcome.result, 0.0)
+                    finished += 1
+                    progress.done += 1
+                    progress.running -= 1
+                else:
+                    executor.submit(
+                        (outcome.run_id, spec, outcome.state, spec.ge.generations_per_task)
+                    )
+                if on_progress:
+                    on_progress(progress)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            restarts = getattr(executor, "restarts", 0)
+            executor.shutdown()
+    return GridSummary(total, finished, already, time.time() - started, interrupted, restarts)

@@ -1,0 +1,308 @@
+"""The results database: SQLite (standard library), one writer, crash-safe.
+
+Tables: ``meta`` (application, schema version), ``experiments``, ``runs`` (spec,
+status, timings, package version, folds, Best-of-Run), ``generations`` (per
+generation statistics and the BoG ruleset), ``checkpoints`` (a run's state after its
+last stored generation). The file is in WAL mode and every change is one
+transaction, so killing the process at any moment loses at most the work that was
+not yet committed and never corrupts the file; opening it again resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import asdict
+from pathlib import Path
+
+from fuzzyevo import __version__
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.evolution import GenerationRecord, RunResult, RunState
+from fuzzyevo.experiment.parameters import RunSpec
+
+APPLICATION = "fuzzyevo"
+SCHEMA_VERSION = 1
+
+SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE experiments (
+    id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, source TEXT, config TEXT NOT NULL,
+    created REAL NOT NULL);
+CREATE TABLE runs (
+    id INTEGER PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    spec_key TEXT NOT NULL, task TEXT NOT NULL, dims INTEGER NOT NULL,
+    controller TEXT NOT NULL, seed INTEGER NOT NULL, spec TEXT NOT NULL,
+    train_fold INTEGER NOT NULL, validation_fold INTEGER NOT NULL, test_fold INTEGER NOT NULL,
+    status TEXT NOT NULL DEFAULT 'pending', attempts INTEGER NOT NULL DEFAULT 0,
+    started REAL, finished REAL, seconds REAL NOT NULL DEFAULT 0, package_version TEXT,
+    bor_generation INTEGER, bor_validation REAL, bor_test REAL, bor_test_per_env TEXT,
+    bor_phenotype TEXT, bor_ruleset TEXT,
+    UNIQUE (experiment_id, spec_key));
+CREATE TABLE generations (
+    run_id INTEGER NOT NULL REFERENCES runs(id), generation INTEGER NOT NULL,
+    best REAL NOT NULL, mean REAL NOT NULL, median REAL NOT NULL, distinct_share REAL NOT NULL,
+    evaluations INTEGER NOT NULL, bog_training REAL NOT NULL, bog_validation REAL NOT NULL,
+    bog_phenotype TEXT NOT NULL, bog_ruleset TEXT NOT NULL, bog_rules INTEGER NOT NULL,
+    PRIMARY KEY (run_id, generation));
+CREATE TABLE checkpoints (
+    run_id INTEGER PRIMARY KEY REFERENCES runs(id), generation INTEGER NOT NULL,
+    state TEXT NOT NULL);
+"""
+
+TABLES = ("meta", "experiments", "runs", "generations", "checkpoints")
+
+
+class StoreError(FuzzyevoError):
+    """The database cannot be used (not ours, another version, read-only, locked, full)."""
+
+
+def _explain(path: Path, error: sqlite3.Error) -> StoreError:
+    text = str(error)
+    if "readonly" in text:
+        return StoreError(f"{path}: the database is read-only")
+    if "locked" in text or "busy" in text:
+        return StoreError(f"{path}: the database is locked by another process")
+    if "full" in text:
+        return StoreError(
+            f"{path}: the disk is full (the database is unchanged since its "
+            "last commit; free space and run again to resume)"
+        )
+    if "not a database" in text or "malformed" in text:
+        return StoreError(f"{path}: not a fuzzyevo results database ({text})")
+    return StoreError(f"{path}: database error: {text}")
+
+
+class Store:
+    """A results database. Use as a context manager; every method commits or rolls back."""
+
+    def __init__(self, path: str | Path, create: bool = True) -> None:
+        self.path = Path(path)
+        if self.path.is_dir():
+            raise StoreError(f"{self.path}: is a directory, not a database file")
+        exists = self.path.exists() and self.path.stat().st_size > 0
+        if not exists and not create:
+            raise StoreError(f"{self.path}: no such database")
+        try:
+            self.connection = sqlite3.connect(self.path, timeout=5.0, isolation_level=None)
+            self.connection.execute("PRAGMA busy_timeout = 5000")
+            if exists:
+                self._check()
+            else:
+                self._create()
+        except sqlite3.Error as error:
+            if not exists and self.path.exists() and self.path.stat().st_size == 0:
+                self.path.unlink(missing_ok=True)
+            raise _explain(self.path, error) from None
+
+    def _check(self) -> None:
+        names = {
+            r[0]
+            for r in self.connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+        }
+        if "meta" not in names:
+            raise StoreError(
+                f"{self.path}: not a fuzzyevo results database (written by another program)"
+            )
+        meta = dict(self.connection.execute("SELECT key, value FROM meta"))
+        if meta.get("application") != APPLICATION:
+            raise StoreError(
+                f"{self.path}: not a fuzzyevo results database (written by another program)"
+            )
+        if meta.get("schema_version") != str(SCHEMA_VERSION):
+            raise StoreError(
+                f"{self.path}: written by a fuzzyevo with schema version "
+                f"{meta.get('schema_version')}; this one reads {SCHEMA_VERSION}"
+            )
+        if not set(TABLES) <= names:
+            raise StoreError(f"{self.path}: damaged fuzzyevo database (tables missing)")
+
+    def _create(self) -> None:
+        self.connection.execute("PRAGMA journal_mode = WAL")
+        with self.transaction() as db:
+            for statement in SCHEMA.strip().split(";"):
+                if statement.strip():
+                    db.execute(statement)
+            db.executemany(
+                "INSERT INTO meta VALUES (?, ?)",
+                [
+                    ("application", APPLICATION),
+                    ("schema_version", str(SCHEMA_VERSION)),
+                    ("created_by", f"fuzzyevo {__version__}"),
+                ],
+            )
+
+    @contextmanager
+    def transaction(self) -> Iterator[sqlite3.Connection]:
+        try:
+            self.connection.execute("BEGIN IMMEDIATE")
+            try:
+                yield self.connection
+            except BaseException:
+                self.connection.execute("ROLLBACK")
+                raise
+            self.connection.execute("COMMIT")
+        except sqlite3.Error as error:
+            raise _explain(self.path, error) from None
+
+    def close(self) -> None:
+        self.connection.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------ writing
+
+    def register(self, name: str, source: str, config: dict, specs: list[RunSpec]) -> None:
+        """Add the experiment and its runs (those already there are left as they are)."""
+        with self.transaction() as db:
+            row = db.execute(
+                "SELECT id, config FROM experiments WHERE name = ?", (name,)
+            ).fetchone()
+            if row is None:
+                cursor = db.execute(
+                    "INSERT INTO experiments (name, source, config, created) VALUES (?, ?, ?, ?)",
+                    (name, source, json.dumps(config, sort_keys=True), time.time()),
+                )
+                experiment = cursor.lastrowid
+            else:
+                experiment = row[0]
+            db.executemany(
+                "INSERT OR IGNORE INTO runs (experiment_id, spec_key, task, dims, controller, "
+                "seed, spec, train_fold, validation_fold, test_fold) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        experiment,
+                        s.key(),
+                        s.task,
+                        s.dims,
+                        s.controller,
+                        s.seed,
+                        json.dumps(s.as_dict(), sort_keys=True),
+                        *s.folds,
+                    )
+                    for s in specs
+                ],
+            )
+
+    def pending(self, name: str) -> list[tuple[int, RunSpec, RunState | None]]:
+        """Runs of the experiment not finished yet, with their checkpoints."""
+        rows = self.connection.execute(
+            "SELECT r.id, r.spec, c.state FROM runs r JOIN experiments e ON r.experiment_id = e.id "
+            "LEFT JOIN checkpoints c ON c.run_id = r.id WHERE e.name = ? AND r.status != 'done' "
+            "ORDER BY r.id",
+            (name,),
+        ).fetchall()
+        return [
+            (
+                run_id,
+                RunSpec.from_dict(json.loads(spec)),
+                None if state is None else RunState.from_json(json.loads(state)),
+            )
+            for run_id, spec, state in rows
+        ]
+
+    def save_progress(
+        self, run_id: int, state: RunState, records: list[GenerationRecord], seconds: float
+    ) -> None:
+        """Generations and the checkpoint after them, in one transaction."""
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE runs SET status = 'running', started = COALESCE(started, ?), "
+                "seconds = seconds + ?, package_version = ? WHERE id = ?",
+                (time.time(), seconds, __version__, run_id),
+            )
+            db.executemany(
+                "INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        run_id,
+                        r.generation,
+                        r.best,
+                        r.mean,
+                        r.median,
+                        r.distinct,
+                        r.evaluations,
+                        r.bog_training,
+                        r.bog_validation,
+                        r.bog_phenotype,
+                        r.bog_ruleset,
+                        r.bog_rules,
+                    )
+                    for r in records
+                ],
+            )
+            db.execute(
+                "INSERT OR REPLACE INTO checkpoints VALUES (?, ?, ?)",
+                (run_id, state.generation, json.dumps(state.to_json())),
+            )
+
+    def save_result(self, run_id: int, result: RunResult, seconds: float) -> None:
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE runs SET status = 'done', finished = ?, seconds = seconds + ?, "
+                "package_version = ?, bor_generation = ?, bor_validation = ?, bor_test = ?, "
+                "bor_test_per_env = ?, bor_phenotype = ?, bor_ruleset = ? WHERE id = ?",
+                (
+                    time.time(),
+                    seconds,
+                    __version__,
+                    result.bor_generation,
+                    result.bor_validation,
+                    result.bor_test,
+                    json.dumps(result.bor_test_per_environment),
+                    result.bor_phenotype,
+                    result.bor_ruleset,
+                    run_id,
+                ),
+            )
+            db.execute("DELETE FROM checkpoints WHERE run_id = ?", (run_id,))
+
+    def count_attempt(self, run_id: int) -> None:
+        with self.transaction() as db:
+            db.execute("UPDATE runs SET attempts = attempts + 1 WHERE id = ?", (run_id,))
+
+    # ------------------------------------------------------------ reading
+
+    def rows(self, sql: str, parameters: tuple = ()) -> list[tuple]:
+        try:
+            return self.connection.execute(sql, parameters).fetchall()
+        except sqlite3.Error as error:
+            raise _explain(self.path, error) from None
+
+    def export_csv(self, directory: str | Path) -> list[Path]:
+        """Every table as ``DIR/<table>.csv`` (each written whole, then renamed)."""
+        import csv
+
+        directory = Path(directory)
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise StoreError(f"{directory}: cannot create ({error.strerror})") from None
+        written = []
+        for table in TABLES:
+            cursor = self.connection.execute(f"SELECT * FROM {table}")
+            header = [d[0] for d in cursor.description]
+            target = directory / f"{table}.csv"
+            temporary = directory / f".{table}.csv.tmp"
+            try:
+                with temporary.open("w", newline="", encoding="utf-8") as handle:
+                    writer = csv.writer(handle)
+                    writer.writerow(header)
+                    writer.writerows(cursor)
+                temporary.replace(target)
+            except OSError as error:
+                temporary.unlink(missing_ok=True)
+                raise StoreError(f"{target}: cannot write ({error.strerror})") from None
+            written.append(target)
+        return written
+
+
+def record_as_dict(record: GenerationRecord) -> dict:
+    return asdict(record)
