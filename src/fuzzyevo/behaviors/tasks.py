@@ -13,6 +13,7 @@ section 6), and ``primitive`` (the goalseek task's ruleset).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from importlib import resources
 
@@ -139,6 +140,7 @@ def _data(*parts: str) -> str:
     return resources.files("fuzzyevo.behaviors").joinpath("data", *parts).read_text("utf-8")
 
 
+@functools.cache
 def primitive_ruleset(behavior: str, dims: int) -> Ruleset:
     """The shipped hand-designed primitive (motor commands and its priority)."""
     check_dims(dims)

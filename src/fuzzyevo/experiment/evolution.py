@@ -159,6 +159,20 @@ def start(spec: RunSpec) -> RunState:
     return RunState(0, tuple(genomes), rng.bit_generator.state)
 
 
+class _Rulesets(dict):
+    """Phenotype -> ruleset, parsed on first use only (most phenotypes of a later
+    generation have a cached fitness and are never parsed)."""
+
+    def __init__(self, ctx: _Context) -> None:
+        super().__init__()
+        self.ctx = ctx
+
+    def __missing__(self, phenotype: str) -> Ruleset:
+        ruleset = parse_phenotype(phenotype, self.ctx.inputs, self.ctx.outputs)
+        self[phenotype] = ruleset
+        return ruleset
+
+
 def _remember(cache: OrderedDict, key: str, value: float) -> None:
     cache[key] = value
     if len(cache) > CACHE_SIZE:
@@ -201,12 +215,8 @@ def advance(
         phenotypes = [
             map_genome(ctx.grammar, g, ge.max_wraps, ctx.limits).phenotype for g in genomes
         ]
-        rulesets = {
-            p: parse_phenotype(p, ctx.inputs, ctx.outputs) for p in dict.fromkeys(phenotypes)
-        }
-        fitness, _ = _fitness(
-            ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel
-        )
+        rulesets = _Rulesets(ctx)
+        fitness, _ = _fitness(ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel)
         values = np.array(fitness)
         best = int(np.argmax(values))
         bog = phenotypes[best]
@@ -220,8 +230,8 @@ def advance(
                 float(values.max()),
                 float(values.mean()),
                 float(np.median(values)),
-                len(rulesets) / len(phenotypes),
-                len(rulesets),
+                len(set(phenotypes)) / len(phenotypes),
+                len(set(phenotypes)),
                 float(values[best]),
                 validation,
                 bog,

@@ -36,6 +36,7 @@ class InlineExecutor:
 
     def __init__(self, threads: int) -> None:
         self.threads = threads
+        self.capacity = 1
         self.queue: list[Job] = []
 
     def submit(self, job: Job) -> None:
@@ -62,6 +63,7 @@ class ProcessExecutor:
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
+        self.capacity = 2 * workers
         self.context = multiprocessing.get_context("spawn")
         self.pool = self._pool()
         self.futures: dict[Future, Job] = {}
@@ -123,6 +125,7 @@ class DaskExecutor:
         except (OSError, TimeoutError) as error:
             raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {error}") from None
         self.futures: dict = {}
+        self.capacity = 2 * max(1, sum(self.client.nthreads().values()))
 
     def submit(self, job: Job) -> None:
         future = self.client.submit(advance_run, *job, 1, pure=False, retries=2)

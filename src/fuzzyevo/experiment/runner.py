@@ -57,6 +57,16 @@ def run_experiment(
     on_progress: Callable[[Progress], None] | None = None,
 ) -> GridSummary:
     started = time.time()
+    executor = make_executor(workers, scheduler)  # bad arguments fail before the database
+    try:
+        return _run(experiment, db_path, executor, on_progress, started)
+    finally:
+        executor.shutdown()
+
+
+def _run(
+    experiment: Experiment, db_path: str, executor, on_progress, started: float
+) -> GridSummary:
     with Store(db_path) as store:
         store.register(
             experiment.name, experiment.source, experiment.config, list(experiment.specs)
@@ -73,20 +83,29 @@ def run_experiment(
         )
         if not pending:
             return GridSummary(total, 0, already, 0.0, False, 0)
-        executor = make_executor(workers, scheduler)
         specs = {run_id: spec for run_id, spec, _ in pending}
         finished = 0
         interrupted = False
-        try:
-            for run_id, spec, state in pending:
+        queue = list(pending)
+        states = {run_id: state for run_id, _, state in pending}
+
+        def launch() -> None:
+            # Only a few runs at a time: each one finishes soon and leaves the queue,
+            # rather than all of them advancing in turn and none finishing until the end.
+            while queue and progress.running < executor.capacity:
+                run_id, spec, _state = queue.pop(0)
                 store.count_attempt(run_id)
-                executor.submit((run_id, spec, state, spec.ge.generations_per_task))
-            progress.running = len(pending)
+                executor.submit((run_id, spec, states[run_id], spec.ge.generations_per_task))
+                progress.running += 1
+
+        try:
+            launch()
             if on_progress:
                 on_progress(progress)
             for _job, outcome in executor.completed():
                 spec = specs[outcome.run_id]
                 store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
+                states[outcome.run_id] = outcome.state
                 progress.generations_done += len(outcome.records)
                 progress._fresh += len(outcome.records)
                 for record in outcome.records:
@@ -96,6 +115,7 @@ def run_experiment(
                     finished += 1
                     progress.done += 1
                     progress.running -= 1
+                    launch()
                 else:
                     executor.submit(
                         (outcome.run_id, spec, outcome.state, spec.ge.generations_per_task)
@@ -104,7 +124,5 @@ def run_experiment(
                     on_progress(progress)
         except KeyboardInterrupt:
             interrupted = True
-        finally:
-            restarts = getattr(executor, "restarts", 0)
-            executor.shutdown()
+        restarts = getattr(executor, "restarts", 0)
     return GridSummary(total, finished, already, time.time() - started, interrupted, restarts)

@@ -86,8 +86,8 @@ class Store:
         if not exists and not create:
             raise StoreError(f"{self.path}: no such database")
         try:
-            self.connection = sqlite3.connect(self.path, timeout=5.0, isolation_level=None)
-            self.connection.execute("PRAGMA busy_timeout = 5000")
+            self.connection = sqlite3.connect(self.path, timeout=2.0, isolation_level=None)
+            self.connection.execute("PRAGMA busy_timeout = 2000")
             if exists:
                 self._check()
             else:

@@ -12,6 +12,7 @@ or down.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 
 from fuzzyevo.fuzzy.terms import Term
@@ -249,6 +250,11 @@ def output_names() -> frozenset[str]:
 
 def catalog() -> dict[str, Variable]:
     """Every variable the paper's tasks use, in 2D and 3D, keyed by lower-case name."""
+    return dict(_catalog())
+
+
+@functools.cache
+def _catalog() -> dict[str, Variable]:  # built once (a copy is handed out): variables are immutable
     variables: list[Variable] = [
         time_till_collision(),
         arrival_time(),

@@ -1,0 +1,395 @@
+"""Evolution runs, experiment files, the results store, executors and fault tolerance."""
+
+import os
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from fuzzyevo.experiment.evolution import RunState, advance, evolve, finish, start
+from fuzzyevo.experiment.grid import ExperimentError, parse_experiment
+from fuzzyevo.experiment.parameters import GEParams, ParameterError, RunSpec
+from fuzzyevo.experiment.runner import run_experiment
+from fuzzyevo.experiment.store import Store, StoreError
+
+TINY = """
+name = "tiny"
+[ge]
+population = 8
+generations = 4
+generations_per_task = 2
+[[block]]
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["full", "monolithic"]
+seeds = 2
+[[block]]
+tasks = ["goalseek"]
+dims = [2]
+controllers = ["primitive"]
+seeds = [3]
+"""
+
+
+# Long enough (about 9 s in one process) to be killed part-way.
+KILLABLE = (
+    TINY.replace('name = "tiny"', 'name = "killable"')
+    .replace("population = 8", "population = 16")
+    .replace("generations = 4", "generations = 12")
+    .replace("seeds = 2", "seeds = 3")
+)
+
+
+def results(path):
+    """Everything a run produced, without timings: equal databases hold equal science."""
+    db = sqlite3.connect(path)
+    generations = db.execute(
+        "SELECT r.spec_key, g.generation, g.best, g.mean, g.median, g.distinct_share, "
+        "g.evaluations, g.bog_training, g.bog_validation, g.bog_phenotype, g.bog_ruleset "
+        "FROM generations g JOIN runs r ON r.id = g.run_id ORDER BY 1, 2"
+    ).fetchall()
+    runs = db.execute(
+        "SELECT spec_key, status, bor_generation, bor_validation, bor_test, "
+        "bor_test_per_env, bor_phenotype, bor_ruleset FROM runs ORDER BY 1"
+    ).fetchall()
+    db.close()
+    return generations, runs
+
+
+@pytest.fixture(scope="module")
+def killable_reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("killable") / "reference.db"
+    run_experiment(parse_experiment(KILLABLE, "killable.toml"), str(path), workers=1)
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference_db(tmp_path_factory):
+    path = tmp_path_factory.mktemp("reference") / "reference.db"
+    run_experiment(parse_experiment(TINY, "tiny.toml"), str(path), workers=1)
+    return path
+
+
+def test_a_run_split_into_pieces_equals_the_whole_run():
+    spec = RunSpec("ca-gs", 2, "large", 7, GEParams(population=10, generations=5))
+    records, result = evolve(spec)
+    state = start(spec)
+    pieces = []
+    for size in (2, 1, 2):
+        state, new = advance(spec, RunState.from_json(state.to_json()), size)  # via JSON too
+        pieces += new
+    assert pieces == records
+    assert finish(spec, state) == result
+    assert [r.generation for r in records] == [0, 1, 2, 3, 4]
+    assert result.bor_validation == max(r.bog_validation for r in records)
+    first_best = next(r for r in records if r.bog_validation == result.bor_validation)
+    assert result.bor_generation == first_best.generation
+
+
+def test_runs_record_their_folds_and_use_their_own_streams():
+    assert RunSpec("ca-gs", 2, "full", 13).folds == (3, 4, 5)
+    seeds = [RunSpec("ca-gs", 2, "full", s).folds for s in range(30)]
+    for role in range(3):
+        counts = [sum(1 for f in seeds if f[role] == fold) for fold in range(10)]
+        assert counts == [3] * 10
+    a = RunSpec("ca-gs", 2, "full", 1).rng().integers(0, 1 << 30, 5)
+    b = RunSpec("ca-gs", 2, "small", 1).rng().integers(0, 1 << 30, 5)
+    assert list(a) != list(b)
+
+
+def test_workers_and_a_dask_cluster_give_identical_results(tmp_path, reference_db):
+    run_experiment(parse_experiment(TINY, "tiny.toml"), str(tmp_path / "two.db"), workers=2)
+    assert results(tmp_path / "two.db") == results(reference_db)
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        run_experiment(
+            parse_experiment(TINY, "tiny.toml"),
+            str(tmp_path / "dask.db"),
+            scheduler=cluster.scheduler_address,
+        )
+    assert results(tmp_path / "dask.db") == results(reference_db)
+
+
+def test_rerunning_a_finished_grid_does_nothing(tmp_path, reference_db):
+    path = tmp_path / "again.db"
+    path.write_bytes(reference_db.read_bytes())
+    summary = run_experiment(parse_experiment(TINY, "tiny.toml"), str(path), workers=1)
+    assert summary.finished_now == 0 and summary.already_done == 5
+    assert results(path) == results(reference_db)
+
+
+def _cli(*args, **kwargs):
+    return subprocess.Popen(
+        [sys.executable, "-m", "fuzzyevo.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        **kwargs,
+    )
+
+
+def test_sigkill_of_the_main_process_then_resume_equals_an_uninterrupted_grid(
+    tmp_path, killable_reference
+):
+    (tmp_path / "tiny.toml").write_text(KILLABLE)
+    db = tmp_path / "killed.db"
+    rng = random.Random(4)
+    kills = 0
+    for _attempt in range(12):
+        process = _cli(
+            "run", str(tmp_path / "tiny.toml"), "--db", str(db), "--workers", "1", "--quiet"
+        )
+        try:
+            process.wait(timeout=rng.uniform(1.5, 5.0))
+        except subprocess.TimeoutExpired:
+            process.send_signal(signal.SIGKILL)
+            process.wait()
+            kills += 1
+            # after every kill the database opens and is consistent
+            with Store(db) as store:
+                done = store.rows("SELECT COUNT(*) FROM runs WHERE status = 'done'")[0][0]
+                orphans = store.rows(
+                    "SELECT COUNT(*) FROM checkpoints c JOIN runs r ON "
+                    "r.id = c.run_id WHERE r.status = 'done'"
+                )[0][0]
+                assert orphans == 0 and 0 <= done <= 7
+            continue
+        assert process.returncode == 0, process.stderr.read().decode()
+        break
+    else:
+        pytest.fail("the grid never finished")
+    assert kills >= 1
+    assert results(db) == results(killable_reference)
+
+
+def _children(pid):
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
+def test_a_killed_worker_is_replaced_and_its_run_redone(tmp_path, killable_reference):
+    (tmp_path / "tiny.toml").write_text(KILLABLE)
+    db = tmp_path / "worker.db"
+    process = _cli("run", str(tmp_path / "tiny.toml"), "--db", str(db), "--workers", "2", "--quiet")
+    victim = None
+    deadline = time.time() + 60
+    while victim is None and time.time() < deadline:
+        time.sleep(0.5)
+        workers = [
+            c
+            for c in _children(process.pid)
+            if "spawn_main" in Path(f"/proc/{c}/cmdline").read_text(errors="ignore")
+        ]
+        if workers and db.exists():
+            with Store(db) as store:
+                started = store.rows("SELECT COUNT(*) FROM generations")[0][0]
+            if started:
+                victim = workers[0]
+    assert victim is not None, "no worker was seen running"
+    os.kill(victim, signal.SIGKILL)
+    _, err = process.communicate(timeout=300)
+    assert process.returncode == 0, err.decode()
+    assert results(db) == results(killable_reference)
+    with Store(db) as store:
+        assert store.rows("SELECT COUNT(*) FROM runs WHERE status = 'done'")[0][0] == 7
+        assert store.rows("SELECT MAX(attempts) FROM runs")[0][0] >= 1
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "name"),
+        (
+            'name = "x"\n[[block]]\ntasks = ["ca-gs"]\ndims = [2]\ncontrollers = ["full"]\n',
+            "missing key 'seeds'",
+        ),
+        ('name = "x"\nbogus = 1\n', "unknown key 'bogus'"),
+        (
+            'name = "x"\n[ge]\npopulation = 0\n[[block]]\ntasks=["ca-gs"]\ndims=[2]\n'
+            'controllers=["full"]\nseeds=1\n',
+            "population must be at least 1",
+        ),
+        (
+            'name = "x"\n[ge]\nmin_codons = 300\n[[block]]\ntasks=["ca-gs"]\ndims=[2]\n'
+            'controllers=["full"]\nseeds=1\n',
+            "min_codons (300) is above max_codons",
+        ),
+        (
+            'name = "x"\n[ge]\nmutation_probability = 2\n[[block]]\ntasks=["ca-gs"]\ndims=[2]\n'
+            'controllers=["full"]\nseeds=1\n',
+            "mutation_probability must be in [0, 1]",
+        ),
+        (
+            'name = "x"\n[[block]]\ntasks=["ca-gs"]\ndims=[4]\ncontrollers=["full"]\nseeds=1\n',
+            "unknown value 4",
+        ),
+        (
+            'name = "x"\n[[block]]\ntasks=["nope"]\ndims=[2]\ncontrollers=["full"]\nseeds=1\n',
+            "unknown value 'nope'",
+        ),
+        (
+            'name = "x"\n[[block]]\ntasks=["goalseek"]\ndims=[2]\ncontrollers=["full"]\nseeds=1\n',
+            "no controller 'full'",
+        ),
+        (
+            'name = "x"\n[world]\nmax_turn = "fast"\n[[block]]\ntasks=["ca-gs"]\ndims=[2]\n'
+            'controllers=["full"]\nseeds=1\n',
+            "world.max_turn: must be a number",
+        ),
+        (
+            'name = "x"\n[[block]]\ntasks=["ca-gs"]\ndims=[2]\ncontrollers=["full"]\nseeds=0\n',
+            "seeds: must be at least 1",
+        ),
+        ('name = "x"\nname = "y"\n', "x.toml"),
+    ],
+)
+def test_bad_experiment_files_name_the_key(text, message):
+    with pytest.raises(ExperimentError) as caught:
+        parse_experiment(text, "x.toml")
+    assert message in str(caught.value) and str(caught.value).startswith("x.toml")
+
+
+def test_the_shipped_experiment_files_describe_the_paper_grid():
+    root = Path(__file__).resolve().parents[1] / "experiments"
+    paper = parse_experiment((root / "paper.toml").read_text(), "paper.toml")
+    assert len(paper.specs) == (2 * 2 * 5 - 2) * 30 + 30
+    assert paper.skipped == ("ca-gs 2D medium", "ca-gs-ra 2D medium")
+    assert all(s.ge == GEParams() for s in paper.specs)
+    quick = parse_experiment((root / "quick.toml").read_text(), "quick.toml")
+    assert {(s.task, s.dims, s.controller) for s in quick.specs} == {
+        (s.task, s.dims, s.controller) for s in paper.specs
+    }
+
+
+def test_foreign_read_only_and_other_version_databases_are_refused(tmp_path, reference_db):
+    foreign = tmp_path / "foreign.db"
+    db = sqlite3.connect(foreign)
+    db.execute("CREATE TABLE people (name TEXT)")
+    db.commit()
+    db.close()
+    before = foreign.read_bytes()
+    with pytest.raises(StoreError, match="written by another program"):
+        Store(foreign)
+    assert foreign.read_bytes() == before
+    junk = tmp_path / "junk.db"
+    junk.write_bytes(b"this is not sqlite at all" * 100)
+    with pytest.raises(StoreError, match="not a fuzzyevo results database"):
+        Store(junk)
+    other = tmp_path / "other.db"
+    other.write_bytes(reference_db.read_bytes())
+    db = sqlite3.connect(other)
+    db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    db.commit()
+    db.close()
+    with pytest.raises(StoreError, match="schema version 99"):
+        Store(other)
+    readonly = tmp_path / "ro.db"
+    readonly.write_bytes(reference_db.read_bytes())
+    readonly.chmod(0o444)
+    if os.geteuid() == 0:
+        pytest.skip("root ignores file permissions; the read-only case is tested in the CLI test")
+    with pytest.raises(StoreError, match="read-only"):
+        run_experiment(parse_experiment(TINY.replace("seeds = 2", "seeds = 3"), "t"), str(readonly))
+
+
+def test_parameters_are_checked():
+    with pytest.raises(ParameterError, match="population"):
+        GEParams(population=0)
+    with pytest.raises(ParameterError, match="whole number"):
+        GEParams(generations=2.5)
+    with pytest.raises(ParameterError, match="seed"):
+        RunSpec("ca-gs", 2, "full", -1)
+
+
+def test_export_csv_and_the_evolve_command(tmp_path, reference_db, capsys):
+    from fuzzyevo.cli import main
+
+    assert main(["export", str(reference_db), "--csv", str(tmp_path / "csv")]) == 0
+    names = sorted(p.name for p in (tmp_path / "csv").iterdir())
+    assert names == [
+        "checkpoints.csv",
+        "experiments.csv",
+        "generations.csv",
+        "meta.csv",
+        "runs.csv",
+    ]
+    import csv
+
+    with (tmp_path / "csv" / "generations.csv").open(newline="") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][:3] == ["run_id", "generation", "best"] and len(rows) == 1 + 5 * 4
+    assert "IF " in rows[1][10]  # the BoG ruleset, readable
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "evolve",
+                "ca-gs",
+                "--controller",
+                "small",
+                "--seed",
+                "1",
+                "--generations",
+                "3",
+                "--population",
+                "6",
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "folds train 1, validation 2, test 3" in out
+    assert "Best of Run: generation" in out and "\n   2 " in out
+    assert main(["evolve", "ca-gs", "--controller", "full", "--population", "0"]) == 2
+    assert main(["export", str(tmp_path / "missing.db"), "--csv", str(tmp_path / "x")]) == 2
+
+
+def test_a_locked_database_gives_one_clear_line_and_stays_as_it_was(tmp_path, reference_db, capsys):
+    from fuzzyevo.cli import main
+
+    path = tmp_path / "locked.db"
+    path.write_bytes(reference_db.read_bytes())
+    (tmp_path / "more.toml").write_text(TINY.replace("seeds = 2", "seeds = 3"))
+    before = results(path)
+    locker = sqlite3.connect(path)
+    locker.execute("BEGIN EXCLUSIVE")
+    try:
+        code = main(["run", str(tmp_path / "more.toml"), "--db", str(path), "--quiet"])
+    finally:
+        locker.rollback()
+        locker.close()
+    err = capsys.readouterr().err
+    assert code == 2 and "locked by another process" in err and len(err.strip().splitlines()) == 1
+    assert results(path) == before
+
+
+def test_run_rejects_bad_arguments(tmp_path, capsys):
+    from fuzzyevo.cli import main
+
+    (tmp_path / "t.toml").write_text(TINY)
+    for args, message in [
+        (["run", str(tmp_path / "nope.toml"), "--db", str(tmp_path / "x.db")], "cannot read"),
+        (["run", str(tmp_path / "t.toml"), "--db", str(tmp_path)], "is a directory"),
+        (
+            ["run", str(tmp_path / "t.toml"), "--db", str(tmp_path / "y.db"), "--workers", "0"],
+            "--workers must be at least 1",
+        ),
+    ]:
+        assert main([*args, "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.db").exists() and not (tmp_path / "y.db").exists()
