@@ -393,3 +393,45 @@ def test_run_rejects_bad_arguments(tmp_path, capsys):
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.db").exists() and not (tmp_path / "y.db").exists()
+
+
+def test_deeply_nested_rules_compile_and_run():
+    from fuzzyevo.behaviors.controllers import Controller
+    from fuzzyevo.behaviors.tasks import controller_variables, get_task, task_environments
+    from fuzzyevo.fuzzy.expressions import Atom, Not, conjoin
+    from fuzzyevo.fuzzy.rules import Consequent, Rule, Ruleset
+    from fuzzyevo.world.environments import EnvironmentBatch
+    from fuzzyevo.world.params import WorldParams
+
+    inputs, outputs = controller_variables(get_task("ca-gs"), 2, "full")
+    expression = Atom("goal-dir", "LEFT")
+    for _ in range(300):  # NOT over a conjunction, 300 deep: a stack of 300
+        expression = Not(conjoin(Atom("time-till-collision", "NOW"), expression))
+    ruleset = Ruleset(inputs, outputs, (Rule(expression, (Consequent("goal-seek-doa", "FULL"),)),))
+    params = WorldParams(max_steps=20)
+    envs = EnvironmentBatch.of(task_environments(get_task("ca-gs"), 2, params)[:2])
+    result = Controller(get_task("ca-gs"), 2, "hierarchy").run([ruleset], envs, params)
+    assert len(result.fitness) == 2
+
+
+def test_a_failing_run_is_marked_and_the_grid_goes_on(tmp_path, monkeypatch):
+    import fuzzyevo.experiment.tasks as tasks_module
+
+    real = tasks_module.advance
+
+    def flaky(spec, state, generations, parallel=False):
+        if spec.seed == 1 and spec.controller == "full":
+            raise RuntimeError("boom")
+        return real(spec, state, generations, parallel)
+
+    monkeypatch.setattr(tasks_module, "advance", flaky)
+    summary = run_experiment(parse_experiment(TINY, "tiny.toml"), str(tmp_path / "f.db"), workers=1)
+    assert summary.finished_now == 4 and len(summary.failures) == 1
+    assert "boom" in summary.failures[0]
+    with Store(tmp_path / "f.db") as store:
+        assert store.rows(
+            "SELECT status, error FROM runs WHERE seed = 1 AND controller = 'full'"
+        ) == [("failed", "RuntimeError: boom")]
+    monkeypatch.setattr(tasks_module, "advance", real)  # fixed: the next start retries it
+    again = run_experiment(parse_experiment(TINY, "tiny.toml"), str(tmp_path / "f.db"), workers=1)
+    assert again.finished_now == 1 and not again.failures

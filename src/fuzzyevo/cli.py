@@ -190,7 +190,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     if experiment.skipped:
         print("skipped: " + ", ".join(experiment.skipped))
-    return 130 if summary.interrupted else 0
+    for failure in summary.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    if summary.interrupted:
+        return 130
+    return 1 if summary.failures else 0
 
 
 def _cmd_evolve(args: argparse.Namespace) -> int:

@@ -1,9 +1,10 @@
 """Where tasks run: in this process, in worker processes, or on a Dask cluster.
 
 Each executor takes tasks (:func:`~fuzzyevo.experiment.tasks.advance_run` calls)
-and hands back finished ones. Worker processes times kernel threads never exceed
-the cores given: with N local workers each runs its kernels on one thread; in
-this process the kernels use all the threads given.
+and hands back finished ones: the outcome, or the exception the task raised.
+Worker processes times kernel threads never exceed the cores given: with N local
+workers each runs its kernels on one thread; in this process the kernels use all
+the threads given.
 """
 
 from __future__ import annotations
@@ -45,7 +46,12 @@ class InlineExecutor:
     def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
         while self.queue:
             job = self.queue.pop(0)
-            yield job, advance_run(*job, self.threads)
+            try:
+                outcome = advance_run(*job, self.threads)
+            except Exception as error:  # a failing run must not stop the grid
+                yield job, error
+                continue
+            yield job, outcome
 
     def shutdown(self) -> None:
         self.queue.clear()
@@ -90,6 +96,9 @@ class ProcessExecutor:
                     outcome = future.result()
                 except BrokenProcessPool:
                     lost.append(job)
+                    continue
+                except Exception as error:  # the task itself failed: report, go on
+                    yield job, error
                     continue
                 yield job, outcome
             if lost:
@@ -138,7 +147,11 @@ class DaskExecutor:
             iterator = as_completed(list(self.futures))
             for future in iterator:
                 job = self.futures.pop(future)
-                yield job, future.result()
+                try:
+                    outcome = future.result()
+                except Exception as error:  # the task failed (after Dask's retries)
+                    outcome = error
+                yield job, outcome
                 break  # new submissions may have been made: rebuild the iterator
 
     def shutdown(self) -> None:

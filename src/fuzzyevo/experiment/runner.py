@@ -47,6 +47,7 @@ class GridSummary:
     seconds: float
     interrupted: bool
     restarts: int
+    failures: tuple[str, ...]  # runs whose task raised (marked failed; retried next time)
 
 
 def run_experiment(
@@ -82,11 +83,12 @@ def _run(
             total, already, 0, float("-inf"), generations_done, generations_total, started
         )
         if not pending:
-            return GridSummary(total, 0, already, 0.0, False, 0)
+            return GridSummary(total, 0, already, 0.0, False, 0, ())
         specs = {run_id: spec for run_id, spec, _ in pending}
         finished = 0
         interrupted = False
         queue = list(pending)
+        failures: list[str] = []
         states = {run_id: state for run_id, _, state in pending}
 
         def launch() -> None:
@@ -102,7 +104,13 @@ def _run(
             launch()
             if on_progress:
                 on_progress(progress)
-            for _job, outcome in executor.completed():
+            for job, outcome in executor.completed():
+                if isinstance(outcome, BaseException):
+                    store.mark_failed(job[0], f"{type(outcome).__name__}: {outcome}")
+                    failures.append(f"{job[1].label}: {type(outcome).__name__}: {outcome}")
+                    progress.running -= 1
+                    launch()
+                    continue
                 spec = specs[outcome.run_id]
                 store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
                 states[outcome.run_id] = outcome.state
@@ -125,4 +133,6 @@ def _run(
         except KeyboardInterrupt:
             interrupted = True
         restarts = getattr(executor, "restarts", 0)
-    return GridSummary(total, finished, already, time.time() - started, interrupted, restarts)
+    return GridSummary(
+        total, finished, already, time.time() - started, interrupted, restarts, tuple(failures)
+    )

@@ -39,7 +39,7 @@ CREATE TABLE runs (
     status TEXT NOT NULL DEFAULT 'pending', attempts INTEGER NOT NULL DEFAULT 0,
     started REAL, finished REAL, seconds REAL NOT NULL DEFAULT 0, package_version TEXT,
     bor_generation INTEGER, bor_validation REAL, bor_test REAL, bor_test_per_env TEXT,
-    bor_phenotype TEXT, bor_ruleset TEXT,
+    bor_phenotype TEXT, bor_ruleset TEXT, error TEXT,
     UNIQUE (experiment_id, spec_key));
 CREATE TABLE generations (
     run_id INTEGER NOT NULL REFERENCES runs(id), generation INTEGER NOT NULL,
@@ -85,6 +85,11 @@ class Store:
         exists = self.path.exists() and self.path.stat().st_size > 0
         if not exists and not create:
             raise StoreError(f"{self.path}: no such database")
+        if not exists:
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise StoreError(f"{self.path.parent}: cannot create ({error.strerror})") from None
         try:
             self.connection = sqlite3.connect(self.path, timeout=2.0, isolation_level=None)
             self.connection.execute("PRAGMA busy_timeout = 2000")
@@ -247,7 +252,8 @@ class Store:
         with self.transaction() as db:
             db.execute(
                 "UPDATE runs SET status = 'done', finished = ?, seconds = seconds + ?, "
-                "package_version = ?, bor_generation = ?, bor_validation = ?, bor_test = ?, "
+                "package_version = ?, error = NULL, bor_generation = ?, bor_validation = ?, "
+                "bor_test = ?, "
                 "bor_test_per_env = ?, bor_phenotype = ?, bor_ruleset = ? WHERE id = ?",
                 (
                     time.time(),
@@ -263,6 +269,13 @@ class Store:
                 ),
             )
             db.execute("DELETE FROM checkpoints WHERE run_id = ?", (run_id,))
+
+    def mark_failed(self, run_id: int, message: str) -> None:
+        """The run's task raised: keep its checkpoint, record why; a new start retries it."""
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE runs SET status = 'failed', error = ? WHERE id = ?", (message, run_id)
+            )
 
     def count_attempt(self, run_id: int) -> None:
         with self.transaction() as db:

@@ -49,9 +49,6 @@ from fuzzyevo.fuzzy.variables import Variable
 OP_ATOM, OP_NOT, OP_VERY, OP_AND = 0, 1, 2, 3
 HEDGE_NOT, HEDGE_VERY = 1, 2
 
-#: Deepest antecedent stack a kernel supports (the GE limits keep rules far shallower).
-MAX_STACK = 64
-
 
 class PackArrays(NamedTuple):
     # per input column c
@@ -105,6 +102,7 @@ class PackArrays(NamedTuple):
     out_mu: np.ndarray
     # per output
     fallback: np.ndarray
+    stack_size: np.ndarray  # one value: the deepest stack any rule's program needs
     quad_nodes: np.ndarray
     quad_weights: np.ndarray
 
@@ -355,8 +353,6 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
                     flat_vterm.append(v)
             else:
                 depth = builder.program(node, ops, args, used)
-                if depth > MAX_STACK:
-                    raise DefinitionError(f"a rule nests deeper than {MAX_STACK} levels")
                 max_stack = max(max_stack, depth)
             flat_start.append(len(flat_vterm))
             prog_start.append(len(ops))
@@ -435,6 +431,7 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
         out_x=np.array(builder.out_x or [0.0], float),
         out_mu=np.array(builder.out_mu or [0.0], float),
         fallback=np.array([v.fallback for v in schema.outputs], float),
+        stack_size=np.array([max_stack], np.int64),
         quad_nodes=nodes,
         quad_weights=weights,
     )
@@ -452,7 +449,7 @@ def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
         np.zeros(n_cols),
         np.zeros(n_cols, np.int64),
         np.zeros(max(p.vterm_term.shape[0], 1)),
-        np.zeros(MAX_STACK),
+        np.zeros(p.stack_size[0]),
         np.zeros(n_outputs),
         np.zeros(n_outputs),
     )
@@ -752,7 +749,7 @@ def _infer_blocks(
     strength = np.zeros(BLOCK)
     num = np.zeros((n_outputs, BLOCK))
     den = np.zeros((n_outputs, BLOCK))
-    one = np.zeros(MAX_STACK)
+    one = np.zeros(p.stack_size[0])
     column = np.zeros(max(p.vterm_term.shape[0], 1))
     col_low = p.col_low
     col_high = p.col_high
