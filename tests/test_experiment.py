@@ -1,5 +1,6 @@
 """Evolution runs, experiment files, the results store, executors and fault tolerance."""
 
+import dataclasses
 import os
 import random
 import signal
@@ -83,7 +84,11 @@ def test_a_run_split_into_pieces_equals_the_whole_run():
     for size in (2, 1, 2):
         state, new = advance(spec, RunState.from_json(state.to_json()), size)  # via JSON too
         pieces += new
-    assert pieces == records
+
+    def science(rs):  # simulated_steps is a cost figure: the cache makes it vary
+        return [dataclasses.replace(r, simulated_steps=0) for r in rs]
+
+    assert science(pieces) == science(records)
     assert finish(spec, state) == result
     assert [r.generation for r in records] == [0, 1, 2, 3, 4]
     assert result.bor_validation == max(r.bog_validation for r in records)

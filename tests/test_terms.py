@@ -93,3 +93,13 @@ def test_catalog_matches_the_published_points():
     # every direction variable's terms sum to one everywhere (a partition)
     x = np.linspace(-1, 1, 4001)
     assert np.allclose(sum(t.membership_array(x) for t in direction.terms), 1.0)
+
+
+def test_many_very_hedges_converge_to_the_plateau_without_overflow():
+    from fuzzyevo.fuzzy.integrals import MAX_VERY
+
+    term = trapezoid("T", 0.1, 0.2, 0.4, 0.5)
+    plateau = term.integrals(0.0, 1.0, MAX_VERY)
+    assert term.integrals(0.0, 1.0, 80) == plateau  # capped: no overflow
+    assert plateau[0] == pytest.approx(0.2, abs=1e-3)  # the plateau [0.2, 0.4]
+    assert plateau[1] / plateau[0] == pytest.approx(0.3, abs=1e-6)

@@ -278,6 +278,16 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive"]
+
+
+def _task_arguments(p: argparse.ArgumentParser) -> None:
+    """TASK --dims --controller, as the grammar and evolve commands take them."""
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument("--controller", required=True, choices=CONTROLLERS)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fuzzyevo {__version__}")
@@ -322,13 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_export)
 
     p = commands.add_parser("grammar", help="print the grammar of a task's controller")
-    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
-    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
-    p.add_argument(
-        "--controller",
-        required=True,
-        choices=["monolithic", "full", "large", "medium", "small", "primitive"],
-    )
+    _task_arguments(p)
     p.set_defaults(handler=_cmd_grammar)
 
     p = commands.add_parser("simulate", help="run a ruleset in a task's standard environments")
@@ -371,13 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_run)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")
-    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
-    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
-    p.add_argument(
-        "--controller",
-        required=True,
-        choices=["monolithic", "full", "large", "medium", "small", "primitive"],
-    )
+    _task_arguments(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)

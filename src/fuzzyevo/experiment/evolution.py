@@ -47,6 +47,9 @@ class GenerationRecord:
     bog_phenotype: str
     bog_ruleset: str  # readable text form
     bog_rules: int
+    # agent-steps this process simulated for the generation (cache hits cost none): a
+    # cost figure, like a run's seconds, not a result; it depends on the executor
+    simulated_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -187,15 +190,19 @@ def _fitness(
     environments: EnvironmentBatch,
     parallel: bool,
 ) -> tuple[list[float], int]:
-    """Mean fitness of each phenotype; the uncached ones in one simulator call."""
+    """Mean fitness of each phenotype (the uncached ones in one simulator call), and the
+    agent-steps simulated."""
     missing = [p for p in dict.fromkeys(phenotypes) if p not in cache]
+    steps = 0
     if missing:
-        fitness = ctx.controller.fitness(
+        result = ctx.controller.run(
             [rulesets[p] for p in missing], environments, ctx.world, parallel=parallel
         )
+        fitness = result.fitness.reshape(len(missing), len(environments))
+        steps = int(result.steps.sum())
         for p, row in zip(missing, fitness, strict=True):
             _remember(cache, p, float(np.mean(row)))
-    return [cache[p] for p in phenotypes], len(missing)
+    return [cache[p] for p in phenotypes], steps
 
 
 def advance(
@@ -216,11 +223,13 @@ def advance(
             map_genome(ctx.grammar, g, ge.max_wraps, ctx.limits).phenotype for g in genomes
         ]
         rulesets = _Rulesets(ctx)
-        fitness, _ = _fitness(ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel)
+        fitness, training_steps = _fitness(
+            ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel
+        )
         values = np.array(fitness)
         best = int(np.argmax(values))
         bog = phenotypes[best]
-        (validation,), _ = _fitness(
+        (validation,), validation_steps = _fitness(
             ctx, ctx.validation_cache, [bog], rulesets, ctx.validation, parallel
         )
         text = format_ruleset(rulesets[bog])
@@ -237,6 +246,7 @@ def advance(
                 bog,
                 text,
                 len(rulesets[bog].rules),
+                training_steps + validation_steps,
             )
         )
         if validation > bor[1]:

@@ -46,6 +46,7 @@ CREATE TABLE generations (
     best REAL NOT NULL, mean REAL NOT NULL, median REAL NOT NULL, distinct_share REAL NOT NULL,
     evaluations INTEGER NOT NULL, bog_training REAL NOT NULL, bog_validation REAL NOT NULL,
     bog_phenotype TEXT NOT NULL, bog_ruleset TEXT NOT NULL, bog_rules INTEGER NOT NULL,
+    simulated_steps INTEGER NOT NULL,
     PRIMARY KEY (run_id, generation));
 CREATE TABLE checkpoints (
     run_id INTEGER PRIMARY KEY REFERENCES runs(id), generation INTEGER NOT NULL,
@@ -224,7 +225,7 @@ class Store:
                 (time.time(), seconds, __version__, run_id),
             )
             db.executemany(
-                "INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [
                     (
                         run_id,
@@ -239,6 +240,7 @@ class Store:
                         r.bog_phenotype,
                         r.bog_ruleset,
                         r.bog_rules,
+                        r.simulated_steps,
                     )
                     for r in records
                 ],

@@ -42,7 +42,7 @@ import numpy as np
 
 from fuzzyevo.errors import DefinitionError
 from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very
-from fuzzyevo.fuzzy.integrals import clipped_integrals, quadrature_tables
+from fuzzyevo.fuzzy.integrals import clipped_integrals, hedge_power, quadrature_tables
 from fuzzyevo.fuzzy.rules import Implication, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
 
@@ -294,7 +294,7 @@ class _Builder:
         start = len(self.out_x)
         self.out_x.extend(xs)
         self.out_mu.extend(ms)
-        self.cons_rows.append((column, area, moment, start, len(self.out_x), 2**very))
+        self.cons_rows.append((column, area, moment, start, len(self.out_x), hedge_power(very)))
         self.cons_id[key] = len(self.cons_rows) - 1
         return self.cons_id[key]
 

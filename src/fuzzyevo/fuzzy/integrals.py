@@ -26,6 +26,18 @@ import numpy as np
 #: (eight VERY hedges) the quadrature is no longer exact, only very accurate.
 MAX_NODES = 130
 
+#: VERY hedges on a consequent beyond this count change nothing more: repeated
+#: squaring drives the set to its plateau (``mu = 1``), and ``2 ** 16`` is already
+#: there to within the quadrature's accuracy. Counts above it use it (and ``2 ** very``
+#: itself would overflow the kernels' integers at 63).
+MAX_VERY = 16
+
+
+def hedge_power(very: int) -> int:
+    """The exponent of a set under ``very`` VERY hedges: ``2 ** min(very, MAX_VERY)``."""
+    return 2 ** min(very, MAX_VERY)
+
+
 _NODES = np.zeros((MAX_NODES + 1, MAX_NODES))
 _WEIGHTS = np.zeros((MAX_NODES + 1, MAX_NODES))
 for _n in range(1, MAX_NODES + 1):

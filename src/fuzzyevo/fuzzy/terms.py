@@ -14,7 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from fuzzyevo.errors import DefinitionError
-from fuzzyevo.fuzzy.integrals import clipped_integrals, membership, quadrature_tables
+from fuzzyevo.fuzzy.integrals import (
+    clipped_integrals,
+    hedge_power,
+    membership,
+    quadrature_tables,
+)
 
 
 @dataclass(frozen=True)
@@ -72,12 +77,15 @@ class Term:
     def integrals(
         self, low: float, high: float, very: int = 0, clip: float = 1.0
     ) -> tuple[float, float]:
-        """Exact ``(area, first moment)`` of ``min(mu ** (2 ** very), clip)`` on ``[low, high]``.
+        """Exact ``(area, first moment)`` of ``min(mu ** (2 ** very), clip)`` on ``[low, high]``
+        (``very`` capped at :data:`~fuzzyevo.fuzzy.integrals.MAX_VERY`).
 
         Beyond its points the term holds its end values (shoulders)."""
         xs, ms = self.covering_points(low, high)
         nodes, weights = quadrature_tables()
-        area, moment = clipped_integrals(xs, ms, 0, len(xs), 2**very, float(clip), nodes, weights)
+        area, moment = clipped_integrals(
+            xs, ms, 0, len(xs), hedge_power(very), float(clip), nodes, weights
+        )
         return float(area), float(moment)
 
 
