@@ -112,6 +112,34 @@ class TreeArrays(NamedTuple):
     needs_priorities: int
 
 
+class EnvArrays(NamedTuple):
+    """An :class:`~fuzzyevo.world.environments.EnvironmentBatch` as the kernel takes it."""
+
+    start: np.ndarray
+    heading: np.ndarray
+    goal: np.ndarray
+    obstacle_centers: np.ndarray
+    obstacle_radii: np.ndarray
+    obstacle_count: np.ndarray
+    hazard_centers: np.ndarray
+    hazard_radii: np.ndarray
+    hazard_count: np.ndarray
+
+    @classmethod
+    def of(cls, batch: EnvironmentBatch) -> EnvArrays:
+        return cls(
+            batch.start,
+            batch.heading,
+            batch.goal,
+            batch.obstacle_centers,
+            batch.obstacle_radii,
+            batch.obstacle_count,
+            batch.hazard_centers,
+            batch.hazard_radii,
+            batch.hazard_count,
+        )
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     outcome: np.ndarray  # (agents,) TIMEOUT, GOAL or COLLISION
@@ -291,15 +319,7 @@ def _simulate_range(
     tree: TreeArrays,
     three: bool,
     n_motor: int,
-    start: np.ndarray,
-    heading: np.ndarray,
-    goal: np.ndarray,
-    obstacle_centers: np.ndarray,
-    obstacle_radii: np.ndarray,
-    obstacle_count: np.ndarray,
-    hazard_centers: np.ndarray,
-    hazard_radii: np.ndarray,
-    hazard_count: np.ndarray,
+    env: EnvArrays,
     params: np.ndarray,
     agent_env: np.ndarray,
     agent_ruleset: np.ndarray,
@@ -311,6 +331,15 @@ def _simulate_range(
     lo: int,
     hi: int,
 ) -> None:
+    start = env.start  # the arrays leave the tuple once, outside every loop
+    heading = env.heading
+    goal = env.goal
+    obstacle_centers = env.obstacle_centers
+    obstacle_radii = env.obstacle_radii
+    obstacle_count = env.obstacle_count
+    hazard_centers = env.hazard_centers
+    hazard_radii = env.hazard_radii
+    hazard_count = env.hazard_count
     n_outputs = p.fallback.shape[0]
     n_nodes = tree.node_ruleset.shape[0]
     w = make_scratch(p, n_outputs)
@@ -463,15 +492,7 @@ def _simulate_parallel(
     tree: TreeArrays,
     three: bool,
     n_motor: int,
-    start: np.ndarray,
-    heading: np.ndarray,
-    goal: np.ndarray,
-    obstacle_centers: np.ndarray,
-    obstacle_radii: np.ndarray,
-    obstacle_count: np.ndarray,
-    hazard_centers: np.ndarray,
-    hazard_radii: np.ndarray,
-    hazard_count: np.ndarray,
+    env: EnvArrays,
     params: np.ndarray,
     agent_env: np.ndarray,
     agent_ruleset: np.ndarray,
@@ -489,15 +510,7 @@ def _simulate_parallel(
             tree,
             three,
             n_motor,
-            start,
-            heading,
-            goal,
-            obstacle_centers,
-            obstacle_radii,
-            obstacle_count,
-            hazard_centers,
-            hazard_radii,
-            hazard_count,
+            env,
             params,
             agent_env,
             agent_ruleset,
@@ -552,15 +565,7 @@ def simulate(
         tree,
         dims == 3,
         n_motor,
-        environments.start,
-        environments.heading,
-        environments.goal,
-        environments.obstacle_centers,
-        environments.obstacle_radii,
-        environments.obstacle_count,
-        environments.hazard_centers,
-        environments.hazard_radii,
-        environments.hazard_count,
+        EnvArrays.of(environments),
         params.kernel_array(),
         agent_env,
         agent_ruleset,
