@@ -96,11 +96,7 @@ def test_the_generator_reproduces_figure_3():
 
 
 def test_ponyge_style_with_quotes_and_one_line_alternatives():
-    g = parse_grammar(
-        '<e> ::= <e> "+" <e> | "x" | \'"\' | ""\n# comment\n<unused-free>::=<e>\n'.replace(
-            "\n<unused-free>::=<e>", ""
-        )
-    )
+    g = parse_grammar('<e> ::= <e> "+" <e> | "x" | \'"\' | ""\n# comment\n')
     assert g.separator == ""
     assert g.productions["e"] == (
         (Symbol("e", True), Symbol("+", False), Symbol("e", True)),

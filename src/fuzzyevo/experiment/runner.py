@@ -27,16 +27,15 @@ class Progress:
     generations_done: int
     generations_total: int
     started: float
+    generations_this_session: int = 0  # the ETA's pace: resumed work took no time here
 
     @property
     def eta_seconds(self) -> float | None:
         remaining = self.generations_total - self.generations_done
-        elapsed = time.time() - self.started
-        if self.generations_done == 0 or remaining <= 0:
+        if self.generations_this_session == 0 or remaining <= 0:
             return None
-        return elapsed / self._fresh * remaining if self._fresh else None
-
-    _fresh: int = 0
+        elapsed = time.time() - self.started
+        return elapsed / self.generations_this_session * remaining
 
 
 @dataclass(frozen=True)
@@ -115,7 +114,7 @@ def _run(
                 store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
                 states[outcome.run_id] = outcome.state
                 progress.generations_done += len(outcome.records)
-                progress._fresh += len(outcome.records)
+                progress.generations_this_session += len(outcome.records)
                 for record in outcome.records:
                     progress.best_validation = max(progress.best_validation, record.bog_validation)
                 if outcome.result is not None:

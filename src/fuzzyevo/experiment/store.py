@@ -15,7 +15,6 @@ import sqlite3
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict
 from pathlib import Path
 
 from fuzzyevo import __version__
@@ -317,7 +316,3 @@ class Store:
                 raise StoreError(f"{target}: cannot write ({error.strerror})") from None
             written.append(target)
         return written
-
-
-def record_as_dict(record: GenerationRecord) -> dict:
-    return asdict(record)

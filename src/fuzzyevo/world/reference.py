@@ -140,9 +140,7 @@ def control(
             result = infer(primitive.ruleset, state)
             done[id(primitive)] = result
             if primitive.priority_output:
-                state[primitive.priority_output.replace("-priority", "") + "-priority"] = (
-                    result.values[primitive.priority_output]
-                )
+                state[primitive.priority_output] = result.values[primitive.priority_output]
     numerator = dict.fromkeys(names, 0.0)
     denominator = dict.fromkeys(names, 0.0)
 
