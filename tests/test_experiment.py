@@ -330,7 +330,9 @@ def test_export_csv_and_the_evolve_command(tmp_path, reference_db, capsys):
         "experiments.csv",
         "generations.csv",
         "meta.csv",
+        "replays.csv",
         "runs.csv",
+        "sessions.csv",
     ]
     import csv
 

@@ -197,6 +197,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 1 if summary.failures else 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from fuzzyevo.reproduce import reproduce
+
+    out = args.out or ("results/quick" if args.quick else "results/paper")
+    bar, update = _progress_printer(args.quiet)
+    try:
+        if bar:
+            bar.start()
+        outcome = reproduce(out, args.quick, args.workers, args.scheduler, update)
+    finally:
+        if bar:
+            bar.stop()
+    grid = outcome.grid
+    print(
+        f"{outcome.experiment.name}: {grid.already_done + grid.finished_now} of {grid.runs} runs "
+        f"finished ({grid.finished_now} now, {grid.seconds:.1f} s)"
+    )
+    for failure in grid.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    if outcome.report is None:
+        print("the grid is not complete: run the same command again to resume", file=sys.stderr)
+        return 130 if grid.interrupted else 1
+    print(f"report: {outcome.report}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from fuzzyevo.report import write_report
+
+    if args.replay:
+        from fuzzyevo.experiment.replay import replay_best
+        from fuzzyevo.experiment.store import Store
+
+        with Store(args.db, create=False) as store:
+            for (name,) in store.rows("SELECT name FROM experiments ORDER BY id"):
+                replay_best(store, name)
+    print(f"report: {write_report(args.db, args.out, args.experiment)}")
+    return 0
+
+
 def _cmd_evolve(args: argparse.Namespace) -> int:
     from fuzzyevo.experiment.evolution import evolve
     from fuzzyevo.experiment.parameters import GEParams, RunSpec
@@ -288,6 +328,16 @@ def _task_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", required=True, choices=CONTROLLERS)
 
 
+def _grid_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run the tasks on this Dask distributed scheduler instead",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fuzzyevo {__version__}")
@@ -365,14 +415,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--db", required=True, help="the results database (SQLite); resumes if it exists"
     )
-    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
-    p.add_argument(
-        "--scheduler",
-        metavar="tcp://HOST:PORT",
-        help="run the tasks on this Dask distributed scheduler instead",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _grid_arguments(p)
     p.set_defaults(handler=_cmd_run)
+
+    p = commands.add_parser(
+        "reproduce", help="the paper end to end: the grid, then the report (resumable)"
+    )
+    p.add_argument("--quick", action="store_true", help="the small grid (a few minutes)")
+    p.add_argument(
+        "--out", help="directory for results.db and the report (default results/paper or quick)"
+    )
+    _grid_arguments(p)
+    p.set_defaults(handler=_cmd_reproduce)
+
+    p = commands.add_parser("report", help="figures, statistics and report.md from a database")
+    p.add_argument("db", help="a results database")
+    p.add_argument("--out", required=True, help="directory for report.md and figures/")
+    p.add_argument("--experiment", help="which experiment of the database (default: all)")
+    p.add_argument(
+        "--replay",
+        action="store_true",
+        help="first replay the best rulesets for the trajectory figures (writes to the database)",
+    )
+    p.set_defaults(handler=_cmd_report)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")
     _task_arguments(p)

@@ -32,12 +32,42 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
+def machine() -> dict[str, str | int]:
+    """What ran a grid, for the report: CPU, cores, operating system, versions."""
+    import platform
+
+    import numba
+    import numpy
+
+    from fuzzyevo import __version__
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": available_cores(),
+        "system": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "numba": numba.__version__,
+        "fuzzyevo": __version__,
+    }
+
+
 class InlineExecutor:
     """Runs each task in this process, one after another, kernels on ``threads`` threads."""
 
     def __init__(self, threads: int) -> None:
         self.threads = threads
         self.capacity = 1
+        self.description = f"in this process, kernels on {threads} thread(s)"
         self.queue: list[Job] = []
 
     def submit(self, job: Job) -> None:
@@ -70,6 +100,7 @@ class ProcessExecutor:
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self.capacity = 2 * workers
+        self.description = f"{workers} worker processes"
         self.context = multiprocessing.get_context("spawn")
         self.pool = self._pool()
         self.futures: dict[Future, Job] = {}
@@ -134,7 +165,9 @@ class DaskExecutor:
         except (OSError, TimeoutError) as error:
             raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {error}") from None
         self.futures: dict = {}
-        self.capacity = 2 * max(1, sum(self.client.nthreads().values()))
+        threads = sum(self.client.nthreads().values())
+        self.capacity = 2 * max(1, threads)
+        self.description = f"Dask scheduler {address}, {threads} worker thread(s) at the start"
 
     def submit(self, job: Job) -> None:
         future = self.client.submit(advance_run, *job, 1, pure=False, retries=2)

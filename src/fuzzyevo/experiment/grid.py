@@ -181,3 +181,17 @@ def load_experiment(path: str | Path) -> Experiment:
     except UnicodeDecodeError:
         raise ExperimentError(f"{path}: not UTF-8 text") from None
     return parse_experiment(text, str(path))
+
+
+#: Experiments shipped with the package (``experiments/`` in the repository holds
+#: the same files, to read and copy).
+PRESETS = ("paper", "quick")
+
+
+def load_preset(name: str) -> Experiment:
+    from importlib.resources import files
+
+    if name not in PRESETS:
+        raise ExperimentError(f"no shipped experiment {name!r} (there are: {', '.join(PRESETS)})")
+    resource = files("fuzzyevo.experiment") / "presets" / f"{name}.toml"
+    return parse_experiment(resource.read_text(encoding="utf-8"), f"{name}.toml")

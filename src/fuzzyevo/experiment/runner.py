@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fuzzyevo.experiment.executors import make_executor
+from fuzzyevo.experiment.executors import machine, make_executor
 from fuzzyevo.experiment.grid import Experiment
 from fuzzyevo.experiment.store import Store
 
@@ -83,6 +83,7 @@ def _run(
         )
         if not pending:
             return GridSummary(total, 0, already, 0.0, False, 0, ())
+        session = store.open_session(experiment.name, executor.description, machine())
         specs = {run_id: spec for run_id, spec, _ in pending}
         finished = 0
         interrupted = False
@@ -120,6 +121,7 @@ def _run(
                 if outcome.result is not None:
                     store.save_result(outcome.run_id, outcome.result, 0.0)
                     finished += 1
+                    store.update_session(session, finished)
                     progress.done += 1
                     progress.running -= 1
                     launch()
@@ -131,6 +133,7 @@ def _run(
                     on_progress(progress)
         except KeyboardInterrupt:
             interrupted = True
+        store.update_session(session, finished, interrupted)
         restarts = getattr(executor, "restarts", 0)
     return GridSummary(
         total, finished, already, time.time() - started, interrupted, restarts, tuple(failures)

@@ -3,7 +3,9 @@
 Tables: ``meta`` (application, schema version), ``experiments``, ``runs`` (spec,
 status, timings, package version, folds, Best-of-Run), ``generations`` (per
 generation statistics and the BoG ruleset), ``checkpoints`` (a run's state after its
-last stored generation). The file is in WAL mode and every change is one
+last stored generation), ``sessions`` (each time a grid was run: wall time, workers,
+machine), ``replays`` (the best Best-of-Run rulesets replayed in their test
+environments, with the paths, for the report). The file is in WAL mode and every change is one
 transaction, so killing the process at any moment loses at most the work that was
 not yet committed and never corrupts the file; opening it again resumes.
 """
@@ -23,9 +25,9 @@ from fuzzyevo.experiment.evolution import GenerationRecord, RunResult, RunState
 from fuzzyevo.experiment.parameters import RunSpec
 
 APPLICATION = "fuzzyevo"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
-SCHEMA = """
+SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE experiments (
     id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, source TEXT, config TEXT NOT NULL,
@@ -52,7 +54,21 @@ CREATE TABLE checkpoints (
     state TEXT NOT NULL);
 """
 
-TABLES = ("meta", "experiments", "runs", "generations", "checkpoints")
+# Version 2 added these; a version-1 file is upgraded in place on opening.
+SCHEMA_V2 = """
+CREATE TABLE sessions (
+    id INTEGER PRIMARY KEY, experiment TEXT NOT NULL, started REAL NOT NULL,
+    finished REAL, workers TEXT NOT NULL, runs_finished INTEGER NOT NULL DEFAULT 0,
+    interrupted INTEGER NOT NULL DEFAULT 0, machine TEXT NOT NULL);
+CREATE TABLE replays (
+    run_id INTEGER NOT NULL REFERENCES runs(id), environment INTEGER NOT NULL,
+    outcome TEXT NOT NULL, steps INTEGER NOT NULL, fitness REAL NOT NULL,
+    geometry TEXT NOT NULL, path TEXT NOT NULL,
+    PRIMARY KEY (run_id, environment));
+"""
+SCHEMA = SCHEMA_V1 + SCHEMA_V2
+
+TABLES = ("meta", "experiments", "runs", "generations", "checkpoints", "sessions", "replays")
 
 
 class StoreError(FuzzyevoError):
@@ -116,6 +132,9 @@ class Store:
             raise StoreError(
                 f"{self.path}: not a fuzzyevo results database (written by another program)"
             )
+        if meta.get("schema_version") == "1" and "sessions" not in names:
+            self._upgrade_from_1()
+            return
         if meta.get("schema_version") != str(SCHEMA_VERSION):
             raise StoreError(
                 f"{self.path}: written by a fuzzyevo with schema version "
@@ -123,6 +142,16 @@ class Store:
             )
         if not set(TABLES) <= names:
             raise StoreError(f"{self.path}: damaged fuzzyevo database (tables missing)")
+
+    def _upgrade_from_1(self) -> None:
+        """Version 2 only adds tables: a version-1 database keeps all it holds."""
+        with self.transaction() as db:
+            for statement in SCHEMA_V2.strip().split(";"):
+                if statement.strip():
+                    db.execute(statement)
+            db.execute(
+                "UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),)
+            )
 
     def _create(self) -> None:
         self.connection.execute("PRAGMA journal_mode = WAL")
@@ -277,6 +306,39 @@ class Store:
             db.execute(
                 "UPDATE runs SET status = 'failed', error = ? WHERE id = ?", (message, run_id)
             )
+
+    def open_session(self, experiment: str, workers: str, machine: dict) -> int:
+        """Record that a grid starts now; :meth:`update_session` keeps its end current."""
+        with self.transaction() as db:
+            cursor = db.execute(
+                "INSERT INTO sessions (experiment, started, workers, machine) VALUES (?, ?, ?, ?)",
+                (experiment, time.time(), workers, json.dumps(machine, sort_keys=True)),
+            )
+            return int(cursor.lastrowid)
+
+    def update_session(self, session: int, runs_finished: int, interrupted: bool = False) -> None:
+        # Kept current as runs finish, so a session that was killed still says how far it got.
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE sessions SET finished = ?, runs_finished = ?, interrupted = ? WHERE id = ?",
+                (time.time(), runs_finished, int(interrupted), session),
+            )
+
+    def save_replays(self, rows: list[tuple]) -> None:
+        """``(run_id, environment, outcome, steps, fitness, geometry, path)`` rows."""
+        with self.transaction() as db:
+            db.executemany("INSERT OR REPLACE INTO replays VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
+
+    def keep_replays(self, experiment: str, run_ids: set[int]) -> None:
+        """Drop the experiment's replays of runs no longer their configuration's best."""
+        with self.transaction() as db:
+            replayed = db.execute(
+                "SELECT DISTINCT p.run_id FROM replays p JOIN runs r ON p.run_id = r.id "
+                "JOIN experiments e ON r.experiment_id = e.id WHERE e.name = ?",
+                (experiment,),
+            )
+            stale = [(r,) for (r,) in replayed if r not in run_ids]
+            db.executemany("DELETE FROM replays WHERE run_id = ?", stale)
 
     def count_attempt(self, run_id: int) -> None:
         with self.transaction() as db:

@@ -1,0 +1,1 @@
+"""Reports from a results database: figures, statistics and ``report.md``."""
