@@ -19,6 +19,7 @@ from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
 from fuzzyevo.fuzzy.language import parse_phenotype
 from fuzzyevo.world.environments import fold_indices
+from fuzzyevo.world.plotting import geometry
 from fuzzyevo.world.simulator import OUTCOMES
 
 #: Points kept per path: enough for a smooth line, small enough for the database.
@@ -39,23 +40,6 @@ def best_runs(store: Store, experiment: str) -> list[tuple[int, RunSpec]]:
         if key not in best or test > best[key][0]:
             best[key] = (test, run_id, spec)
     return [(run_id, RunSpec.from_dict(json.loads(spec))) for _, run_id, spec in best.values()]
-
-
-def _geometry(environment, goal_radius: float) -> dict:
-    return {
-        "dims": environment.dims,
-        "start": environment.start.tolist(),
-        "goal": environment.goal.tolist(),
-        "goal_radius": goal_radius,
-        "obstacles": [
-            [*c.tolist(), float(r)]
-            for c, r in zip(environment.obstacle_centers, environment.obstacle_radii, strict=True)
-        ],
-        "hazards": [
-            [*c.tolist(), float(r)]
-            for c, r in zip(environment.hazard_centers, environment.hazard_radii, strict=True)
-        ],
-    }
 
 
 def _thin(path: np.ndarray, points: int) -> list[list[float]]:
@@ -90,7 +74,7 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
                 OUTCOMES[result.outcome[k]],
                 steps,
                 float(result.fitness[k]),
-                json.dumps(_geometry(environment, spec.world.goal_radius)),
+                json.dumps(geometry(environment, spec.world.goal_radius)),
                 json.dumps(_thin(result.trajectories[k, : steps + 1], PATH_POINTS)),
             )
         )

@@ -1,1 +1,133 @@
-"""Reports from a results database: figures, statistics and ``report.md``."""
+"""Reports from a results database: figures, statistics and ``report.md``.
+
+``write_report(database, out)`` reads the database (read-only) and writes
+``out/report.md`` and ``out/figures/*.png|pdf``. The report is made whole in a
+temporary file and renamed, so a failure never leaves half a report.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from fuzzyevo.report.claims import NOT_SUPPORTED, PARTLY, check_claims
+from fuzzyevo.report.data import ReportData, ReportError, load
+from fuzzyevo.report.figures import (
+    TASK_TITLES,
+    box_figure,
+    convergence_figure,
+    primitive_figure,
+    trajectory_figure,
+)
+from fuzzyevo.report.markdown import (
+    best_ruleset_section,
+    claims_section,
+    provenance,
+    results_table,
+    tests_section,
+)
+
+__all__ = ["ReportError", "load", "write_report"]
+
+#: The paper's figure numbers.
+PAPER_FIGURES = {"ca-gs": 5, "ca-gs-ra": 6, "goalseek": 7}
+
+
+def _figures(data: ReportData, directory: Path) -> dict[tuple, str]:
+    figures: dict[tuple, str] = {}
+    for task in sorted({t for t, _ in data.configurations()}):
+        number = PAPER_FIGURES.get(task)
+        stem = f"figure{number}_{task}" if number else f"convergence_{task}"
+        dims_list = sorted({d for t, d in data.configurations() if t == task})
+        if set(data.controllers(task, dims_list[0])) == {"primitive"}:
+            for dims in dims_list:
+                figures[("convergence", task, dims)] = primitive_figure(
+                    data, task, dims, directory, f"{stem}_{dims}d"
+                )
+        else:
+            figures[("convergence", task)] = convergence_figure(data, task, directory, stem)
+        figures[("box", task)] = box_figure(data, task, directory, f"boxplot_{task}")
+        for dims in dims_list:
+            for controller in data.controllers(task, dims):
+                runs = data.select(task, dims, controller)
+                best = max(runs, key=lambda r: (r.bor_test, -r.id))
+                name = trajectory_figure(
+                    data, best, directory, f"trajectories_{task}_{dims}d_{controller}"
+                )
+                if name:
+                    figures[("trajectories", task, dims, controller)] = name
+    return figures
+
+
+def render(data: ReportData, figures: dict[tuple, str]) -> str:
+    claims = check_claims(data)
+    out = [
+        "# fuzzyevo report",
+        "",
+        provenance(data),
+        "",
+        "## The paper's claims against this run",
+        "",
+        "Each claim of the paper's section 7, decided by the stated rule from this "
+        "database's numbers. Nothing in the world, the primitives or the fitness was "
+        "changed to make a claim appear.",
+        "",
+        claims_section(claims),
+    ]
+    if any(c.verdict in (PARTLY, NOT_SUPPORTED) for c in claims):
+        out += [
+            "",
+            "Where a claim does not hold, the evidence is in the tables below: the share of "
+            "test episodes that reach the goal or collide, per controller, and the best "
+            "Best-of-Run ruleset of each controller with its paths in the test environments.",
+        ]
+    for task in sorted({t for t, _ in data.configurations()}):
+        out += ["", f"## {TASK_TITLES.get(task, task)}"]
+        for key in (("convergence", task), ("box", task)):
+            if key in figures:
+                out += ["", f"![{key[0]} {task}](figures/{figures[key]})"]
+        for dims in sorted({d for t, d in data.configurations() if t == task}):
+            key = ("convergence", task, dims)
+            out += ["", f"### {TASK_TITLES.get(task, task)} {dims}D", ""]
+            if key in figures:
+                out += [f"![convergence {task} {dims}D](figures/{figures[key]})", ""]
+            out += [results_table(data, task, dims)]
+            tests = tests_section(data, task, dims)
+            if tests:
+                out += ["", tests]
+    out += ["", "## The best rulesets", ""]
+    for task, dims in data.configurations():
+        out.append(best_ruleset_section(data, task, dims, figures))
+    out += [
+        "## How to read this report",
+        "",
+        "- *Best of Generation* (BoG): the ruleset with the highest training fitness in a "
+        "generation, also evaluated on the validation fold. *Best of Run* (BoR): the BoG "
+        "with the highest validation fitness over the run, evaluated once on the test fold.",
+        "- The convergence figures are the mean BoG validation fitness over the runs with a "
+        "95% confidence band (Student t); the paper's effective level, about 140, is dashed.",
+        "- A fitness of about 150 means the goal was reached without collision; about -150, "
+        "a collision; near 0 or below, the agent ran out of time.",
+    ]
+    return "\n".join(out) + "\n"
+
+
+def write_report(database: str | Path, out: str | Path, experiment: str | None = None) -> Path:
+    data = load(database, experiment)
+    if not data.runs:
+        raise ReportError(f"{database}: no finished runs to report on")
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ReportError(f"{out}: cannot create ({error.strerror})") from None
+    figures = _figures(data, out / "figures")
+    target = out / "report.md"
+    temporary = out / ".report.md.tmp"
+    try:
+        temporary.write_text(render(data, figures), encoding="utf-8")
+        os.replace(temporary, target)
+    except OSError as error:
+        temporary.unlink(missing_ok=True)
+        raise ReportError(f"{target}: cannot write ({error.strerror})") from None
+    return target

@@ -1,4 +1,8 @@
-"""Trajectory figures: a 2D top view, or for 3D the top (x-y) and side (x-z) projections."""
+"""Trajectory figures: a 2D top view, or for 3D the top (x-y) and side (x-z) projections.
+
+The drawing works on plain geometry (:func:`geometry`: lists of numbers, as the
+results database stores them), so a report can draw replays without a world.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +14,9 @@ import numpy as np
 
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.simulator import OUTCOMES
 
-COLORS = {0: "tab:orange", 1: "tab:green", 2: "tab:red"}
-LABELS = {0: "timeout", 1: "goal", 2: "collision"}
+COLORS = {"timeout": "tab:orange", "goal": "tab:green", "collision": "tab:red"}
 
 
 def params_caption(params: WorldParams) -> str:
@@ -21,6 +25,76 @@ def params_caption(params: WorldParams) -> str:
         return "world: default WorldParams"
     listed = ", ".join(f"{k}={v:g}" for k, v in changed.items())
     return "world: default WorldParams except " + listed
+
+
+def geometry(environment: Environment, goal_radius: float) -> dict:
+    """An environment as plain numbers: start, goal, ``[x, y, z, radius]`` obstacles
+    and hazards."""
+
+    def spheres(centers: np.ndarray, radii: np.ndarray) -> list[list[float]]:
+        return [[*c.tolist(), float(r)] for c, r in zip(centers, radii, strict=True)]
+
+    return {
+        "dims": environment.dims,
+        "start": environment.start.tolist(),
+        "goal": environment.goal.tolist(),
+        "goal_radius": goal_radius,
+        "obstacles": spheres(environment.obstacle_centers, environment.obstacle_radii),
+        "hazards": spheres(environment.hazard_centers, environment.hazard_radii),
+    }
+
+
+def plot_paths(
+    path: str | Path | Sequence[str | Path],
+    geometries: Sequence[dict],
+    paths: Sequence[np.ndarray],
+    outcomes: Sequence[str],
+    titles: Sequence[str],
+    caption: str,
+) -> None:
+    """One panel per environment (two in 3D); ``paths[k]`` is (points, 3). ``path``
+    may be several files (e.g. a PNG and a PDF)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+
+    three = geometries[0]["dims"] == 3
+    views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
+    panels = len(geometries) * len(views)
+    columns = min(4, panels)
+    rows = math.ceil(panels / columns)
+    figure, axes = plt.subplots(
+        rows, columns, figsize=(3.6 * columns, 3.4 * rows + 0.6), squeeze=False
+    )
+    for ax in axes.flat:
+        ax.set_visible(False)
+    for k, env in enumerate(geometries):
+        for v, (a, b, la, lb) in enumerate(views):
+            ax = axes.flat[k * len(views) + v]
+            ax.set_visible(True)
+            for *center, radius in env["hazards"]:
+                ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
+            for *center, radius in env["obstacles"]:
+                ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
+            goal, start = env["goal"], env["start"]
+            ax.add_patch(
+                Circle((goal[a], goal[b]), env["goal_radius"], color="tab:green", alpha=0.4)
+            )
+            ax.plot(paths[k][:, a], paths[k][:, b], color=COLORS[outcomes[k]], lw=1.2)
+            ax.plot(start[a], start[b], "ko", ms=3)
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel(la)
+            ax.set_ylabel(lb)
+            ax.set_title(
+                f"{titles[k]}: {outcomes[k]}" + (f" ({la}-{lb})" if three else ""), fontsize=9
+            )
+    figure.suptitle(caption, fontsize=9)
+    figure.tight_layout()
+    for target in [path] if isinstance(path, str | Path) else path:
+        figure.savefig(target)
+    plt.close(figure)
 
 
 def plot_trajectories(
@@ -33,45 +107,12 @@ def plot_trajectories(
     params: WorldParams,
     heading: str = "",
 ) -> None:
-    """Write one panel per environment (two per environment in 3D) to ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle
-
-    three = environments[0].dims == 3
-    views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
-    panels = len(environments) * len(views)
-    columns = min(4, panels)
-    rows = math.ceil(panels / columns)
-    figure, axes = plt.subplots(
-        rows, columns, figsize=(3.6 * columns, 3.4 * rows + 0.6), squeeze=False
+    """Simulator output (``trajectories`` (agents, max_steps + 1, 3)) as a figure."""
+    plot_paths(
+        path,
+        [geometry(e, params.goal_radius) for e in environments],
+        [trajectories[k, : steps[k] + 1] for k in range(len(environments))],
+        [OUTCOMES[int(o)] for o in outcomes],
+        titles,
+        (heading + "\n" if heading else "") + params_caption(params),
     )
-    for ax in axes.flat:
-        ax.set_visible(False)
-    for k, env in enumerate(environments):
-        for v, (a, b, la, lb) in enumerate(views):
-            ax = axes.flat[k * len(views) + v]
-            ax.set_visible(True)
-            for center, radius in zip(env.hazard_centers, env.hazard_radii, strict=True):
-                ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
-            for center, radius in zip(env.obstacle_centers, env.obstacle_radii, strict=True):
-                ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
-            ax.add_patch(
-                Circle((env.goal[a], env.goal[b]), params.goal_radius, color="tab:green", alpha=0.4)
-            )
-            path_k = trajectories[k, : steps[k] + 1]
-            ax.plot(path_k[:, a], path_k[:, b], color=COLORS[int(outcomes[k])], lw=1.2)
-            ax.plot(env.start[a], env.start[b], "ko", ms=3)
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_xlabel(la)
-            ax.set_ylabel(lb)
-            ax.set_title(
-                f"{titles[k]}: {LABELS[int(outcomes[k])]}" + (f" ({la}-{lb})" if three else ""),
-                fontsize=9,
-            )
-    figure.suptitle((heading + "\n" if heading else "") + params_caption(params), fontsize=9)
-    figure.tight_layout()
-    figure.savefig(path)
-    plt.close(figure)

@@ -1,0 +1,201 @@
+"""``report.md``: provenance, the paper's claims, tables per (task, dims), best rulesets."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from fuzzyevo.report.claims import Claim
+from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked
+from fuzzyevo.report.statistics import (
+    ALPHA,
+    EFFECTIVE,
+    Summary,
+    a12,
+    a12_magnitude,
+    first_reaching,
+    holm,
+    kruskal,
+    mann_whitney,
+    share_at_least,
+)
+
+#: Episode fitness only reaching the goal gives (+150 less small penalties), and only
+#: a collision gives (-150 and more penalties).
+GOAL_LEVEL, COLLISION_LEVEL = 100.0, -100.0
+
+
+def table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _number(value: float | None, digits: int = 1) -> str:
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "n/a"
+    return f"{value:.{digits}f}"
+
+
+def _p(value: float) -> str:
+    if np.isnan(value):
+        return "n/a"
+    return f"{value:.2e}" if value < 1e-3 else f"{value:.3f}"
+
+
+def _when(seconds: float) -> str:
+    return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(seconds))
+
+
+def provenance(data: ReportData) -> str:
+    names = ", ".join(
+        f"`{name}`" + (f" ({description})" if description else "")
+        for name, description, _ in data.experiments
+    )
+    worker_seconds = sum(r.seconds for r in data.runs)
+    steps = sum(r.simulated_steps for r in data.runs)
+    out = [
+        f"Database `{data.database.name}`; experiment {names}.",
+        f"{len(data.runs)} runs finished"
+        + (f", {data.unfinished} not finished (left out)." if data.unfinished else "."),
+        f"Busy worker time {worker_seconds / 60:.1f} min; {steps / 1e9:.2f} billion agent-steps "
+        "simulated.",
+    ]
+    if data.sessions:
+        rows = [
+            (
+                _when(s.started),
+                _number(((s.finished or s.started) - s.started) / 60),
+                s.workers,
+                s.runs_finished,
+                "yes" if s.interrupted else "no",
+            )
+            for s in data.sessions
+        ]
+        wall = sum((s.finished or s.started) - s.started for s in data.sessions)
+        machine = data.sessions[-1].machine
+        out += [
+            "",
+            f"Wall time of the grid: **{wall / 60:.1f} min** over {len(data.sessions)} session(s):",
+            "",
+            table(("started", "wall min", "workers", "runs finished", "interrupted"), rows),
+            "",
+            "Machine: " + ", ".join(f"{k} {v}" for k, v in sorted(machine.items())) + ".",
+        ]
+    for name, parameters in data.ge.items():
+        listed = ", ".join(f"{k} {v}" for k, v in sorted(parameters.items()))
+        out += ["", f"GE parameters of `{name}`: {listed}."]
+    return "\n".join(out)
+
+
+def claims_section(claims: Sequence[Claim]) -> str:
+    out = [
+        table(
+            ("#", "the paper's claim", "verdict"),
+            [(k, c.title, f"**{c.verdict}**") for k, c in enumerate(claims, start=1)],
+        )
+    ]
+    for k, claim in enumerate(claims, start=1):
+        out += [
+            "",
+            f"**{k}. {claim.title}: {claim.verdict}.**",
+            f"- The paper: {claim.paper}",
+            f"- Rule: {claim.rule}",
+            f"- This run: {claim.measured}.",
+        ]
+    return "\n".join(out)
+
+
+def results_table(data: ReportData, task: str, dims: int) -> str:
+    rows = []
+    for controller in data.controllers(task, dims):
+        runs = data.select(task, dims, controller)
+        test = Summary.of([r.bor_test for r in runs])
+        mean = stacked(runs).mean(axis=0)
+        episodes = np.concatenate([r.bor_test_per_environment for r in runs])
+        first = first_reaching(mean)
+        rows.append(
+            (
+                controller,
+                test.count,
+                _number(test.mean),
+                _number(test.sd),
+                _number(test.median),
+                _number(float(np.mean([r.bor_validation for r in runs]))),
+                "never" if first is None else first,
+                f"{share_at_least([r.bog_validation[0] for r in runs]):.0%}",
+                f"{np.mean(episodes >= GOAL_LEVEL):.0%}",
+                f"{np.mean(episodes <= COLLISION_LEVEL):.0%}",
+            )
+        )
+    return table(
+        (
+            "controller",
+            "runs",
+            "BoR test mean",
+            "sd",
+            "median",
+            "BoR validation mean",
+            f"first generation mean BoG validation >= {EFFECTIVE:g}",
+            f"runs with gen-0 BoG validation >= {EFFECTIVE:g}",
+            f"test episodes >= {GOAL_LEVEL:g} (goal)",
+            f"test episodes <= {COLLISION_LEVEL:g} (collision)",
+        ),
+        rows,
+    )
+
+
+def tests_section(data: ReportData, task: str, dims: int) -> str:
+    levels = [c for c in data.controllers(task, dims) if c in ABSTRACTIONS]
+    out = []
+    if len(levels) >= 2:
+        h, p = kruskal([[r.bor_test for r in data.select(task, dims, c)] for c in levels])
+        verdict = "a significant difference" if p < ALPHA else "no significant difference"
+        out.append(
+            f"Kruskal-Wallis across {', '.join(levels)}: H = {_number(h, 2)}, p = {_p(p)} "
+            f"({verdict} at {ALPHA:g})."
+        )
+    if "monolithic" in data.controllers(task, dims) and levels:
+        mono = [r.bor_test for r in data.select(task, dims, "monolithic")]
+        tests = [
+            mann_whitney([r.bor_test for r in data.select(task, dims, c)], mono) for c in levels
+        ]
+        adjusted = holm([p for _, p in tests])
+        rows = []
+        for c, (u, p), q in zip(levels, tests, adjusted, strict=True):
+            effect = a12([r.bor_test for r in data.select(task, dims, c)], mono)
+            rows.append((c, _number(u, 0), _p(p), _p(q), _number(effect, 3), a12_magnitude(effect)))
+        out += [
+            "",
+            "Each abstraction against the monolithic controller (BoR testing fitness; "
+            "two-sided Mann-Whitney U, Holm-corrected over the abstractions; A12 is the "
+            "probability that a run of the abstraction beats a monolithic run):",
+            "",
+            table(("abstraction", "U", "p", "p (Holm)", "A12", "effect"), rows),
+        ]
+    return "\n".join(out)
+
+
+def best_ruleset_section(data: ReportData, task: str, dims: int, figures: dict) -> str:
+    out = []
+    for controller in data.controllers(task, dims):
+        runs = data.select(task, dims, controller)
+        best = max(runs, key=lambda r: (r.bor_test, -r.id))
+        per_env = ", ".join(f"{f:.1f}" for f in best.bor_test_per_environment)
+        out += [
+            f"#### {task} {dims}D {controller}",
+            f"Run {best.id} (seed {best.seed}), Best of Run from generation "
+            f"{best.bor_generation}: validation {best.bor_validation:.1f}, test "
+            f"{best.bor_test:.1f} (per test environment: {per_env}).",
+            "",
+            "```",
+            best.bor_ruleset.rstrip(),
+            "```",
+        ]
+        figure = figures.get(("trajectories", task, dims, controller))
+        if figure:
+            out += ["", f"![paths of run {best.id}](figures/{figure})"]
+        out.append("")
+    return "\n".join(out)

@@ -1,0 +1,301 @@
+"""The report: statistics against slow references, claims on made-up data, the whole
+report from a small real database cross-checked against the database itself."""
+
+import dataclasses
+import itertools
+import json
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy import stats
+
+from fuzzyevo.cli import main
+from fuzzyevo.experiment.grid import PRESETS, load_preset, parse_experiment
+from fuzzyevo.experiment.replay import best_runs, replay_best
+from fuzzyevo.experiment.runner import run_experiment
+from fuzzyevo.experiment.store import SCHEMA_V1, Store
+from fuzzyevo.report import load, write_report
+from fuzzyevo.report import statistics as S
+from fuzzyevo.report.claims import (
+    NOT_SUPPORTED,
+    NOT_TESTED,
+    SUPPORTED,
+    check_claims,
+    initial_population_3d,
+    monolithic_no_traction,
+)
+from fuzzyevo.report.data import ReportData, Run
+
+SMALL = """
+name = "small"
+[ge]
+population = 8
+generations = 4
+[[block]]
+tasks = ["ca-gs"]
+dims = [2, 3]
+controllers = ["monolithic", "full", "small"]
+seeds = 3
+[[block]]
+tasks = ["goalseek"]
+dims = [2]
+controllers = ["primitive"]
+seeds = 2
+"""
+
+
+@pytest.fixture(scope="module")
+def small_db(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report") / "results.db"
+    run_experiment(parse_experiment(SMALL, "small.toml"), str(path), workers=1)
+    with Store(path) as store:
+        replay_best(store, "small")
+    return path
+
+
+# ------------------------------------------------------------------ statistics
+
+
+def _holm_reference(p):
+    """Holm by the definition: reject in order while p_(k) <= alpha / (m - k); the
+    adjusted p of the k-th smallest is max over j <= k of (m - j) p_(j), capped at 1."""
+    order = sorted(range(len(p)), key=lambda i: (p[i], i))
+    adjusted = [0.0] * len(p)
+    for k, i in enumerate(order):
+        adjusted[i] = min(1.0, max((len(p) - j) * p[order[j]] for j in range(k + 1)))
+    return adjusted
+
+
+@given(st.lists(st.floats(0, 1), min_size=1, max_size=8))
+def test_holm_matches_its_definition(p):
+    assert np.allclose(S.holm(p), _holm_reference(p))
+
+
+def test_holm_known_values():
+    # m = 3: 0.01 * 3, max(0.03, 0.02 * 2), max(0.04, 0.04 * 1)
+    assert np.allclose(S.holm([0.02, 0.01, 0.04]), [0.04, 0.03, 0.04])
+
+
+@given(
+    st.lists(st.integers(-3, 3), min_size=1, max_size=12),
+    st.lists(st.integers(-3, 3), min_size=1, max_size=12),
+)
+def test_a12_matches_counting_pairs_and_the_u_statistic(x, y):
+    wins = sum((a > b) + 0.5 * (a == b) for a, b in itertools.product(x, y))
+    assert S.a12(x, y) == pytest.approx(wins / (len(x) * len(y)))
+    assert S.a12(x, y) + S.a12(y, x) == pytest.approx(1.0)
+    if len(set(x + y)) > 1:  # A12 is U / (n m)
+        u, _ = S.mann_whitney(x, y)
+        assert S.a12(x, y) == pytest.approx(u / (len(x) * len(y)))
+
+
+def test_a12_magnitudes_follow_vargha_and_delaney():
+    assert [S.a12_magnitude(v) for v in (0.5, 0.6, 0.66, 0.75, 0.2)] == [
+        "negligible",
+        "small",
+        "medium",
+        "large",
+        "large",
+    ]
+
+
+def test_mean_band_is_the_t_interval():
+    rng = np.random.default_rng(1)
+    curves = rng.normal(100, 10, size=(30, 5))
+    mean, half = S.mean_band(curves)
+    for g in range(5):
+        low, high = stats.t.interval(
+            0.95, 29, loc=curves[:, g].mean(), scale=stats.sem(curves[:, g])
+        )
+        assert mean[g] - half[g] == pytest.approx(low)
+        assert mean[g] + half[g] == pytest.approx(high)
+    assert np.all(S.mean_band(curves[:1])[1] == 0)
+
+
+def test_tests_of_equal_values_and_of_clear_differences():
+    assert S.kruskal([[1, 1], [1, 1, 1]]) == (0.0, 1.0)
+    assert S.mann_whitney([2, 2], [2]) == (1.0, 1.0)
+    _, p = S.kruskal([list(range(30)), list(range(100, 130))])
+    assert p < 1e-6
+    _, p = S.mann_whitney(list(range(30)), list(range(100, 130)))
+    assert p < 1e-6
+    assert S.first_reaching(np.array([0, 120, 131, 129, 140])) == 2
+    assert S.first_reaching(np.array([0, 120])) is None
+    assert S.share_at_least([130, 129.9, 150, -10]) == 0.5
+
+
+# ------------------------------------------------------------------ claims
+
+
+def _run(controller, dims, curve, test, run_id=0, task="ca-gs"):
+    curve = np.asarray(curve, dtype=float)
+    return Run(run_id, "x", task, dims, controller, run_id, (0, 1, 2), 1.0, 0, float(curve.max()),
+               test, (test,) * 4, "", curve, curve, 0)  # fmt: skip
+
+
+def _data(runs):
+    return ReportData(Path("x.db"), (("x", "", {}),), tuple(runs), 0, (), {}, {}, {})
+
+
+def test_the_traction_rule_decides_both_ways():
+    flat = [_run("monolithic", 3, [-40, -30, -35], -30, k) for k in range(10)]
+    climbing = [_run("monolithic", 2, [-40, 60, 90], 140, 10 + k) for k in range(10)]
+    assert monolithic_no_traction(_data(flat)).verdict == SUPPORTED
+    assert monolithic_no_traction(_data(climbing)).verdict == NOT_SUPPORTED
+    assert monolithic_no_traction(_data(flat + climbing)).verdict == "partly supported"
+    assert monolithic_no_traction(_data([])).verdict == NOT_TESTED
+
+
+def test_the_initial_population_rule_counts_generation_zero():
+    effective = [_run("full", 3, [140, 140], 140, k) for k in range(9)]
+    late = [_run("full", 3, [20, 140], 140, 9)]
+    assert initial_population_3d(_data(effective + late)).verdict == SUPPORTED  # 90%
+    assert initial_population_3d(_data(effective[:8] + late * 2)).verdict == NOT_SUPPORTED
+
+
+# ------------------------------------------------------------------ the whole report
+
+
+def test_replays_agree_with_the_stored_test_fitness(small_db):
+    with Store(small_db) as store:
+        best = best_runs(store, "small")
+        assert {(s.task, s.dims, s.controller) for _, s in best} == {
+            ("ca-gs", d, c) for d in (2, 3) for c in ("monolithic", "full", "small")
+        } | {("goalseek", 2, "primitive")}
+        for run_id, _ in best:
+            stored = json.loads(
+                store.rows("SELECT bor_test_per_env FROM runs WHERE id = ?", (run_id,))[0][0]
+            )
+            replayed = store.rows(
+                "SELECT fitness FROM replays WHERE run_id = ? ORDER BY environment", (run_id,)
+            )
+            assert np.allclose([f for (f,) in replayed], stored)
+            # the best really is the best of its configuration
+            task, dims, controller, test = store.rows(
+                "SELECT task, dims, controller, bor_test FROM runs WHERE id = ?", (run_id,)
+            )[0]
+            others = store.rows(
+                "SELECT MAX(bor_test) FROM runs WHERE task = ? AND dims = ? AND controller = ?",
+                (task, dims, controller),
+            )[0][0]
+            assert test == others
+
+
+def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db, tmp_path):
+    before = small_db.read_bytes()
+    target = write_report(small_db, tmp_path)
+    assert small_db.read_bytes() == before  # reading never writes
+    text = target.read_text()
+    assert "## The paper's claims against this run" in text
+    for k in range(1, 7):
+        assert f"**{k}. " in text
+    # every figure the report links exists, as PNG and PDF
+    linked = [line.split("](figures/")[1].rstrip(")") for line in text.splitlines()
+              if "](figures/" in line]  # fmt: skip
+    assert any(name.startswith("figure5_") for name in linked)
+    assert any(name.startswith("figure7_") for name in linked)
+    assert sum(name.startswith("trajectories_") for name in linked) == 7
+    for name in linked:
+        for suffix in (".png", ".pdf"):
+            assert (tmp_path / "figures" / name).with_suffix(suffix).stat().st_size > 1000
+    # the table's BoR test mean, recomputed by SQL
+    db = sqlite3.connect(small_db)
+    (mean,) = db.execute(
+        "SELECT AVG(bor_test) FROM runs WHERE task = 'ca-gs' AND dims = 3 AND controller = 'full'"
+    ).fetchone()
+    section = text.split("### CA-GS 3D")[1]
+    row = next(line for line in section.splitlines() if line.startswith("| full |"))
+    assert row.split(" | ")[2] == f"{mean:.1f}"
+    assert "20 runs finished." in text
+
+
+def test_claims_on_the_real_database_use_its_runs(small_db):
+    data = load(small_db)
+    claims = check_claims(data)
+    assert len(claims) == 6
+    by_title = {c.title: c for c in claims}
+    # 2D and 3D CA-GS are both present, so the traction claim was decided from both
+    traction = by_title["Monolithic rulesets gain no traction"]
+    assert "ca-gs 2D" in traction.measured and "ca-gs 3D" in traction.measured
+    assert traction.verdict != NOT_TESTED
+    # no CA-GS-RA in this database
+    assert by_title["2D CA-GS-RA composites generalize worse"].verdict == NOT_TESTED
+    goalseek = data.select("goalseek", 2, "primitive")
+    expected = np.mean([r.bor_test for r in goalseek])
+    assert (
+        f"mean BoR testing fitness {expected:.1f}"
+        in by_title["The evolved GOALSEEK primitive reaches about 139 on testing"].measured
+    )
+
+
+def test_report_errors_are_one_line_and_change_nothing(small_db, tmp_path, capsys):
+    assert main(["report", str(tmp_path / "missing.db"), "--out", str(tmp_path / "o")]) == 2
+    junk = tmp_path / "junk.db"
+    junk.write_bytes(b"\x00\xffnot sqlite" * 100)
+    assert main(["report", str(junk), "--out", str(tmp_path / "o")]) == 2
+    assert main(["report", str(small_db), "--out", str(tmp_path / "o"), "--experiment", "no"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all(line.startswith("fuzzyevo: error: ") for line in err)
+    assert "no experiment named 'no'" in err[2]
+    assert not (tmp_path / "o" / "report.md").exists()
+    assert junk.read_bytes() == b"\x00\xffnot sqlite" * 100
+
+
+def test_a_version_1_database_is_upgraded_in_place(tmp_path):
+    path = tmp_path / "old.db"
+    db = sqlite3.connect(path)
+    db.executescript(SCHEMA_V1)
+    db.executemany(
+        "INSERT INTO meta VALUES (?, ?)", [("application", "fuzzyevo"), ("schema_version", "1")]
+    )
+    db.execute("INSERT INTO experiments VALUES (1, 'old', '', '{}', 0)")
+    db.commit()
+    db.close()
+    with Store(path) as store:
+        assert store.rows("SELECT name FROM experiments") == [("old",)]
+        assert store.rows("SELECT value FROM meta WHERE key = 'schema_version'") == [("2",)]
+        assert store.rows("SELECT COUNT(*) FROM sessions") == [(0,)]
+
+
+def test_sessions_record_the_wall_time_and_the_machine(small_db):
+    data = load(small_db)
+    (session,) = data.sessions
+    assert session.runs_finished == 20 and not session.interrupted
+    assert session.finished >= session.started
+    assert session.machine["cores"] >= 1 and "numba" in session.machine
+
+
+def test_shipped_presets_are_the_repository_experiment_files():
+    root = Path(__file__).resolve().parents[1] / "experiments"
+    for name in PRESETS:
+        preset = load_preset(name)
+        from_file = parse_experiment((root / f"{name}.toml").read_text(), f"{name}.toml")
+        assert preset.specs == from_file.specs
+    assert len(load_preset("paper").specs) == 570
+
+
+def test_reproduce_runs_the_grid_then_writes_the_report(tmp_path, monkeypatch, capsys):
+    import fuzzyevo.reproduce as reproduce_module
+
+    tiny = parse_experiment(SMALL.replace("seeds = 3", "seeds = 1"), "small.toml")
+    tiny = dataclasses.replace(tiny, specs=tiny.specs[:3])
+    monkeypatch.setattr(reproduce_module, "load_preset", lambda name: tiny)
+    out = tmp_path / "out"
+    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert (out / "results.db").exists() and (out / "report.md").exists()
+    first = (out / "report.md").read_text()
+    # a second call resumes (nothing to run) and writes the same report
+    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert "0 now" in capsys.readouterr().out
+    second = (out / "report.md").read_text()
+    assert first.split("## The paper's claims")[1] == second.split("## The paper's claims")[1]
+
+
+def test_reproduce_refuses_bad_arguments_before_touching_anything(tmp_path):
+    out = tmp_path / "never"
+    assert main(["reproduce", "--workers", "0", "--out", str(out), "--quiet"]) == 2
+    assert not out.exists()
