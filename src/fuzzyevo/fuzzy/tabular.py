@@ -16,7 +16,11 @@ from fuzzyevo.fuzzy.rules import Ruleset
 def read_states(text: str, ruleset: Ruleset, source: str = "<stdin>") -> np.ndarray:
     """Rows of input values in the ruleset's input order; the header names the columns
     (case-insensitive, extra columns ignored, every input required)."""
-    rows = list(csv.reader(io.StringIO(text)))
+    reader = csv.reader(io.StringIO(text, newline=""))  # "\r\n", "\r" and "\n" all end rows
+    try:
+        rows = list(reader)
+    except csv.Error as error:
+        raise RulesetSyntaxError(f"not CSV: {error}", source, reader.line_num) from None
     while rows and not any(cell.strip() for cell in rows[-1]):
         rows.pop()
     if not rows:
