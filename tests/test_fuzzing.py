@@ -94,7 +94,8 @@ def accepts_only_our_errors(parse, text) -> None:
         parse(text)
     except FuzzyevoError as error:
         message = str(error)
-        assert message and "\n" not in message.strip(), message  # one line
+        assert message and "\n" not in message, message  # one line
+        assert len(message) < 1000  # readable, even for a 10 MB line
 
 
 PARSERS = {

@@ -6,9 +6,29 @@ prints its one-line message and exits with status 2.
 
 from __future__ import annotations
 
+import re
+
+
+#: A message is one line; a run of non-space characters longer than this (a token of
+#: a 10 MB line, say) is shortened so the line stays readable.
+LONGEST_WORD = 200
+
+
+def _one_line(message: str) -> str:
+    message = " ".join(message.splitlines())
+    return re.sub(
+        rf"\S{{{LONGEST_WORD + 1},}}",
+        lambda m: f"{m.group()[:60]}...({len(m.group())} characters)",
+        message,
+    )
+
 
 class FuzzyevoError(Exception):
-    """Base class of every error fuzzyevo raises on purpose."""
+    """Base class of every error fuzzyevo raises on purpose. Its message is always one
+    readable line."""
+
+    def __init__(self, message: str = "", *args: object) -> None:
+        super().__init__(_one_line(str(message)), *args)
 
 
 class SourceError(FuzzyevoError):

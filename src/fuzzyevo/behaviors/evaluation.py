@@ -141,8 +141,11 @@ def load_controller_ruleset(path: str | None, controller: Controller, kind: str)
                     f"{path}: the {controller.task.name} task has no variable "
                     f"{variable.name} for this controller"
                 )
-        return ruleset
-    return parse_ruleset(text, str(path), inputs=inputs, outputs=outputs)
+    else:
+        ruleset = parse_ruleset(text, str(path), inputs=inputs, outputs=outputs)
+    if not ruleset.rules:
+        raise FuzzyevoError(f"{path}: no rules (an empty controller would only hold its course)")
+    return ruleset
 
 
 def run_simulation(
