@@ -43,7 +43,7 @@ VALID = {
     + "\n"
     + "\n".join(
         ",".join(str(v.low + k * (v.high - v.low) / 4) for v in COMPOSITE.inputs) for k in range(5)
-    ),  # fmt: skip
+    ),
     "codons": "3,250,17,0,9",
 }
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import re
 
-
 #: A message is one line; a run of non-space characters longer than this (a token of
 #: a 10 MB line, say) is shortened so the line stays readable.
 LONGEST_WORD = 200
