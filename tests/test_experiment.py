@@ -11,69 +11,13 @@ import time
 from pathlib import Path
 
 import pytest
+from grids import KILLABLE, TINY, results
 
 from fuzzyevo.experiment.evolution import RunState, advance, evolve, finish, start
 from fuzzyevo.experiment.grid import ExperimentError, parse_experiment
 from fuzzyevo.experiment.parameters import GEParams, ParameterError, RunSpec
 from fuzzyevo.experiment.runner import run_experiment
 from fuzzyevo.experiment.store import Store, StoreError
-
-TINY = """
-name = "tiny"
-[ge]
-population = 8
-generations = 4
-generations_per_task = 2
-[[block]]
-tasks = ["ca-gs"]
-dims = [2]
-controllers = ["full", "monolithic"]
-seeds = 2
-[[block]]
-tasks = ["goalseek"]
-dims = [2]
-controllers = ["primitive"]
-seeds = [3]
-"""
-
-
-# Long enough (about 9 s in one process) to be killed part-way.
-KILLABLE = (
-    TINY.replace('name = "tiny"', 'name = "killable"')
-    .replace("population = 8", "population = 16")
-    .replace("generations = 4", "generations = 12")
-    .replace("seeds = 2", "seeds = 3")
-)
-
-
-def results(path):
-    """Everything a run produced, without timings: equal databases hold equal science."""
-    db = sqlite3.connect(path)
-    generations = db.execute(
-        "SELECT r.spec_key, g.generation, g.best, g.mean, g.median, g.distinct_share, "
-        "g.evaluations, g.bog_training, g.bog_validation, g.bog_phenotype, g.bog_ruleset "
-        "FROM generations g JOIN runs r ON r.id = g.run_id ORDER BY 1, 2"
-    ).fetchall()
-    runs = db.execute(
-        "SELECT spec_key, status, bor_generation, bor_validation, bor_test, "
-        "bor_test_per_env, bor_phenotype, bor_ruleset FROM runs ORDER BY 1"
-    ).fetchall()
-    db.close()
-    return generations, runs
-
-
-@pytest.fixture(scope="module")
-def killable_reference(tmp_path_factory):
-    path = tmp_path_factory.mktemp("killable") / "reference.db"
-    run_experiment(parse_experiment(KILLABLE, "killable.toml"), str(path), workers=1)
-    return path
-
-
-@pytest.fixture(scope="module")
-def reference_db(tmp_path_factory):
-    path = tmp_path_factory.mktemp("reference") / "reference.db"
-    run_experiment(parse_experiment(TINY, "tiny.toml"), str(path), workers=1)
-    return path
 
 
 def test_a_run_split_into_pieces_equals_the_whole_run():
