@@ -40,15 +40,17 @@ class Episode:
     commands: list[tuple[float, ...]]
 
 
+def wrap(angle: float) -> float:
+    """Into (-pi, pi], as the kernel does (straight behind is +pi)."""
+    angle = (angle + math.pi) % (2 * math.pi) - math.pi
+    return math.pi if angle == -math.pi else angle
+
+
 def relative(d: np.ndarray, yaw: float, pitch: float, three: bool) -> tuple[float, float]:
     if not three:
         if d[0] == 0 and d[1] == 0:
             return 0.0, 0.0
-        angle = math.atan2(d[1], d[0]) - yaw
-        angle = (angle + math.pi) % (2 * math.pi) - math.pi
-        if angle == -math.pi:
-            angle = math.pi
-        return -angle / math.pi, 0.0
+        return -wrap(math.atan2(d[1], d[0]) - yaw) / math.pi, 0.0
     f = np.array(
         [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)]
     )
@@ -188,7 +190,7 @@ def run_episode(
         if on_step:
             on_step(step, state, command)
         yaw = yaw - command[0] * params.max_turn
-        yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
+        yaw = wrap(yaw)
         if three:
             pitch = min(math.pi / 2, max(-math.pi / 2, pitch + command[1] * params.max_turn))
         speed = min(

@@ -150,9 +150,10 @@ class SimulationResult:
 
 @nb.njit(cache=True, inline="always")
 def _wrap(angle: float) -> float:
+    """Into (-pi, pi]: straight behind is +pi, whichever way the agent turned there."""
     while angle > math.pi:
         angle -= 2.0 * math.pi
-    while angle < -math.pi:
+    while angle <= -math.pi:
         angle += 2.0 * math.pi
     return angle
 
