@@ -16,6 +16,7 @@ from fuzzyevo.report.figures import (
     TASK_TITLES,
     box_figure,
     convergence_figure,
+    environment_figure,
     primitive_figure,
     trajectory_figure,
 )
@@ -47,6 +48,9 @@ def _figures(data: ReportData, directory: Path) -> dict[tuple, str]:
         else:
             figures[("convergence", task)] = convergence_figure(data, task, directory, stem)
         figures[("box", task)] = box_figure(data, task, directory, f"boxplot_{task}")
+        figures[("environments", task)] = environment_figure(
+            data, task, directory, f"environments_{task}"
+        )
         for dims in dims_list:
             for controller in data.controllers(task, dims):
                 runs = data.select(task, dims, controller)
@@ -77,13 +81,14 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
     if any(c.verdict in (PARTLY, NOT_SUPPORTED) for c in claims):
         out += [
             "",
-            "Where a claim does not hold, the evidence is in the tables below: the share of "
-            "test episodes that reach the goal or collide, per controller, and the best "
-            "Best-of-Run ruleset of each controller with its paths in the test environments.",
+            "Where a claim does not hold, the evidence is below: per controller, the share of "
+            "test episodes that reach the goal or collide (tables), the mean testing fitness "
+            "in each environment (the `environments_` figures), and the best Best-of-Run "
+            "ruleset of each controller with its paths in its test environments.",
         ]
     for task in sorted({t for t, _ in data.configurations()}):
         out += ["", f"## {TASK_TITLES.get(task, task)}"]
-        for key in (("convergence", task), ("box", task)):
+        for key in (("convergence", task), ("box", task), ("environments", task)):
             if key in figures:
                 out += ["", f"![{key[0]} {task}](figures/{figures[key]})"]
         for dims in sorted({d for t, d in data.configurations() if t == task}):

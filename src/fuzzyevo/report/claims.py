@@ -74,12 +74,14 @@ def monolithic_no_traction(data: ReportData) -> Claim:
         curve = _mean_curve(data, task, dims, "monolithic")
         runs = data.select(task, dims, "monolithic")
         effective = share_at_least([r.bor_test for r in runs])
+        episodes = np.concatenate([r.bor_test_per_environment for r in runs])
         held = bool(curve.max() < TRACTION and effective <= 0.1)
         holds.append(held)
         lines.append(
             f"{task} {dims}D: mean BoG validation {curve[0]:.1f} at generation 0, "
             f"{curve[-1]:.1f} at the last, at most {curve.max():.1f}; "
-            f"{effective:.0%} of runs have a BoR test fitness >= {EFFECTIVE:g} "
+            f"{effective:.0%} of runs have a BoR test fitness >= {EFFECTIVE:g}; "
+            f"{np.mean(episodes >= 100):.0%} of their test episodes reach the goal "
             f"({'holds' if held else 'does not hold'})"
         )
     return Claim(

@@ -135,3 +135,36 @@ def trajectory_figure(data: ReportData, run: Run, directory: Path, stem: str) ->
         caption,
     )
     return f"{stem}.png"
+
+
+def environment_figure(data: ReportData, task: str, directory: Path, stem: str) -> str:
+    """Mean BoR testing fitness per test environment (columns) and controller (rows):
+    which environments each controller solves, the evidence behind a mean."""
+    plt = _pyplot()
+    dims_list = sorted({d for t, d in data.configurations() if t == task})
+    rows, labels = [], []
+    for dims in dims_list:
+        for controller in data.controllers(task, dims):
+            sums: dict[int, list[float]] = {}
+            for run in data.select(task, dims, controller):
+                first = run.folds[2] * len(run.bor_test_per_environment)
+                for k, fitness in enumerate(run.bor_test_per_environment):
+                    sums.setdefault(first + k, []).append(fitness)
+            count = max(sums) + 1 if sums else 0
+            rows.append([np.mean(sums[e]) if e in sums else np.nan for e in range(count)])
+            labels.append(f"{dims}D {controller}")
+    width = max(len(r) for r in rows)
+    grid = np.full((len(rows), width), np.nan)
+    for k, row in enumerate(rows):
+        grid[k, : len(row)] = row
+    figure, ax = plt.subplots(figsize=(min(16, 2 + 0.32 * width), 1.2 + 0.38 * len(rows)))
+    image = ax.imshow(grid, aspect="auto", cmap="RdYlGn", vmin=-150, vmax=150)
+    ax.set_yticks(range(len(labels)), labels, fontsize=8)
+    ax.set_xticks(range(0, width, 4))
+    ax.set_xlabel("test environment (folds of 4)")
+    ax.set_title(
+        f"{TASK_TITLES.get(task, task)}: mean BoR testing fitness per environment", fontsize=10
+    )
+    figure.colorbar(image, ax=ax, fraction=0.025, pad=0.01)
+    figure.tight_layout()
+    return _save(figure, directory, stem)
