@@ -54,3 +54,35 @@ def test_hostile_files(tmp_path, capsys, monkeypatch, command, kind):
         assert not (out / written).exists()
     if content not in (None, "DIR"):
         assert target.read_bytes() == content  # the input itself is untouched
+
+
+BLOCK = '[[block]]\ntasks = ["ca-gs"]\ndims = [2]\ncontrollers = ["full"]\nseeds = 1\n'
+
+
+@pytest.mark.parametrize(
+    ("section", "message"),
+    [
+        ("[ge]\npopulation = -5\n", "ge: population"),
+        ("[ge]\npopulation = 0\n", "ge: population"),
+        ('[ge]\npopulation = "50"\n', "ge.population: must be a number"),
+        ("[ge]\nmin_codons = 300\nmax_codons = 200\n", "min_codons"),
+        ("[ge]\nmutation_probability = 1.5\n", "mutation_probability"),
+        ("[ge]\ncrossover_probability = -0.1\n", "crossover_probability"),
+        ("[ge]\ntournament_size = 0\n", "tournament_size"),
+        ("[ge]\ngenerations = 2.5\n", "generations"),
+        ("[ge]\nelitism = 1\n", "unknown key 'elitism'"),
+        ("[world]\nmax_steps = 0\n", "max_steps"),
+        ("[world]\nagent_radius = -1\n", "agent_radius"),
+        ("[world]\nobstacles_min = 9\nobstacles_max = 2\n", "obstacles"),
+        ("[world]\ngravity = 9.8\n", "unknown key 'gravity'"),
+        ("[ge]\npopulation = 10\n[ge]\npopulation = 20\n", "e.toml"),  # TOML itself
+    ],
+)
+def test_bad_experiment_values_name_the_key_and_write_nothing(tmp_path, capsys, section, message):
+    path = tmp_path / "e.toml"
+    path.write_text('name = "x"\n' + section + BLOCK)
+    db = tmp_path / "results.db"
+    assert main(["run", str(path), "--db", str(db), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and "e.toml" in err[0], err
+    assert not db.exists()
