@@ -25,6 +25,7 @@ from fuzzyevo.report.claims import (
     NOT_TESTED,
     SUPPORTED,
     check_claims,
+    composites_beat_monolithic,
     initial_population_3d,
     monolithic_no_traction,
 )
@@ -157,6 +158,15 @@ def test_the_initial_population_rule_counts_generation_zero():
     assert initial_population_3d(_data(effective[:8] + late * 2)).verdict == NOT_SUPPORTED
 
 
+def test_beating_the_monolithic_controller_needs_significance_and_a_large_effect():
+    mono = [_run("monolithic", 2, [0, 0], -30 + k, k) for k in range(10)]
+    good = [_run("full", 2, [140, 140], 148 - k, 10 + k) for k in range(10)]
+    same = [_run("small", 2, [0, 0], -30 + k, 20 + k) for k in range(10)]
+    assert composites_beat_monolithic(_data(mono + good)).verdict == SUPPORTED
+    assert composites_beat_monolithic(_data(mono + same)).verdict == NOT_SUPPORTED
+    assert composites_beat_monolithic(_data(mono + good + same)).verdict == "partly supported"
+
+
 # ------------------------------------------------------------------ the whole report
 
 
@@ -191,7 +201,7 @@ def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db,
     assert small_db.read_bytes() == before  # reading never writes
     text = target.read_text()
     assert "## The paper's claims against this run" in text
-    for k in range(1, 7):
+    for k in range(1, 8):
         assert f"**{k}. " in text
     # every figure the report links exists, as PNG and PDF
     linked = [line.split("](figures/")[1].rstrip(")") for line in text.splitlines()
@@ -216,7 +226,7 @@ def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db,
 def test_claims_on_the_real_database_use_its_runs(small_db):
     data = load(small_db)
     claims = check_claims(data)
-    assert len(claims) == 6
+    assert len(claims) == 7
     by_title = {c.title: c for c in claims}
     # 2D and 3D CA-GS are both present, so the traction claim was decided from both
     traction = by_title["Monolithic rulesets gain no traction"]

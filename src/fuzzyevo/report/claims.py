@@ -16,7 +16,9 @@ from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
+    a12,
     first_reaching,
+    holm,
     kruskal,
     mann_whitney,
     share_at_least,
@@ -35,6 +37,8 @@ IMMEDIATE_GENERATIONS = 5
 CONSISTENTLY = 0.9
 #: "No traction": the mean BoG validation fitness stays below half the effective level.
 TRACTION = 70.0
+#: Vargha and Delaney's threshold of a large effect.
+LARGE_A12 = 0.71
 
 
 @dataclass(frozen=True)
@@ -99,6 +103,8 @@ def monolithic_no_traction(data: ReportData) -> Claim:
 def composites_immediately(data: ReportData) -> Claim:
     holds, lines = [], []
     for task, dims in _composite_configurations(data):
+        if task != "ca-gs":  # the paper says "almost immediately" of CA-GS (Figure 5)
+            continue
         parts = []
         for controller in _abstractions(data, task, dims):
             first = first_reaching(_mean_curve(data, task, dims, controller))
@@ -107,12 +113,40 @@ def composites_immediately(data: ReportData) -> Claim:
         if parts:
             lines.append(f"{task} {dims}D: " + ", ".join(parts))
     return Claim(
-        "Composite rulesets succeed almost immediately",
-        "Figure 5: rulesets for the composite behaviors succeeded almost immediately "
-        "(Figure 6: far more successful than the monolithic ones).",
+        "CA-GS composite rulesets succeed almost immediately",
+        "Figure 5 (CA-GS, 2D and 3D): rulesets for the composite behaviors succeeded almost "
+        "immediately.",
         f"holds for an abstraction when its mean BoG validation fitness reaches {EFFECTIVE:g} "
         f"within the first {IMMEDIATE_GENERATIONS} generations. Measured: the first generation "
         "at which it does.",
+        "; ".join(lines),
+        _verdict(holds),
+    )
+
+
+def composites_beat_monolithic(data: ReportData) -> Claim:
+    holds, lines = [], []
+    for task, dims in _composite_configurations(data):
+        levels = _abstractions(data, task, dims)
+        if "monolithic" not in data.controllers(task, dims) or not levels:
+            continue
+        mono = [r.bor_test for r in data.select(task, dims, "monolithic")]
+        tests = [mann_whitney([r.bor_test for r in data.select(task, dims, c)], mono)
+                 for c in levels]  # fmt: skip
+        adjusted = holm([p for _, p in tests])
+        parts = []
+        for controller, q in zip(levels, adjusted, strict=True):
+            effect = a12([r.bor_test for r in data.select(task, dims, controller)], mono)
+            holds.append(bool(q < ALPHA and effect >= LARGE_A12))
+            parts.append(f"{controller} A12 {effect:.2f}, p (Holm) {q:.2g}")
+        lines.append(f"{task} {dims}D: " + ", ".join(parts))
+    return Claim(
+        "Composite rulesets are far more successful than monolithic ones",
+        "Figures 5 and 6: the composite behaviors' rulesets succeeded (CA-GS) or were far "
+        "more successful (CA-GS-RA) while the monolithic rulesets gained no traction.",
+        f"holds for an abstraction when its BoR testing fitness beats the monolithic "
+        f"controller's with a Holm-corrected Mann-Whitney p < {ALPHA:g} and a large effect "
+        f"(Vargha-Delaney A12 >= {LARGE_A12:g}).",
         "; ".join(lines),
         _verdict(holds),
     )
@@ -127,13 +161,15 @@ def initial_population_3d(data: ReportData) -> Claim:
         for controller in _abstractions(data, task, dims):
             runs = data.select(task, dims, controller)
             share = share_at_least([r.bog_validation[0] for r in runs])
-            holds.append(share >= CONSISTENTLY)
+            if task == "ca-gs":  # the claim is made of CA-GS; CA-GS-RA is shown beside it
+                holds.append(share >= CONSISTENTLY)
             parts.append(f"{controller} {share:.0%}")
-        lines.append(f"{task} 3D: " + ", ".join(parts))
+        lines.append(f"{task} 3D{'' if task == 'ca-gs' else ' (for comparison)'}: " +
+                     ", ".join(parts))  # fmt: skip
     return Claim(
-        "In 3D, effective composite rulesets are in the initial population",
-        "Composite behavior rulesets in the three-dimensional task were consistently found "
-        "in the initial, random population.",
+        "In 3D, effective CA-GS composite rulesets are in the initial population",
+        "Figure 5: composite behavior rulesets in the three-dimensional task were "
+        "consistently found in the initial, random population.",
         f"holds for an abstraction when in at least {CONSISTENTLY:.0%} of runs the initial "
         f"population's Best of Generation has a validation fitness of at least {EFFECTIVE:g} "
         "(only the BoG is validated, so this is a lower bound on the share of initial "
@@ -221,6 +257,7 @@ def evolved_goalseek(data: ReportData) -> Claim:
 CLAIMS: tuple[Callable[[ReportData], Claim], ...] = (
     monolithic_no_traction,
     composites_immediately,
+    composites_beat_monolithic,
     initial_population_3d,
     no_difference_between_abstractions,
     generalization_loss_2d_ca_gs_ra,
