@@ -273,6 +273,7 @@ def test_export_csv_and_the_evolve_command(tmp_path, reference_db, capsys):
         "checkpoints.csv",
         "experiments.csv",
         "generations.csv",
+        "initial_populations.csv",
         "meta.csv",
         "replays.csv",
         "runs.csv",

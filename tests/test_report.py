@@ -15,9 +15,14 @@ from scipy import stats
 
 from fuzzyevo.cli import main
 from fuzzyevo.experiment.grid import PRESETS, load_preset, parse_experiment
-from fuzzyevo.experiment.replay import best_runs, replay_best
+from fuzzyevo.experiment.replay import (
+    best_runs,
+    replay_best,
+    survey_initial_population,
+    survey_initial_populations,
+)
 from fuzzyevo.experiment.runner import run_experiment
-from fuzzyevo.experiment.store import SCHEMA_V1, Store
+from fuzzyevo.experiment.store import SCHEMA_V1, SCHEMA_VERSION, Store
 from fuzzyevo.report import load, write_report
 from fuzzyevo.report import statistics as S
 from fuzzyevo.report.claims import (
@@ -55,6 +60,7 @@ def small_db(tmp_path_factory):
     run_experiment(parse_experiment(SMALL, "small.toml"), str(path), workers=1)
     with Store(path) as store:
         replay_best(store, "small")
+        survey_initial_populations(store, "small")
     return path
 
 
@@ -267,8 +273,36 @@ def test_a_version_1_database_is_upgraded_in_place(tmp_path):
     db.close()
     with Store(path) as store:
         assert store.rows("SELECT name FROM experiments") == [("old",)]
-        assert store.rows("SELECT value FROM meta WHERE key = 'schema_version'") == [("2",)]
+        assert store.rows("SELECT value FROM meta WHERE key = 'schema_version'") == [
+            (str(SCHEMA_VERSION),)
+        ]
         assert store.rows("SELECT COUNT(*) FROM sessions") == [(0,)]
+        assert store.rows("SELECT COUNT(*) FROM initial_populations") == [(0,)]
+    assert load_schema_version() == str(SCHEMA_VERSION)
+
+
+def load_schema_version():
+    from fuzzyevo.report.data import SCHEMA_VERSION as read
+
+    return read
+
+
+def test_the_survey_of_generation_0_bounds_its_best_of_generation(small_db):
+    data = load(small_db)
+    assert all(r.initial_best_validation is not None for r in data.runs)
+    for run in data.runs:
+        # the BoG of generation 0 is one of the rulesets surveyed
+        assert run.initial_best_validation >= run.bog_validation[0] - 1e-9
+        assert 0.0 <= run.initial_effective_share <= 1.0
+    # and the survey is a pure function of the run's spec
+    with Store(small_db) as store:
+        run_id, spec = best_runs(store, "small")[0]
+        size, effective, best = survey_initial_population(spec, parallel=False)
+        assert store.rows(
+            "SELECT rulesets, effective, best_validation FROM initial_populations WHERE run_id = ?",
+            (run_id,),
+        ) == [(size, effective, best)]
+        assert size == spec.ge.population
 
 
 def test_sessions_record_the_wall_time_and_the_machine(small_db):

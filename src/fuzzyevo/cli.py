@@ -227,12 +227,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from fuzzyevo.report import write_report
 
     if args.replay:
-        from fuzzyevo.experiment.replay import replay_best
+        from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
         from fuzzyevo.experiment.store import Store
 
         with Store(args.db, create=False) as store:
             for (name,) in store.rows("SELECT name FROM experiments ORDER BY id"):
                 replay_best(store, name)
+                survey_initial_populations(store, name)
     print(f"report: {write_report(args.db, args.out, args.experiment)}")
     return 0
 
@@ -435,7 +436,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--replay",
         action="store_true",
-        help="first replay the best rulesets for the trajectory figures (writes to the database)",
+        help="first replay the best rulesets (for the path figures) and survey the initial "
+        "populations (writes to the database)",
     )
     p.set_defaults(handler=_cmd_report)
 

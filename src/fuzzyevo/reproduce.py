@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fuzzyevo.experiment.grid import Experiment, load_preset
-from fuzzyevo.experiment.replay import replay_best
+from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
 from fuzzyevo.experiment.runner import GridSummary, Progress, run_experiment
 from fuzzyevo.experiment.store import Store
 
@@ -38,6 +38,7 @@ def reproduce(
         return Reproduction(experiment, grid, None)
     with Store(database) as store:
         replay_best(store, experiment.name)
+        survey_initial_populations(store, experiment.name)
     from fuzzyevo.report import write_report  # the report needs matplotlib: only now
 
     return Reproduction(experiment, grid, write_report(database, out, experiment.name))

@@ -1,4 +1,5 @@
-"""Replaying the best Best-of-Run rulesets in their test environments, for the report.
+"""Replaying the best Best-of-Run rulesets in their test environments, and surveying
+every run's initial population on its validation fold, for the report.
 
 For every (task, dims, controller) of an experiment, the finished run with the
 highest Best-of-Run test fitness (ties: the lower run id) is simulated again in
@@ -6,6 +7,10 @@ its testing fold, recording the agent's path. The paths, outcomes and the
 environments' geometry go into the ``replays`` table, so the report draws them
 from the database alone. A replay is a pure function of the stored ruleset and
 the run's specification: doing it again gives the same rows.
+
+The survey evaluates all of a run's initial (random) population on the validation
+fold, which the run itself does only for the Best of Generation, so the report can
+say how often an effective ruleset was there from the start.
 """
 
 from __future__ import annotations
@@ -14,10 +19,11 @@ import json
 
 import numpy as np
 
-from fuzzyevo.experiment.evolution import context
+from fuzzyevo.experiment.evolution import context, start
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
 from fuzzyevo.fuzzy.language import parse_phenotype
+from fuzzyevo.ge.mapping import map_genome
 from fuzzyevo.world.environments import fold_indices
 from fuzzyevo.world.plotting import geometry
 from fuzzyevo.world.simulator import OUTCOMES
@@ -88,3 +94,40 @@ def replay_best(store: Store, experiment: str) -> int:
     store.keep_replays(experiment, {run_id for run_id, _ in best})
     done = {r[0] for r in store.rows("SELECT DISTINCT run_id FROM replays")}
     return sum(replay_run(store, run_id, spec) for run_id, spec in best if run_id not in done)
+
+
+#: A ruleset at least this good on validation counts as effective (the paper: "an
+#: effective controller should be able to have a fitness of approximately 140").
+EFFECTIVE = 130.0
+
+
+def survey_initial_population(spec: RunSpec, parallel: bool = False) -> tuple[int, int, float]:
+    """(rulesets, how many of them are effective on validation, the best validation
+    fitness) of the run's generation 0, counting duplicates as the population does."""
+    ctx = context(spec)
+    genomes = start(spec).genomes
+    phenotypes = [
+        map_genome(ctx.grammar, g, spec.ge.max_wraps, ctx.limits).phenotype for g in genomes
+    ]
+    distinct = list(dict.fromkeys(phenotypes))
+    rulesets = [parse_phenotype(p, ctx.inputs, ctx.outputs) for p in distinct]
+    means = ctx.controller.fitness(rulesets, ctx.validation, ctx.world, parallel=parallel).mean(
+        axis=1
+    )
+    by_phenotype = dict(zip(distinct, means, strict=True))
+    values = np.array([by_phenotype[p] for p in phenotypes])
+    return len(values), int(np.sum(values >= EFFECTIVE)), float(values.max())
+
+
+def survey_initial_populations(store: Store, experiment: str, parallel: bool = True) -> int:
+    """Survey every finished run of the experiment not surveyed yet; runs surveyed."""
+    rows = store.rows(
+        "SELECT r.id, r.spec FROM runs r JOIN experiments e ON r.experiment_id = e.id "
+        "LEFT JOIN initial_populations i ON i.run_id = r.id "
+        "WHERE e.name = ? AND r.status = 'done' AND i.run_id IS NULL ORDER BY r.id",
+        (experiment,),
+    )
+    for run_id, spec in rows:
+        survey = survey_initial_population(RunSpec.from_dict(json.loads(spec)), parallel)
+        store.save_survey(run_id, *survey)
+    return len(rows)

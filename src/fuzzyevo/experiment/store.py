@@ -25,7 +25,7 @@ from fuzzyevo.experiment.evolution import GenerationRecord, RunResult, RunState
 from fuzzyevo.experiment.parameters import RunSpec
 
 APPLICATION = "fuzzyevo"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -54,21 +54,34 @@ CREATE TABLE checkpoints (
     state TEXT NOT NULL);
 """
 
-# Version 2 added these; a version-1 file is upgraded in place on opening.
-SCHEMA_V2 = """
-CREATE TABLE sessions (
+# Versions 2 and 3 added these tables (only tables): an older file is upgraded in
+# place on opening, and keeps everything it holds.
+ADDED_TABLES = """
+CREATE TABLE IF NOT EXISTS sessions (
     id INTEGER PRIMARY KEY, experiment TEXT NOT NULL, started REAL NOT NULL,
     finished REAL, workers TEXT NOT NULL, runs_finished INTEGER NOT NULL DEFAULT 0,
     interrupted INTEGER NOT NULL DEFAULT 0, machine TEXT NOT NULL);
-CREATE TABLE replays (
+CREATE TABLE IF NOT EXISTS replays (
     run_id INTEGER NOT NULL REFERENCES runs(id), environment INTEGER NOT NULL,
     outcome TEXT NOT NULL, steps INTEGER NOT NULL, fitness REAL NOT NULL,
     geometry TEXT NOT NULL, path TEXT NOT NULL,
     PRIMARY KEY (run_id, environment));
+CREATE TABLE IF NOT EXISTS initial_populations (
+    run_id INTEGER PRIMARY KEY REFERENCES runs(id), rulesets INTEGER NOT NULL,
+    effective INTEGER NOT NULL, best_validation REAL NOT NULL);
 """
-SCHEMA = SCHEMA_V1 + SCHEMA_V2
+SCHEMA = SCHEMA_V1 + ADDED_TABLES
 
-TABLES = ("meta", "experiments", "runs", "generations", "checkpoints", "sessions", "replays")
+TABLES = (
+    "meta",
+    "experiments",
+    "runs",
+    "generations",
+    "checkpoints",
+    "sessions",
+    "replays",
+    "initial_populations",
+)
 
 
 class StoreError(FuzzyevoError):
@@ -132,8 +145,8 @@ class Store:
             raise StoreError(
                 f"{self.path}: not a fuzzyevo results database (written by another program)"
             )
-        if meta.get("schema_version") == "1" and "sessions" not in names:
-            self._upgrade_from_1()
+        if meta.get("schema_version") in ("1", "2"):
+            self._upgrade()
             return
         if meta.get("schema_version") != str(SCHEMA_VERSION):
             raise StoreError(
@@ -143,10 +156,9 @@ class Store:
         if not set(TABLES) <= names:
             raise StoreError(f"{self.path}: damaged fuzzyevo database (tables missing)")
 
-    def _upgrade_from_1(self) -> None:
-        """Version 2 only adds tables: a version-1 database keeps all it holds."""
+    def _upgrade(self) -> None:
         with self.transaction() as db:
-            for statement in SCHEMA_V2.strip().split(";"):
+            for statement in ADDED_TABLES.strip().split(";"):
                 if statement.strip():
                     db.execute(statement)
             db.execute(
@@ -332,6 +344,13 @@ class Store:
         """``(run_id, environment, outcome, steps, fitness, geometry, path)`` rows."""
         with self.transaction() as db:
             db.executemany("INSERT OR REPLACE INTO replays VALUES (?, ?, ?, ?, ?, ?, ?)", rows)
+
+    def save_survey(self, run_id: int, rulesets: int, effective: int, best: float) -> None:
+        with self.transaction() as db:
+            db.execute(
+                "INSERT OR REPLACE INTO initial_populations VALUES (?, ?, ?, ?)",
+                (run_id, rulesets, effective, best),
+            )
 
     def keep_replays(self, experiment: str, run_ids: set[int]) -> None:
         """Drop the experiment's replays of runs no longer their configuration's best."""

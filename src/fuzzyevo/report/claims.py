@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked
+from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked, surveyed
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
@@ -154,13 +154,15 @@ def composites_beat_monolithic(data: ReportData) -> Claim:
 
 def initial_population_3d(data: ReportData) -> Claim:
     holds, lines = [], []
+    exact = True
     for task, dims in _composite_configurations(data):
         if dims != 3:
             continue
         parts = []
         for controller in _abstractions(data, task, dims):
             runs = data.select(task, dims, controller)
-            share = share_at_least([r.bog_validation[0] for r in runs])
+            share = float(np.mean([r.effective_from_the_start(EFFECTIVE) for r in runs]))
+            exact = exact and surveyed(runs)
             if task == "ca-gs":  # the claim is made of CA-GS; CA-GS-RA is shown beside it
                 holds.append(share >= CONSISTENTLY)
             parts.append(f"{controller} {share:.0%}")
@@ -171,9 +173,13 @@ def initial_population_3d(data: ReportData) -> Claim:
         "Figure 5: composite behavior rulesets in the three-dimensional task were "
         "consistently found in the initial, random population.",
         f"holds for an abstraction when in at least {CONSISTENTLY:.0%} of runs the initial "
-        f"population's Best of Generation has a validation fitness of at least {EFFECTIVE:g} "
-        "(only the BoG is validated, so this is a lower bound on the share of initial "
-        "populations holding such a ruleset).",
+        f"population holds a ruleset with a validation fitness of at least {EFFECTIVE:g} "
+        + (
+            "(every ruleset of generation 0 was validated for this)."
+            if exact
+            else "(judged from the Best of Generation 0 alone, the only one the runs "
+            "validate: a lower bound; `fuzzyevo report --replay` surveys them all)."
+        ),
         "; ".join(lines),
         _verdict(holds),
     )

@@ -20,6 +20,10 @@ CONTROLLER_ORDER = ("monolithic", "full", "large", "medium", "small", "primitive
 ABSTRACTIONS = ("full", "large", "medium", "small")
 
 
+#: The results-database schema this module reads (``fuzzyevo.experiment.store``).
+SCHEMA_VERSION = "3"
+
+
 class ReportError(FuzzyevoError):
     """The database cannot be reported on."""
 
@@ -42,6 +46,17 @@ class Run:
     bog_training: np.ndarray  # (generations,)
     bog_validation: np.ndarray  # (generations,)
     simulated_steps: int
+    # the survey of generation 0 (every ruleset validated), when it was made:
+    initial_best_validation: float | None = None
+    initial_effective_share: float | None = None
+
+    def effective_from_the_start(self, level: float) -> bool:
+        """Some ruleset of generation 0 has a validation fitness of at least ``level``:
+        from the survey if there is one, else (a lower bound) from the Best of
+        Generation 0, the only one the run itself validated."""
+        if self.initial_best_validation is not None:
+            return self.initial_best_validation >= level
+        return bool(self.bog_validation[0] >= level)
 
 
 @dataclass(frozen=True)
@@ -102,10 +117,10 @@ def _connect(path: Path) -> sqlite3.Connection:
         raise ReportError(f"{path}: not a fuzzyevo results database ({error})") from None
     if meta.get("application") != "fuzzyevo":
         raise ReportError(f"{path}: not a fuzzyevo results database")
-    if meta.get("schema_version") != "2":
+    if meta.get("schema_version") != SCHEMA_VERSION:
         raise ReportError(
-            f"{path}: schema version {meta.get('schema_version')}; open it once with "
-            "`fuzzyevo run` or `fuzzyevo report --replay` to upgrade it"
+            f"{path}: schema version {meta.get('schema_version')}, not {SCHEMA_VERSION}; "
+            "`fuzzyevo report --replay` upgrades an older one"
         )
     return connection
 
@@ -145,6 +160,12 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         tuple(names),
     ):
         curves.setdefault(run_id, []).append((training, validation, steps))
+    surveys = {
+        run_id: (effective / size if size else 0.0, best)
+        for run_id, size, effective, best in db.execute(
+            "SELECT run_id, rulesets, effective, best_validation FROM initial_populations"
+        )
+    }
     runs = []
     world: dict = {}
     ge: dict = {}
@@ -173,6 +194,8 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
                 bog_training=curve[:, 0],
                 bog_validation=curve[:, 1],
                 simulated_steps=int(curve[:, 2].sum()),
+                initial_best_validation=surveys.get(row[0], (None, None))[1],
+                initial_effective_share=surveys.get(row[0], (None, None))[0],
             )
         )
     done_ids = {r.id for r in runs}
@@ -221,3 +244,8 @@ def stacked(runs: list[Run], attribute: str = "bog_validation") -> np.ndarray:
     curves = [getattr(r, attribute) for r in runs]
     length = min(len(c) for c in curves)
     return np.array([c[:length] for c in curves])
+
+
+def surveyed(runs: list[Run]) -> bool:
+    """Every run's initial population was surveyed (else figures are lower bounds)."""
+    return bool(runs) and all(r.initial_best_validation is not None for r in runs)

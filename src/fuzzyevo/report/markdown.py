@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from fuzzyevo.report.claims import Claim
-from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked
+from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked, surveyed
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
@@ -19,7 +19,6 @@ from fuzzyevo.report.statistics import (
     holm,
     kruskal,
     mann_whitney,
-    share_at_least,
 )
 
 #: Episode fitness only reaching the goal gives (+150 less small penalties), and only
@@ -125,7 +124,8 @@ def results_table(data: ReportData, task: str, dims: int) -> str:
                 _number(test.median),
                 _number(float(np.mean([r.bor_validation for r in runs]))),
                 "never" if first is None else first,
-                f"{share_at_least([r.bog_validation[0] for r in runs]):.0%}",
+                f"{np.mean([r.effective_from_the_start(EFFECTIVE) for r in runs]):.0%}"
+                + ("" if surveyed(runs) else " (BoG)"),
                 f"{np.mean(episodes >= GOAL_LEVEL):.0%}",
                 f"{np.mean(episodes <= COLLISION_LEVEL):.0%}",
             )
@@ -139,7 +139,7 @@ def results_table(data: ReportData, task: str, dims: int) -> str:
             "median",
             "BoR validation mean",
             f"first generation mean BoG validation >= {EFFECTIVE:g}",
-            f"runs with gen-0 BoG validation >= {EFFECTIVE:g}",
+            f"runs with a ruleset of validation >= {EFFECTIVE:g} in generation 0",
             f"test episodes >= {GOAL_LEVEL:g} (goal)",
             f"test episodes <= {COLLISION_LEVEL:g} (collision)",
         ),
