@@ -343,3 +343,19 @@ def test_reproduce_refuses_bad_arguments_before_touching_anything(tmp_path):
     out = tmp_path / "never"
     assert main(["reproduce", "--workers", "0", "--out", str(out), "--quiet"]) == 2
     assert not out.exists()
+
+
+def test_an_older_database_is_reported_without_being_changed(small_db, tmp_path):
+    old = tmp_path / "old.db"
+    old.write_bytes(small_db.read_bytes())
+    db = sqlite3.connect(old)
+    db.execute("DROP TABLE initial_populations")
+    db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
+    db.commit()
+    db.close()
+    before = old.read_bytes()
+    data = load(old)
+    assert data.runs and all(r.initial_best_validation is None for r in data.runs)
+    text = write_report(old, tmp_path / "out").read_text()
+    assert "(BoG)" in text and "a lower bound" in text
+    assert old.read_bytes() == before

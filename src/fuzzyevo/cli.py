@@ -170,19 +170,27 @@ def _progress_printer(quiet: bool):
     return bar, update
 
 
+def _with_progress(quiet: bool, call):
+    """``call(update)`` with the progress bar shown meanwhile (unless ``quiet``)."""
+    bar, update = _progress_printer(quiet)
+    try:
+        if bar:
+            bar.start()
+        return call(update)
+    finally:
+        if bar:
+            bar.stop()
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from fuzzyevo.experiment.grid import load_experiment
     from fuzzyevo.experiment.runner import run_experiment
 
     experiment = load_experiment(args.experiment)
-    bar, update = _progress_printer(args.quiet)
-    try:
-        if bar:
-            bar.start()
-        summary = run_experiment(experiment, args.db, args.workers, args.scheduler, update)
-    finally:
-        if bar:
-            bar.stop()
+    summary = _with_progress(
+        args.quiet,
+        lambda update: run_experiment(experiment, args.db, args.workers, args.scheduler, update),
+    )
     state = "interrupted; run the same command again to resume" if summary.interrupted else "done"
     print(
         f"{experiment.name}: {summary.already_done + summary.finished_now} of {summary.runs} "
@@ -201,14 +209,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from fuzzyevo.reproduce import reproduce
 
     out = args.out or ("results/quick" if args.quick else "results/paper")
-    bar, update = _progress_printer(args.quiet)
-    try:
-        if bar:
-            bar.start()
-        outcome = reproduce(out, args.quick, args.workers, args.scheduler, update)
-    finally:
-        if bar:
-            bar.stop()
+    outcome = _with_progress(
+        args.quiet,
+        lambda update: reproduce(out, args.quick, args.workers, args.scheduler, update),
+    )
     grid = outcome.grid
     print(
         f"{outcome.experiment.name}: {grid.already_done + grid.finished_now} of {grid.runs} runs "

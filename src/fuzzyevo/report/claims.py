@@ -16,9 +16,8 @@ from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked, surveyed
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
-    a12,
+    against_baseline,
     first_reaching,
-    holm,
     kruskal,
     mann_whitney,
     share_at_least,
@@ -124,21 +123,24 @@ def composites_immediately(data: ReportData) -> Claim:
     )
 
 
+def against_monolithic(data: ReportData, task: str, dims: int, levels: list[str]):
+    """Each abstraction's BoR testing fitness against the monolithic controller's."""
+    return against_baseline(
+        {c: [r.bor_test for r in data.select(task, dims, c)] for c in levels},
+        [r.bor_test for r in data.select(task, dims, "monolithic")],
+    )
+
+
 def composites_beat_monolithic(data: ReportData) -> Claim:
     holds, lines = [], []
     for task, dims in _composite_configurations(data):
         levels = _abstractions(data, task, dims)
         if "monolithic" not in data.controllers(task, dims) or not levels:
             continue
-        mono = [r.bor_test for r in data.select(task, dims, "monolithic")]
-        tests = [mann_whitney([r.bor_test for r in data.select(task, dims, c)], mono)
-                 for c in levels]  # fmt: skip
-        adjusted = holm([p for _, p in tests])
         parts = []
-        for controller, q in zip(levels, adjusted, strict=True):
-            effect = a12([r.bor_test for r in data.select(task, dims, controller)], mono)
-            holds.append(bool(q < ALPHA and effect >= LARGE_A12))
-            parts.append(f"{controller} A12 {effect:.2f}, p (Holm) {q:.2g}")
+        for c in against_monolithic(data, task, dims, levels):
+            holds.append(bool(c.p_holm < ALPHA and c.a12 >= LARGE_A12))
+            parts.append(f"{c.name} A12 {c.a12:.2f}, p (Holm) {c.p_holm:.2g}")
         lines.append(f"{task} {dims}D: " + ", ".join(parts))
     return Claim(
         "Composite rulesets are far more successful than monolithic ones",

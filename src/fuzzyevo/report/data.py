@@ -20,8 +20,10 @@ CONTROLLER_ORDER = ("monolithic", "full", "large", "medium", "small", "primitive
 ABSTRACTIONS = ("full", "large", "medium", "small")
 
 
-#: The results-database schema this module reads (``fuzzyevo.experiment.store``).
+#: The results-database schema this module writes for (``fuzzyevo.experiment.store``);
+#: older ones are read too, their missing tables (sessions, replays, surveys) as empty.
 SCHEMA_VERSION = "3"
+READABLE_VERSIONS = ("1", "2", "3")
 
 
 class ReportError(FuzzyevoError):
@@ -117,10 +119,10 @@ def _connect(path: Path) -> sqlite3.Connection:
         raise ReportError(f"{path}: not a fuzzyevo results database ({error})") from None
     if meta.get("application") != "fuzzyevo":
         raise ReportError(f"{path}: not a fuzzyevo results database")
-    if meta.get("schema_version") != SCHEMA_VERSION:
+    if meta.get("schema_version") not in READABLE_VERSIONS:
         raise ReportError(
-            f"{path}: schema version {meta.get('schema_version')}, not {SCHEMA_VERSION}; "
-            "`fuzzyevo report --replay` upgrades an older one"
+            f"{path}: written by a fuzzyevo with schema version {meta.get('schema_version')}; "
+            f"this one reads {', '.join(READABLE_VERSIONS)}"
         )
     return connection
 
@@ -134,6 +136,13 @@ def load(database: str | Path, experiment: str | None = None) -> ReportData:
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
         db.close()
+
+
+def _rows(db: sqlite3.Connection, table: str, sql: str) -> list[tuple]:
+    """The rows of ``sql``; none when an older database has no ``table``."""
+    if not db.execute("SELECT 1 FROM sqlite_master WHERE name = ?", (table,)).fetchone():
+        return []
+    return db.execute(sql).fetchall()
 
 
 def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> ReportData:
@@ -162,8 +171,10 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         curves.setdefault(run_id, []).append((training, validation, steps))
     surveys = {
         run_id: (effective / size if size else 0.0, best)
-        for run_id, size, effective, best in db.execute(
-            "SELECT run_id, rulesets, effective, best_validation FROM initial_populations"
+        for run_id, size, effective, best in _rows(
+            db,
+            "initial_populations",
+            "SELECT run_id, rulesets, effective, best_validation FROM initial_populations",
         )
     }
     runs = []
@@ -200,9 +211,11 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         )
     done_ids = {r.id for r in runs}
     replays: dict[int, list[Replay]] = {}
-    for run_id, env, outcome, steps, fitness, geometry, path in db.execute(
+    for run_id, env, outcome, steps, fitness, geometry, path in _rows(
+        db,
+        "replays",
         "SELECT run_id, environment, outcome, steps, fitness, geometry, path FROM replays "
-        "ORDER BY run_id, environment"
+        "ORDER BY run_id, environment",
     ):
         if run_id in done_ids:
             replays.setdefault(run_id, []).append(
@@ -218,9 +231,11 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
             )
     sessions = tuple(
         Session(e, started, finished, workers, count, bool(interrupted), json.loads(machine))
-        for e, started, finished, workers, count, interrupted, machine in db.execute(
+        for e, started, finished, workers, count, interrupted, machine in _rows(
+            db,
+            "sessions",
             "SELECT experiment, started, finished, workers, runs_finished, interrupted, machine "
-            "FROM sessions ORDER BY id"
+            "FROM sessions ORDER BY id",
         )
         if e in names.values()
     )

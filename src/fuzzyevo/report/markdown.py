@@ -7,18 +7,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fuzzyevo.report.claims import Claim
+from fuzzyevo.report.claims import Claim, against_monolithic
 from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked, surveyed
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
     Summary,
-    a12,
     a12_magnitude,
     first_reaching,
-    holm,
     kruskal,
-    mann_whitney,
 )
 
 #: Episode fitness only reaching the goal gives (+150 less small penalties), and only
@@ -158,15 +155,12 @@ def tests_section(data: ReportData, task: str, dims: int) -> str:
             f"({verdict} at {ALPHA:g})."
         )
     if "monolithic" in data.controllers(task, dims) and levels:
-        mono = [r.bor_test for r in data.select(task, dims, "monolithic")]
-        tests = [
-            mann_whitney([r.bor_test for r in data.select(task, dims, c)], mono) for c in levels
-        ]
-        adjusted = holm([p for _, p in tests])
-        rows = []
-        for c, (u, p), q in zip(levels, tests, adjusted, strict=True):
-            effect = a12([r.bor_test for r in data.select(task, dims, c)], mono)
-            rows.append((c, _number(u, 0), _p(p), _p(q), _number(effect, 3), a12_magnitude(effect)))
+        comparisons = against_monolithic(data, task, dims, levels)
+        rows = [
+            (c.name, _number(c.u, 0), _p(c.p), _p(c.p_holm), _number(c.a12, 3),
+             a12_magnitude(c.a12))
+            for c in comparisons
+        ]  # fmt: skip
         out += [
             "",
             "Each abstraction against the monolithic controller (BoR testing fitness; "

@@ -113,3 +113,26 @@ def first_reaching(curve: np.ndarray, level: float = EFFECTIVE) -> int | None:
 def share_at_least(values: Sequence[float], level: float = EFFECTIVE) -> float:
     x = np.asarray(values, dtype=float)
     return float(np.mean(x >= level)) if x.size else float("nan")
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One group against a baseline: Mann-Whitney U and p, Holm's p over the groups
+    compared together, and A12 (the probability that the group beats the baseline)."""
+
+    name: str
+    u: float
+    p: float
+    p_holm: float
+    a12: float
+
+
+def against_baseline(
+    groups: dict[str, Sequence[float]], baseline: Sequence[float]
+) -> list[Comparison]:
+    tests = [mann_whitney(values, baseline) for values in groups.values()]
+    adjusted = holm([p for _, p in tests]) if tests else []
+    return [
+        Comparison(name, u, p, float(q), a12(values, baseline))
+        for (name, values), (u, p), q in zip(groups.items(), tests, adjusted, strict=True)
+    ]
