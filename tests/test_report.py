@@ -359,3 +359,19 @@ def test_an_older_database_is_reported_without_being_changed(small_db, tmp_path)
     text = write_report(old, tmp_path / "out").read_text()
     assert "(BoG)" in text and "a lower bound" in text
     assert old.read_bytes() == before
+
+
+def test_a_failing_report_leaves_the_previous_one_whole(small_db, tmp_path, monkeypatch):
+    import fuzzyevo.report as report
+
+    write_report(small_db, tmp_path)
+    before = {p.relative_to(tmp_path): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(report, "trajectory_figure", broken)  # fails part-way through
+    with pytest.raises(report.ReportError, match="No space left"):
+        write_report(small_db, tmp_path)
+    after = {p.relative_to(tmp_path): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    assert after == before  # no scratch left behind, nothing half-replaced

@@ -2,12 +2,14 @@
 
 ``write_report(database, out)`` reads the database (read-only) and writes
 ``out/report.md`` and ``out/figures/*.png|pdf``. The report is made whole in a
-temporary file and renamed, so a failure never leaves half a report.
+scratch directory and moved into place, so a failure never leaves half a report.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 from fuzzyevo.report.claims import NOT_SUPPORTED, PARTLY, check_claims
@@ -126,13 +128,19 @@ def write_report(database: str | Path, out: str | Path, experiment: str | None =
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ReportError(f"{out}: cannot create ({error.strerror})") from None
-    figures = _figures(data, out / "figures")
+    # Everything is made in a scratch directory first and moved into place at the end:
+    # an error or an interrupt leaves the previous report whole, never half of a new one.
+    scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
     target = out / "report.md"
-    temporary = out / ".report.md.tmp"
     try:
-        temporary.write_text(render(data, figures), encoding="utf-8")
-        os.replace(temporary, target)
+        figures = _figures(data, scratch / "figures")
+        (scratch / "report.md").write_text(render(data, figures), encoding="utf-8")
+        if (out / "figures").exists():
+            shutil.rmtree(out / "figures")
+        os.replace(scratch / "figures", out / "figures")
+        os.replace(scratch / "report.md", target)
     except OSError as error:
-        temporary.unlink(missing_ok=True)
-        raise ReportError(f"{target}: cannot write ({error.strerror})") from None
+        raise ReportError(f"{out}: cannot write the report ({error.strerror})") from None
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
     return target
