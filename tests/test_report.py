@@ -375,3 +375,16 @@ def test_a_failing_report_leaves_the_previous_one_whole(small_db, tmp_path, monk
         write_report(small_db, tmp_path)
     after = {p.relative_to(tmp_path): p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert after == before  # no scratch left behind, nothing half-replaced
+
+
+def test_a_database_of_several_experiments_needs_a_choice(small_db, tmp_path, capsys):
+    two = tmp_path / "two.db"
+    two.write_bytes(small_db.read_bytes())
+    other = parse_experiment(SMALL.replace('name = "small"', 'name = "other"'), "o.toml")
+    run_experiment(dataclasses.replace(other, specs=other.specs[:1]), str(two), workers=1)
+    before = two.read_bytes()
+    assert main(["report", str(two), "--out", str(tmp_path / "r"), "--replay"]) == 2
+    assert "holds the experiments small, other" in capsys.readouterr().err
+    assert two.read_bytes() == before and not (tmp_path / "r").exists()
+    assert main(["report", str(two), "--out", str(tmp_path / "r"), "--experiment", "other"]) == 0
+    assert "1 run finished." in (tmp_path / "r" / "report.md").read_text()

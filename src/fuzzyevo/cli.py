@@ -229,16 +229,17 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from fuzzyevo.report import write_report
+    from fuzzyevo.report.data import choose_experiment
 
+    experiment = choose_experiment(args.db, args.experiment)  # before anything is written
     if args.replay:
         from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
         from fuzzyevo.experiment.store import Store
 
         with Store(args.db, create=False) as store:
-            for (name,) in store.rows("SELECT name FROM experiments ORDER BY id"):
-                replay_best(store, name)
-                survey_initial_populations(store, name)
-    print(f"report: {write_report(args.db, args.out, args.experiment)}")
+            replay_best(store, experiment)
+            survey_initial_populations(store, experiment)
+    print(f"report: {write_report(args.db, args.out, experiment)}")
     return 0
 
 
@@ -436,7 +437,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("report", help="figures, statistics and report.md from a database")
     p.add_argument("db", help="a results database")
     p.add_argument("--out", required=True, help="directory for report.md and figures/")
-    p.add_argument("--experiment", help="which experiment of the database (default: all)")
+    p.add_argument(
+        "--experiment", help="which experiment of the database (needed when it holds several)"
+    )
     p.add_argument(
         "--replay",
         action="store_true",

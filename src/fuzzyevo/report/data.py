@@ -138,6 +138,37 @@ def load(database: str | Path, experiment: str | None = None) -> ReportData:
         db.close()
 
 
+def _choose(database: Path, names: list[str], experiment: str | None) -> str:
+    if not names:
+        raise ReportError(f"{database}: holds no experiment")
+    if experiment is None:
+        if len(names) > 1:
+            raise ReportError(
+                f"{database}: holds the experiments {', '.join(names)}: choose one with "
+                "--experiment"
+            )
+        return names[0]
+    if experiment not in names:
+        raise ReportError(
+            f"{database}: no experiment named {experiment!r} (it holds {', '.join(names)})"
+        )
+    return experiment
+
+
+def choose_experiment(database: str | Path, experiment: str | None = None) -> str:
+    """The experiment a report on ``database`` is about: ``experiment`` if the database
+    holds it, else its only one."""
+    database = Path(database)
+    db = _connect(database)
+    try:
+        names = [n for (n,) in db.execute("SELECT name FROM experiments ORDER BY id")]
+    except sqlite3.Error as error:
+        raise ReportError(f"{database}: cannot read ({error})") from None
+    finally:
+        db.close()
+    return _choose(database, names, experiment)
+
+
 def _rows(db: sqlite3.Connection, table: str, sql: str) -> list[tuple]:
     """The rows of ``sql``; none when an older database has no ``table``."""
     if not db.execute("SELECT 1 FROM sqlite_master WHERE name = ?", (table,)).fetchone():
@@ -147,12 +178,8 @@ def _rows(db: sqlite3.Connection, table: str, sql: str) -> list[tuple]:
 
 def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> ReportData:
     experiments = db.execute("SELECT id, name, config FROM experiments ORDER BY id").fetchall()
-    if experiment is not None:
-        experiments = [e for e in experiments if e[1] == experiment]
-        if not experiments:
-            raise ReportError(f"{database}: no experiment named {experiment!r}")
-    if not experiments:
-        raise ReportError(f"{database}: holds no experiment")
+    chosen = _choose(database, [e[1] for e in experiments], experiment)
+    experiments = [e for e in experiments if e[1] == chosen]
     names = {e[0]: e[1] for e in experiments}
     marks = ",".join("?" * len(names))
     rows = db.execute(

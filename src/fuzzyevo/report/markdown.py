@@ -54,7 +54,7 @@ def provenance(data: ReportData) -> str:
     steps = sum(r.simulated_steps for r in data.runs)
     out = [
         f"Database `{data.database.name}`; experiment {names}.",
-        f"{len(data.runs)} runs finished"
+        f"{len(data.runs)} run{'' if len(data.runs) == 1 else 's'} finished"
         + (f", {data.unfinished} not finished (left out)." if data.unfinished else "."),
         f"Busy worker time {worker_seconds / 60:.1f} min; {steps / 1e9:.2f} billion agent-steps "
         "simulated.",
