@@ -25,6 +25,7 @@ from fuzzyevo.report.figures import (
 from fuzzyevo.report.markdown import (
     best_ruleset_section,
     claims_section,
+    cost_table,
     provenance,
     results_table,
     tests_section,
@@ -102,6 +103,7 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
             tests = tests_section(data, task, dims)
             if tests:
                 out += ["", tests]
+    out += ["", "## What it cost", "", cost_table(data)]
     out += ["", "## The best rulesets", ""]
     for task, dims in data.configurations():
         out.append(best_ruleset_section(data, task, dims, figures))

@@ -193,3 +193,38 @@ def best_ruleset_section(data: ReportData, task: str, dims: int, figures: dict) 
             out += ["", f"![paths of run {best.id}](figures/{figure})"]
         out.append("")
     return "\n".join(out)
+
+
+def cost_table(data: ReportData) -> str:
+    """What each configuration cost: busy worker time and agent-steps simulated."""
+    rows = []
+    for task, dims in data.configurations():
+        for controller in data.controllers(task, dims):
+            runs = data.select(task, dims, controller)
+            seconds = sum(r.seconds for r in runs)
+            steps = sum(r.simulated_steps for r in runs)
+            rows.append(
+                (
+                    task,
+                    f"{dims}D",
+                    controller,
+                    len(runs),
+                    _number(seconds, 0),
+                    _number(seconds / len(runs)),
+                    f"{steps / 1e6:.0f} M",
+                    f"{steps / seconds / 1e6:.2f} M" if seconds > 0 else "n/a",
+                )
+            )
+    return table(
+        (
+            "task",
+            "dims",
+            "controller",
+            "runs",
+            "worker-seconds",
+            "seconds per run",
+            "agent-steps",
+            "agent-steps per worker-second",
+        ),
+        rows,
+    )
