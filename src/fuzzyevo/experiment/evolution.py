@@ -27,6 +27,7 @@ from fuzzyevo.behaviors.grammars import controller_grammar
 from fuzzyevo.behaviors.tasks import controller_variables, get_task, task_environments
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
+from fuzzyevo.fuzzy.phenotype_parser import PhenotypeParser
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.ge.mapping import MappingLimits, map_genome
 from fuzzyevo.ge.operators import breed, random_population
@@ -109,6 +110,7 @@ class _Context:
     validation: EnvironmentBatch
     test: EnvironmentBatch
     limits: MappingLimits
+    parser: PhenotypeParser
     training_cache: OrderedDict = field(default_factory=OrderedDict)
     validation_cache: OrderedDict = field(default_factory=OrderedDict)
 
@@ -139,6 +141,7 @@ def _context(
         world,
         *batches,
         MappingLimits(max_expansions=max_expansions, max_count=max_rules),
+        PhenotypeParser(inputs, outputs),
     )
 
 
@@ -171,7 +174,7 @@ class _Rulesets(dict):
         self.ctx = ctx
 
     def __missing__(self, phenotype: str) -> Ruleset:
-        ruleset = parse_phenotype(phenotype, self.ctx.inputs, self.ctx.outputs)
+        ruleset = self.ctx.parser.parse(phenotype)
         self[phenotype] = ruleset
         return ruleset
 

@@ -1,0 +1,135 @@
+"""A fast parser for phenotypes that a grammar produced, for the evolution's hot loop.
+
+:func:`~fuzzyevo.fuzzy.language.parse_phenotype` tokenizes with positions for error
+messages and resolves every name through a scope; evolution parses thousands of
+phenotypes per run that are valid by construction. :class:`PhenotypeParser` is
+prepared once for a set of variables: it splits the text with one regular
+expression, looks each ``variable( VALUE )`` up in a table, and builds exactly the
+ruleset the full parser would. Anything it does not expect (an unknown name, a
+stray character, an unbalanced parenthesis) is handed to the full parser, which
+then parses it or raises its usual error, so both give the same result always.
+"""
+
+from __future__ import annotations
+
+import re
+
+from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very, conjoin
+from fuzzyevo.fuzzy.language import parse_phenotype
+from fuzzyevo.fuzzy.rules import Consequent, Implication, Rule, Ruleset
+from fuzzyevo.fuzzy.variables import Variable
+
+_TOKENS = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)|([()])|(\S)")
+_OTHER = re.compile(r"[^A-Za-z0-9_\-() \t]")
+
+
+class _Unexpected(Exception):
+    """Leave this text to the full parser."""
+
+
+class PhenotypeParser:
+    """``parse(text)`` equals ``parse_phenotype(text, inputs, outputs, ...)``."""
+
+    def __init__(
+        self,
+        inputs: tuple[Variable, ...],
+        outputs: tuple[Variable, ...],
+        implication: Implication = Implication.PRODUCT,
+    ) -> None:
+        self.inputs = inputs
+        self.outputs = outputs
+        self.implication = implication
+        # (variable, value) as written, case-insensitively -> the item it stands for
+        self.items: dict[tuple[str, str], tuple[bool, object]] = {}
+        for variable in inputs:
+            for term in variable.terms:
+                self.items[variable.name.lower(), term.name.lower()] = (
+                    False,
+                    Atom(variable.name, term.name),
+                )
+        for variable in outputs:
+            for term in variable.terms:
+                self.items[variable.name.lower(), term.name.lower()] = (
+                    True,
+                    Consequent(variable.name, term.name),
+                )
+
+    def parse(self, text: str) -> Ruleset:
+        try:
+            return self._parse(text)
+        except _Unexpected:
+            return parse_phenotype(text, self.inputs, self.outputs, implication=self.implication)
+
+    def _parse(self, text: str) -> Ruleset:
+        if _OTHER.search(text):  # line breaks and the like: the full parser's business
+            raise _Unexpected
+        tokens = _TOKENS.findall(text)
+        # items: (is_consequent, Expression | Consequent), built group by group
+        groups: list[tuple[str, list[tuple[bool, object]]]] = [("", [])]
+        k = 0
+        n = len(tokens)
+        while k < n:
+            word, punct, other = tokens[k]
+            if other:
+                raise _Unexpected
+            if punct == ")":
+                if len(groups) == 1:
+                    raise _Unexpected
+                hedge, inner = groups.pop()
+                groups[-1][1].extend(_apply(hedge, inner))
+                k += 1
+                continue
+            if punct or k + 1 >= n or tokens[k + 1][1] != "(":
+                raise _Unexpected
+            upper = word.upper()
+            if upper in ("VERY", "NOT"):
+                groups.append((upper, []))
+                k += 2
+                continue
+            if k + 3 >= n or not tokens[k + 2][0] or tokens[k + 3][1] != ")":
+                raise _Unexpected
+            item = self.items.get((word.lower(), tokens[k + 2][0].lower()))
+            if item is None:
+                raise _Unexpected
+            groups[-1][1].append(item)
+            k += 4
+        if len(groups) != 1:
+            raise _Unexpected
+        return Ruleset(self.inputs, self.outputs, _rules(groups[0][1]), self.implication)
+
+
+def _apply(hedge: str, inner: list[tuple[bool, object]]) -> list[tuple[bool, object]]:
+    """A VERY or NOT group as the full parser reads it."""
+    kinds = {is_consequent for is_consequent, _ in inner}
+    if not inner or len(kinds) > 1:
+        raise _Unexpected
+    if kinds == {True}:
+        if hedge == "NOT":
+            raise _Unexpected
+        return [
+            (True, Consequent(c.variable, c.term, c.very + 1))  # type: ignore[attr-defined]
+            for _, c in inner
+        ]
+    body = conjoin(*(e for _, e in inner))  # type: ignore[misc]
+    return [(False, Not(body) if hedge == "NOT" else Very(body))]
+
+
+def _rules(items: list[tuple[bool, object]]) -> tuple[Rule, ...]:
+    rules: list[Rule] = []
+    antecedents: list[Expression] = []
+    consequents: list[Consequent] = []
+    for is_consequent, item in items:
+        if not is_consequent:
+            if consequents:
+                rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
+                antecedents, consequents = [], []
+            antecedents.append(item)  # type: ignore[arg-type]
+        else:
+            if not antecedents:
+                raise _Unexpected
+            consequents.append(item)  # type: ignore[arg-type]
+    if antecedents:
+        if not consequents:
+            raise _Unexpected
+        rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
+    return tuple(rules)
