@@ -170,3 +170,14 @@ def test_simulate_bad_input(tmp_path, capsys, args, message):
     args = [a.format(r=tmp_path / "r.rules") for a in args]
     code, out, err = run(capsys, *args)
     assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_bench_report_formats_rates_and_seconds():
+    from fuzzyevo.bench import format_report
+
+    text = format_report(
+        {"machine": {"cores": 2}, "a_per_s": 2_500_000.0, "evolution_run_x_seconds": 5.25}
+    )
+    lines = text.splitlines()
+    assert lines[1].split()[-2:] == ["2.50", "M"]
+    assert lines[2].split()[-2:] == ["5.25", "s"]

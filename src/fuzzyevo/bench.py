@@ -6,8 +6,6 @@ Figures are agent-steps or inferences per second; each is the median over
 
 from __future__ import annotations
 
-import os
-import platform
 import time
 from collections.abc import Callable
 from typing import Any
@@ -122,28 +120,45 @@ def simulator_figures(
     return figures
 
 
-def machine() -> dict[str, Any]:
-    return {
-        "cpu": platform.processor() or platform.machine(),
-        "cores": os.cpu_count(),
-        "numba_threads": nb.config.NUMBA_NUM_THREADS,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "numba": nb.__version__,
-    }
+#: Whole runs with the paper's parameters (Table 1): the cost of one grid cell.
+EVOLUTION_CASES = (("ca-gs-ra", 3, "full"), ("ca-gs", 2, "small"), ("ca-gs", 3, "monolithic"))
 
 
-def run_benchmarks(repeats: int = 5) -> dict[str, Any]:
+def evolution_figures(repeats: int = 3) -> dict[str, float]:
+    """Seconds per evolution run (50 x 50, one kernel thread), the median over seeds
+    0 .. repeats - 1, after a short untimed run that compiles the kernels."""
+    from fuzzyevo.experiment.evolution import evolve
+    from fuzzyevo.experiment.parameters import GEParams, RunSpec
+
+    figures = {}
+    for task, dims, controller in EVOLUTION_CASES:
+        evolve(RunSpec(task, dims, controller, 99, GEParams(population=10, generations=2)))
+        times = []
+        for seed in range(repeats):
+            started = time.perf_counter()
+            evolve(RunSpec(task, dims, controller, seed, GEParams()))
+            times.append(time.perf_counter() - started)
+        key = f"evolution_run_{task.replace('-', '_')}_{dims}d_{controller}_seconds"
+        figures[key] = float(np.median(times))
+    return figures
+
+
+def run_benchmarks(repeats: int = 5, evolution: bool = False) -> dict[str, Any]:
+    from fuzzyevo.experiment.executors import machine
+
     return {
-        "machine": machine(),
+        "machine": {**machine(), "numba_threads": nb.config.NUMBA_NUM_THREADS},
         **simulator_figures(repeats),
         **inference_figures(repeats=repeats),
+        **(evolution_figures(repeats) if evolution else {}),
     }
 
 
 def format_report(figures: dict[str, Any]) -> str:
     lines = [f"machine: {figures['machine']}"]
     for key, value in figures.items():
-        if key != "machine":
+        if key.endswith("_seconds"):
+            lines.append(f"{key:<64} {value:8.2f} s")
+        elif key != "machine":
             lines.append(f"{key:<64} {value / 1e6:8.2f} M")
     return "\n".join(lines)

@@ -319,7 +319,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     from fuzzyevo.bench import format_report, run_benchmarks
 
-    figures = run_benchmarks(repeats=args.repeats)
+    figures = run_benchmarks(repeats=args.repeats, evolution=args.evolution)
     print(json.dumps(figures, indent=2) if args.json else format_report(figures))
     return 0
 
@@ -459,6 +459,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per figure (default 3)")
+    p.add_argument(
+        "--evolution",
+        action="store_true",
+        help="also time whole evolution runs with the paper's parameters (about a minute)",
+    )
     p.set_defaults(handler=_cmd_bench)
 
     p = commands.add_parser("demo", help="a short demonstration of the GE and fuzzy engines")
