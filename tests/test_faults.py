@@ -109,3 +109,59 @@ def test_a_lost_dask_worker_is_replaced_and_the_grid_completes(tmp_path, killabl
         assert victim not in client.run(os.getpid).values()  # the worker really died
     assert outcome["summary"].failures == ()
     assert results(db) == results(killable_reference)
+
+
+class _FakePool:
+    """A pool whose futures the test settles by hand; ``broken`` makes submit raise."""
+
+    def __init__(self):
+        self.submitted = []
+        self.broken = False
+
+    def submit(self, function, *job):
+        from concurrent.futures import Future
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self.broken:
+            raise BrokenProcessPool("a worker died")
+        future = Future()
+        self.submitted.append((future, job[:-1]))
+        return future
+
+    def shutdown(self, wait=True, cancel_futures=False):
+        pass
+
+
+def test_a_pool_breaking_while_results_are_handed_out_loses_and_repeats_nothing(monkeypatch):
+    from concurrent.futures.process import BrokenProcessPool
+
+    from fuzzyevo.experiment import executors
+
+    pools = []
+
+    def new_pool(self):
+        pools.append(_FakePool())
+        return pools[-1]
+
+    monkeypatch.setattr(executors.ProcessExecutor, "_pool", new_pool)
+    executor = executors.ProcessExecutor(2)
+    for name in "abcd":
+        executor.submit((name,))
+    first = pools[0].submitted
+    first[0][0].set_result("a done")  # finished before the worker died
+    first[1][0].set_exception(BrokenProcessPool("killed"))  # lost with the worker
+    first[2][0].set_result("c done")  # finished before the worker died
+    pools[0].broken = True  # d is still running on the broken pool
+    seen = []
+    for job, outcome in executor.completed():
+        seen.append((job[0], outcome))
+        if job[0] == "a":
+            executor.submit(("e",))  # the runner submits more while results come out
+        # settle whatever the newest pool runs
+        for future, pending in pools[-1].submitted:
+            if not future.done():
+                future.set_result(f"{pending[0]} done")
+    names = sorted(name for name, _ in seen)
+    assert names == ["a", "b", "c", "d", "e"]  # each exactly once
+    assert all(outcome == f"{name} done" for name, outcome in seen)
+    assert executor.restarts >= 1

@@ -120,29 +120,40 @@ class ProcessExecutor:
     def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
         while self.futures:
             done, _ = wait(list(self.futures), return_when=FIRST_COMPLETED)
+            # Take every finished future out before yielding: the caller submits more
+            # work while we yield, and a broken pool found then rebuilds self.futures.
+            ready = [(future, self.futures.pop(future)) for future in done]
+            outcomes: list[tuple[Job, TaskOutcome]] = []
             lost = []
-            for future in done:
-                job = self.futures.pop(future)
+            for future, job in ready:
                 try:
-                    outcome = future.result()
+                    outcomes.append((job, future.result()))
                 except BrokenProcessPool:
                     lost.append(job)
-                    continue
                 except Exception as error:  # the task itself failed: report, go on
-                    yield job, error
-                    continue
-                yield job, outcome
-            if lost:
+                    outcomes.append((job, error))
+            if lost:  # before yielding, so that new submissions go to the new pool
                 self._recover(lost)
+            yield from outcomes
 
     def _recover(self, lost: list[Job]) -> None:
-        """A worker died: every task in flight is resubmitted to a new pool."""
-        jobs = lost + list(self.futures.values())
+        """A worker died: a new pool takes the lost tasks and every task in flight
+        that has not finished; those that finished keep their results."""
+        in_flight = list(self.futures.items())
         self.futures.clear()
         self.pool.shutdown(wait=False, cancel_futures=True)
         self.pool = self._pool()
         self.restarts += 1
-        for job in jobs:
+        for future, job in in_flight:
+            if (
+                future.done()
+                and not future.cancelled()
+                and not isinstance(future.exception(), BrokenProcessPool)
+            ):
+                self.futures[future] = job  # completed() collects it as it is
+            else:
+                lost.append(job)
+        for job in lost:
             self.futures[self.pool.submit(advance_run, *job, 1)] = job
 
     def shutdown(self) -> None:
