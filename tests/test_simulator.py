@@ -173,3 +173,22 @@ def test_edge_cases_give_finite_values(dims):
         assert np.all(np.isfinite(path))
     assert OUTCOMES[result.outcome[0]] == "goal"
     assert OUTCOMES[result.outcome[1]] == "collision" and result.steps[1] == 1
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_motor_parts_of_primitives_give_the_same_episodes_to_the_last_bit(dims, monkeypatch):
+    """Without priorities in the composite, the hierarchy runs the primitives without
+    their priority-only rules; every episode must be exactly what the whole ones give."""
+    task = get_task("ca-gs-ra")
+    controller = Controller(task, dims, "hierarchy")
+    rulesets = random_rulesets("ca-gs-ra", dims, "full", 12, seed=dims)
+    envs = EnvironmentBatch.of(task_environments(task, dims, SHORT)[:8])
+    assert sum(len(p.rules) for p in controller.motor_parts) < sum(
+        len(p.rules) for p in controller.primitives
+    )
+    fast = controller.run(rulesets, envs, SHORT, record=True)
+    monkeypatch.setattr(Controller, "motor_parts", property(lambda self: self.primitives))
+    whole = controller.run(rulesets, envs, SHORT, record=True)
+    assert np.array_equal(fast.fitness, whole.fitness)
+    assert np.array_equal(fast.steps, whole.steps)
+    assert np.array_equal(fast.trajectories, whole.trajectories, equal_nan=True)

@@ -19,6 +19,7 @@ from fuzzyevo.behaviors.tasks import (
     composite_inputs,
     controller_variables,
     get_task,
+    motor_part,
     primitive_ruleset,
     schema,
 )
@@ -52,6 +53,12 @@ class Controller:
         if self.kind == "single":
             return ()
         return tuple(primitive_ruleset(b, self.dims) for b in self.task.primitives)
+
+    @property
+    def motor_parts(self) -> tuple[Ruleset, ...]:
+        if self.kind == "single":
+            return ()
+        return tuple(motor_part(b, self.dims) for b in self.task.primitives)
 
     def tree(self, needs_priorities: bool) -> TreeArrays:
         if self.kind == "single":
@@ -96,11 +103,13 @@ class Controller:
             raise FuzzyevoError(
                 f"the environments are {environments.dims}D, the controller {self.dims}D"
             )
-        fixed = self.primitives
-        pack = compile_rulesets([*fixed, *rulesets], schema(self.dims))
         needs = self.kind == "hierarchy" and any(
             name in PRIORITIES for r in rulesets for name in used_inputs(r)
         )
+        # No composite reads a priority: the primitives' priority-only rules would be
+        # evaluated at every step for nothing.
+        fixed = self.primitives if needs else self.motor_parts
+        pack = compile_rulesets([*fixed, *rulesets], schema(self.dims))
         n_env = len(environments)
         agent_ruleset = np.repeat(np.arange(len(rulesets)) + len(fixed), n_env)
         agent_env = np.tile(np.arange(n_env), len(rulesets))

@@ -21,7 +21,7 @@ from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.catalog import catalog
 from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
-from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.fuzzy.rules import Rule, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
 from fuzzyevo.world.environments import Environment, standard_environments
 from fuzzyevo.world.features import PRIORITIES, features, motors
@@ -150,6 +150,22 @@ def primitive_ruleset(behavior: str, dims: int) -> Ruleset:
     return parse_ruleset(
         _data("primitives", name), f"primitives/{name}", inputs=inputs, outputs=outputs
     )
+
+
+@functools.cache
+def motor_part(behavior: str, dims: int) -> Ruleset:
+    """The primitive without what only sets its priority: each rule keeps its motor
+    consequents, and rules left with none go. When no composite reads priorities this
+    is all a hierarchy needs, and it gives the same motor sums to the last bit (the
+    same rules add the same terms to each motor output, in the same order)."""
+    whole = primitive_ruleset(behavior, dims)
+    names = set(motors(dims))
+    rules = []
+    for rule in whole.rules:
+        kept = tuple(c for c in rule.consequents if c.variable in names)
+        if kept:
+            rules.append(Rule(rule.antecedent, kept))
+    return Ruleset(whole.inputs, whole.outputs, tuple(rules), whole.implication)
 
 
 def example_composite(task: Task, dims: int) -> Ruleset:
