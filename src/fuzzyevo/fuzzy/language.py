@@ -536,11 +536,17 @@ def parse_phenotype(
     """Parse the paper's phenotype form into a ruleset over ``inputs`` and ``outputs``."""
     known = {v.name.lower(): v for v in (*inputs, *outputs)}
     scope = _Scope({}, known, source, frozenset(v.name.lower() for v in outputs))
-    rules: list[Rule] = []
     items: list[tuple[str, object]] = []
     for number, line in enumerate(text.splitlines() or [""], start=1):
         cursor = _Cursor(tokenize(line, source, number), source)
         items += _phenotype_items(cursor, scope, closing=False)
+    return Ruleset(inputs, outputs, rules_from_items(items, source), implication)
+
+
+def rules_from_items(items: list[tuple[str, object]], source: str) -> tuple[Rule, ...]:
+    """A phenotype's flat sequence of conditions ("ant") and consequents ("cons") as
+    rules: each run of conditions, ANDed, implies the consequents after it."""
+    rules: list[Rule] = []
     antecedents: list[Expression] = []
     consequents: list[Consequent] = []
     for kind, item in items:
@@ -557,7 +563,7 @@ def parse_phenotype(
         if not consequents:
             raise RulesetSyntaxError("the last rule has no consequent", source)
         rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
-    return Ruleset(inputs, outputs, tuple(rules), implication)
+    return tuple(rules)
 
 
 def format_phenotype(ruleset: Ruleset) -> str:

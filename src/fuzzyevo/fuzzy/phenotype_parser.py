@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import re
 
-from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very, conjoin
-from fuzzyevo.fuzzy.language import parse_phenotype
-from fuzzyevo.fuzzy.rules import Consequent, Implication, Rule, Ruleset
+from fuzzyevo.errors import RulesetSyntaxError
+from fuzzyevo.fuzzy.expressions import Atom, Not, Very, conjoin
+from fuzzyevo.fuzzy.language import parse_phenotype, rules_from_items
+from fuzzyevo.fuzzy.rules import Consequent, Implication, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
 
 _TOKENS = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)|([()])|(\S)")
@@ -40,32 +41,32 @@ class PhenotypeParser:
         self.outputs = outputs
         self.implication = implication
         # (variable, value) as written, case-insensitively -> the item it stands for
-        self.items: dict[tuple[str, str], tuple[bool, object]] = {}
+        self.items: dict[tuple[str, str], tuple[str, object]] = {}
         for variable in inputs:
             for term in variable.terms:
                 self.items[variable.name.lower(), term.name.lower()] = (
-                    False,
+                    "ant",
                     Atom(variable.name, term.name),
                 )
         for variable in outputs:
             for term in variable.terms:
                 self.items[variable.name.lower(), term.name.lower()] = (
-                    True,
+                    "cons",
                     Consequent(variable.name, term.name),
                 )
 
     def parse(self, text: str) -> Ruleset:
         try:
             return self._parse(text)
-        except _Unexpected:
+        except (_Unexpected, RulesetSyntaxError):
             return parse_phenotype(text, self.inputs, self.outputs, implication=self.implication)
 
     def _parse(self, text: str) -> Ruleset:
         if _OTHER.search(text):  # line breaks and the like: the full parser's business
             raise _Unexpected
         tokens = _TOKENS.findall(text)
-        # items: (is_consequent, Expression | Consequent), built group by group
-        groups: list[tuple[str, list[tuple[bool, object]]]] = [("", [])]
+        # items: ("ant", Expression) or ("cons", Consequent), built group by group
+        groups: list[tuple[str, list[tuple[str, object]]]] = [("", [])]
         k = 0
         n = len(tokens)
         while k < n:
@@ -95,41 +96,21 @@ class PhenotypeParser:
             k += 4
         if len(groups) != 1:
             raise _Unexpected
-        return Ruleset(self.inputs, self.outputs, _rules(groups[0][1]), self.implication)
+        rules = rules_from_items(groups[0][1], "<phenotype>")
+        return Ruleset(self.inputs, self.outputs, rules, self.implication)
 
 
-def _apply(hedge: str, inner: list[tuple[bool, object]]) -> list[tuple[bool, object]]:
+def _apply(hedge: str, inner: list[tuple[str, object]]) -> list[tuple[str, object]]:
     """A VERY or NOT group as the full parser reads it."""
-    kinds = {is_consequent for is_consequent, _ in inner}
+    kinds = {kind for kind, _ in inner}
     if not inner or len(kinds) > 1:
         raise _Unexpected
-    if kinds == {True}:
+    if kinds == {"cons"}:
         if hedge == "NOT":
             raise _Unexpected
         return [
-            (True, Consequent(c.variable, c.term, c.very + 1))  # type: ignore[attr-defined]
+            ("cons", Consequent(c.variable, c.term, c.very + 1))  # type: ignore[attr-defined]
             for _, c in inner
         ]
     body = conjoin(*(e for _, e in inner))  # type: ignore[misc]
-    return [(False, Not(body) if hedge == "NOT" else Very(body))]
-
-
-def _rules(items: list[tuple[bool, object]]) -> tuple[Rule, ...]:
-    rules: list[Rule] = []
-    antecedents: list[Expression] = []
-    consequents: list[Consequent] = []
-    for is_consequent, item in items:
-        if not is_consequent:
-            if consequents:
-                rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
-                antecedents, consequents = [], []
-            antecedents.append(item)  # type: ignore[arg-type]
-        else:
-            if not antecedents:
-                raise _Unexpected
-            consequents.append(item)  # type: ignore[arg-type]
-    if antecedents:
-        if not consequents:
-            raise _Unexpected
-        rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
-    return tuple(rules)
+    return [("ant", Not(body) if hedge == "NOT" else Very(body))]
