@@ -293,7 +293,11 @@ def test_the_survey_of_generation_0_bounds_its_best_of_generation(small_db):
     for run in data.runs:
         # the BoG of generation 0 is one of the rulesets surveyed
         assert run.initial_best_validation >= run.bog_validation[0] - 1e-9
-        assert 0.0 <= run.initial_effective_share <= 1.0
+    with Store(small_db) as store:  # the count of effective rulesets agrees with the best
+        for size, effective, best in store.rows(
+            "SELECT rulesets, effective, best_validation FROM initial_populations"
+        ):
+            assert 0 <= effective <= size and (effective > 0) == (best >= 130.0)
     # and the survey is a pure function of the run's spec
     with Store(small_db) as store:
         run_id, spec = best_runs(store, "small")[0]

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from fuzzyevo.report.claims import NOT_SUPPORTED, PARTLY, check_claims
-from fuzzyevo.report.data import ReportData, ReportError, load
+from fuzzyevo.report.data import ReportData, ReportError, best_run, load
 from fuzzyevo.report.figures import (
     TASK_TITLES,
     box_figure,
@@ -57,7 +57,7 @@ def _figures(data: ReportData, directory: Path) -> dict[tuple, str]:
         for dims in dims_list:
             for controller in data.controllers(task, dims):
                 runs = data.select(task, dims, controller)
-                best = max(runs, key=lambda r: (r.bor_test, -r.id))
+                best = best_run(runs)
                 name = trajectory_figure(
                     data, best, directory, f"trajectories_{task}_{dims}d_{controller}"
                 )

@@ -48,9 +48,8 @@ class Run:
     bog_training: np.ndarray  # (generations,)
     bog_validation: np.ndarray  # (generations,)
     simulated_steps: int
-    # the survey of generation 0 (every ruleset validated), when it was made:
+    # the best validation fitness in generation 0 (every ruleset validated), if surveyed
     initial_best_validation: float | None = None
-    initial_effective_share: float | None = None
 
     def effective_from_the_start(self, level: float) -> bool:
         """Some ruleset of generation 0 has a validation fitness of at least ``level``:
@@ -196,14 +195,9 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         tuple(names),
     ):
         curves.setdefault(run_id, []).append((training, validation, steps))
-    surveys = {
-        run_id: (effective / size if size else 0.0, best)
-        for run_id, size, effective, best in _rows(
-            db,
-            "initial_populations",
-            "SELECT run_id, rulesets, effective, best_validation FROM initial_populations",
-        )
-    }
+    surveys = dict(
+        _rows(db, "initial_populations", "SELECT run_id, best_validation FROM initial_populations")
+    )
     runs = []
     world: dict = {}
     ge: dict = {}
@@ -232,8 +226,7 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
                 bog_training=curve[:, 0],
                 bog_validation=curve[:, 1],
                 simulated_steps=int(curve[:, 2].sum()),
-                initial_best_validation=surveys.get(row[0], (None, None))[1],
-                initial_effective_share=surveys.get(row[0], (None, None))[0],
+                initial_best_validation=surveys.get(row[0]),
             )
         )
     done_ids = {r.id for r in runs}
@@ -286,6 +279,11 @@ def stacked(runs: list[Run], attribute: str = "bog_validation") -> np.ndarray:
     curves = [getattr(r, attribute) for r in runs]
     length = min(len(c) for c in curves)
     return np.array([c[:length] for c in curves])
+
+
+def best_run(runs: list[Run]) -> Run:
+    """The run with the highest BoR testing fitness (ties: the lower id), as replayed."""
+    return max(runs, key=lambda r: (r.bor_test, -r.id))
 
 
 def surveyed(runs: list[Run]) -> bool:

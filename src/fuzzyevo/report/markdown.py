@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from fuzzyevo.report.claims import Claim, against_monolithic
-from fuzzyevo.report.data import ABSTRACTIONS, ReportData, stacked, surveyed
+from fuzzyevo.report.data import ABSTRACTIONS, ReportData, best_run, stacked, surveyed
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
@@ -176,7 +176,7 @@ def best_ruleset_section(data: ReportData, task: str, dims: int, figures: dict) 
     out = []
     for controller in data.controllers(task, dims):
         runs = data.select(task, dims, controller)
-        best = max(runs, key=lambda r: (r.bor_test, -r.id))
+        best = best_run(runs)
         per_env = ", ".join(f"{f:.1f}" for f in best.bor_test_per_environment)
         out += [
             f"#### {task} {dims}D {controller}",
