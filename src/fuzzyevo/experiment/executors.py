@@ -16,7 +16,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.experiment.tasks import TaskOutcome, advance_run
+from fuzzyevo.experiment.tasks import TaskOutcome, advance_run, set_kernel_threads
 
 Job = tuple  # (run_id, spec, state, generations)
 
@@ -88,8 +88,14 @@ class InlineExecutor:
 
 
 def _initialize_worker() -> None:
-    # One kernel thread per worker process: N workers never oversubscribe N cores.
-    os.environ["NUMBA_NUM_THREADS"] = "1"
+    """One kernel thread per worker process, so N workers never oversubscribe N cores.
+
+    Set through ``numba.set_num_threads``, never through ``NUMBA_NUM_THREADS``: by the
+    time an initializer runs, unpickling it has imported numba, and numba refuses a
+    changed ``NUMBA_NUM_THREADS`` once its threads are up, which it checks again at
+    every compilation (so a cold cache made every run in a worker fail).
+    """
+    set_kernel_threads(1)
 
 
 class ProcessExecutor:
