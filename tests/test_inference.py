@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import INPUTS, OUTPUTS, rulesets
+from strategies import CATALOG, INPUTS, OUTPUTS, rulesets
 
 from fuzzyevo.fuzzy import (
     Implication,
@@ -170,3 +170,49 @@ def test_a_pack_mixing_implications_is_rejected():
         infer_batch(compile_rulesets([a]), np.zeros((3, 2)))
     with pytest.raises(DefinitionError, match="index"):
         infer_batch(compile_rulesets([a]), np.zeros((3, 1)), which=1)
+
+
+EDGE_INPUTS = (*INPUTS, CATALOG["goal-seek-priority"], CATALOG["goal-dir-abs"])
+
+
+def edge_values(variable):
+    """Every breakpoint of the variable's terms and its range ends, exactly and 1e-12
+    to either side: where a piecewise-linear degree is most easily off by one ulp."""
+    points = {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
+    return sorted(p + d for p in points for d in (0.0, -1e-12, 1e-12))
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(rulesets(inputs=EDGE_INPUTS, implication=Implication.PRODUCT), min_size=1, max_size=3),
+    st.integers(0, 2**32 - 1),
+)
+def test_kernels_equal_the_reference_at_exact_breakpoints(pack_rulesets, seed):
+    """A term that is 0 at a breakpoint is 0 there in every kernel: a rule it conditions
+    does not fire (the kernels once gave 1.1e-16 and fired). Fired flags must agree
+    exactly, values to 1e-12."""
+    rng = np.random.default_rng(seed)
+    columns = [rng.choice(edge_values(v), 60) for v in EDGE_INPUTS]
+    states = np.column_stack(columns)
+    which = rng.integers(0, len(pack_rulesets), len(states))
+    pack = compile_rulesets(pack_rulesets)
+    names = [v.name for v in EDGE_INPUTS]
+    for per_state in (False, True):
+        values, fired = infer_batch(pack, states, which, per_state=per_state)
+        for row in range(len(states)):
+            reference = infer(pack_rulesets[which[row]], dict(zip(names, states[row])))
+            for j, variable in enumerate(OUTPUTS):
+                assert fired[row, j] == reference.fired[variable.name]
+                assert values[row, j] == pytest.approx(reference.values[variable.name], abs=1e-12)
+
+
+def test_a_term_that_falls_to_zero_at_a_breakpoint_is_exactly_zero_there():
+    ruleset = parse_ruleset("IF goal-seek-priority IS ZERO THEN goal-seek-doa IS HIGH\n")
+    zero = CATALOG["goal-seek-priority"].term("ZERO")
+    assert zero.points[-1] == (0.15, 0.0)
+    assert zero.membership(0.15) == 0.0
+    states = np.array([[0.15], [0.15 - 1e-12], [0.05], [1.0]])
+    for per_state in (False, True):
+        values, fired = infer_batch(compile_rulesets([ruleset]), states, per_state=per_state)
+        assert fired[:, 0].tolist() == [False, True, True, False]
+        assert values[0, 0] == 0.0  # the DEFAULT, not HIGH's centroid

@@ -10,8 +10,12 @@ How a state is evaluated (all arrays in the :class:`PackArrays` named tuple):
 1. *Columns.* For each input the ruleset tests, the crisp value is clamped to
    the variable's range and its interval among the merged breakpoints of all the
    variable's terms is found (a uniform grid gives the first candidate; at most a
-   few steps follow). On that interval every term is linear, so a term's degree
-   is ``value_at_left + slope * (x - left)``.
+   few steps follow). On that interval ``[a, b]`` every term is linear, from
+   ``mu_a`` to ``mu_b``. With ``t = (x - a) / (b - a)``, a term's degree is
+   ``mu_a + t * (mu_b - mu_a)`` for ``t <= 1/2`` and ``mu_b + (t - 1) * (mu_b - mu_a)``
+   above: both ends are exact (``t`` is exactly 0 at ``a`` and 1 at ``b``), so a
+   term that falls to 0 at a breakpoint is exactly 0 there and a rule it conditions
+   does not fire; a flat piece is exactly its level.
 2. *Hedged terms.* Every ``(term, chain of NOT/VERY)`` that the rules use is a
    *virtual term*, computed once per state (``NOT v = 1 - v``, ``VERY v = v * v``).
 3. *Rules.* VERY is pushed through AND at compile time (exact: squaring is
@@ -45,6 +49,7 @@ from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very
 from fuzzyevo.fuzzy.integrals import clipped_integrals, hedge_power, quadrature_tables
 from fuzzyevo.fuzzy.rules import Implication, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
+from fuzzyevo.jit import njit
 
 OP_ATOM, OP_NOT, OP_VERY, OP_AND = 0, 1, 2, 3
 HEDGE_NOT, HEDGE_VERY = 1, 2
@@ -60,8 +65,8 @@ class PackArrays(NamedTuple):
     col_bp_start: np.ndarray  # breakpoints of column c: bp_x[col_bp_start[c]:...[c + 1]]
     bp_x: np.ndarray
     col_terms: np.ndarray  # number of terms of column c
-    col_coef_start: np.ndarray  # coefficient pair of (interval j, local term t) at
-    coef: np.ndarray  # 2 * (start + j * col_terms + t): degree at the left end, slope
+    col_coef_start: np.ndarray  # coefficients of (interval j, local term t) at
+    coef: np.ndarray  # 4 * (start + j * col_terms + t): mu_a, mu_b - mu_a, mu_b, mu_b - mu_a
     # input terms g
     term_input: np.ndarray
     term_local: np.ndarray
@@ -110,7 +115,7 @@ class PackArrays(NamedTuple):
 class Scratch(NamedTuple):
     """Per-thread working memory of the kernels (allocate once, reuse for every state)."""
 
-    col_dx: np.ndarray
+    col_frac: np.ndarray  # t, or t - 1 nearer the right end (see the module's docstring)
     col_base: np.ndarray
     degree: np.ndarray
     stack: np.ndarray
@@ -200,7 +205,7 @@ def _column_tables(schema: Schema) -> tuple[dict, list[int], list[int], dict]:
     term_input: list[int] = []
     term_local: list[int] = []
     lows, highs, inv_cells, cell_starts, cells = [], [], [], [0], []
-    bp_starts, bps, n_terms, coef_starts, values, slopes = [0], [], [], [], [], []
+    bp_starts, bps, n_terms, coef_starts, coefficients = [0], [], [], [], []
     for column, variable in enumerate(schema.inputs):
         for local, term in enumerate(variable.terms):
             term_id[(variable.name.lower(), term.name.upper())] = len(term_input)
@@ -225,13 +230,14 @@ def _column_tables(schema: Schema) -> tuple[dict, list[int], list[int], dict]:
         bps.extend(points)
         bp_starts.append(len(bps))
         n_terms.append(len(variable.terms))
-        coef_starts.append(len(values))
+        coef_starts.append(len(coefficients) // 4)
         for j in range(intervals):
             a, b = points[j], points[j + 1]
             for term in variable.terms:
                 ma, mb = term.membership(a), term.membership(b)
-                values.append(ma)
-                slopes.append((mb - ma) / (b - a))
+                # the anchor (an end's value) and the change towards the other end,
+                # for each end: see the module's docstring
+                coefficients += [ma, mb - ma, mb, mb - ma]
     columns = dict(
         col_low=np.array(lows, float),
         col_high=np.array(highs, float),
@@ -242,9 +248,7 @@ def _column_tables(schema: Schema) -> tuple[dict, list[int], list[int], dict]:
         bp_x=np.array(bps or [0.0], float),
         col_terms=np.array(n_terms, np.int64),
         col_coef_start=np.array(coef_starts, np.int64),
-        coef=np.array(
-            [x for pair in zip(values, slopes, strict=True) for x in pair] or [0.0], float
-        ),
+        coef=np.array(coefficients or [0.0], float),
     )
     return term_id, term_input, term_local, columns
 
@@ -442,7 +446,7 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
 # ------------------------------------------------------------------ kernels
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
     n_cols = p.col_low.shape[0]
     return Scratch(
@@ -455,7 +459,7 @@ def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
     )
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
     """Degrees of the virtual terms that ruleset ``s`` uses, into ``w.degree``."""
     col_low = p.col_low
@@ -467,7 +471,7 @@ def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
     col_coef_start = p.col_coef_start
     col_terms = p.col_terms
     bp_x = p.bp_x
-    col_dx = w.col_dx
+    col_frac = w.col_frac
     col_base = w.col_base
     used_cols = p.used_cols
     for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
@@ -488,8 +492,15 @@ def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
         last_interval = col_bp_start[c + 1] - bp - 2
         while j < last_interval and x > bp_x[bp + j + 1]:
             j += 1
-        col_dx[c] = x - bp_x[bp + j]
-        col_base[c] = col_coef_start[c] + j * col_terms[c]
+        left = bp_x[bp + j]
+        t = (x - left) / (bp_x[bp + j + 1] - left)
+        base = 4 * (col_coef_start[c] + j * col_terms[c])
+        if t <= 0.5:
+            col_frac[c] = t
+            col_base[c] = base
+        else:
+            col_frac[c] = t - 1.0  # exact for t >= 1/2
+            col_base[c] = base + 2
     coef = p.coef
     entry_vterm = p.entry_vterm
     entry_col = p.entry_col
@@ -501,18 +512,18 @@ def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
     hedged = p.used_hedged_start[s]
     for k in range(p.used_vterm_start[s], hedged):
         c = entry_col[k]
-        i = 2 * (col_base[c] + entry_local[k])
-        degree[entry_vterm[k]] = coef[i] + coef[i + 1] * col_dx[c]
+        i = col_base[c] + 4 * entry_local[k]
+        degree[entry_vterm[k]] = coef[i] + coef[i + 1] * col_frac[c]
     for k in range(hedged, p.used_vterm_start[s + 1]):
         c = entry_col[k]
-        i = 2 * (col_base[c] + entry_local[k])
-        d = coef[i] + coef[i + 1] * col_dx[c]
+        i = col_base[c] + 4 * entry_local[k]
+        d = coef[i] + coef[i + 1] * col_frac[c]
         for h in range(entry_chain_start[k], entry_chain_stop[k]):
             d = 1.0 - d if chain_op[h] == HEDGE_NOT else d * d
         degree[entry_vterm[k]] = d
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def conjunction_strength(
     first: int, stop: int, flat_vterm: np.ndarray, degree: np.ndarray
 ) -> float:
@@ -525,7 +536,7 @@ def conjunction_strength(
     return value
 
 
-@nb.njit(cache=True)
+@njit()
 def program_strength(
     first: int,
     stop: int,
@@ -560,7 +571,7 @@ def program_strength(
     return stack[0]
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def accumulate(
     p: PackArrays,
     s: int,
@@ -602,7 +613,7 @@ def accumulate(
             den[o] += strength * slot_area[k]
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def accumulate_clipped(
     p: PackArrays,
     s: int,
@@ -642,7 +653,7 @@ def accumulate_clipped(
             den[o] += scale * a
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def defuzzify(
     num: np.ndarray, den: np.ndarray, fallback: np.ndarray, out: np.ndarray, fired: np.ndarray
 ) -> None:
@@ -656,7 +667,7 @@ def defuzzify(
             fired[o] = False
 
 
-@nb.njit(cache=True)
+@njit()
 def _infer_rows(
     p: PackArrays,
     which: np.ndarray,
@@ -677,7 +688,7 @@ def _infer_rows(
         defuzzify(num, den, fallback, out[row], fired[row])
 
 
-@nb.njit(cache=True)
+@njit()
 def _infer_rows_clipped(
     p: PackArrays,
     which: np.ndarray,
@@ -698,7 +709,7 @@ def _infer_rows_clipped(
         defuzzify(num, den, fallback, out[row], fired[row])
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(parallel=True)
 def _infer_parallel(
     p: PackArrays,
     which: np.ndarray,
@@ -722,7 +733,7 @@ def _infer_parallel(
 BLOCK = 128
 
 
-@nb.njit(cache=True)
+@njit()
 def _infer_blocks(
     p: PackArrays,
     order: np.ndarray,
@@ -787,12 +798,18 @@ def _infer_blocks(
                     j = p.cell_interval[cell_start + cell]
                     while j < last_interval and x > bp_x[bp + j + 1]:
                         j += 1
-                    dx[c, t] = x - bp_x[bp + j]
-                    base[c, t] = 2 * (coef_start + j * n_terms)
+                    left = bp_x[bp + j]
+                    frac = (x - left) / (bp_x[bp + j + 1] - left)
+                    if frac <= 0.5:
+                        dx[c, t] = frac
+                        base[c, t] = 4 * (coef_start + j * n_terms)
+                    else:
+                        dx[c, t] = frac - 1.0
+                        base[c, t] = 4 * (coef_start + j * n_terms) + 2
             for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
                 c = p.entry_col[k]
                 v = p.entry_vterm[k]
-                local = 2 * p.entry_local[k]
+                local = 4 * p.entry_local[k]
                 for t in range(m):
                     i = base[c, t] + local
                     degree[v, t] = coef[i] + coef[i + 1] * dx[c, t]
@@ -838,7 +855,7 @@ def _infer_blocks(
                         fired[row, o] = False
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(parallel=True)
 def _infer_blocks_parallel(
     p: PackArrays,
     order: np.ndarray,

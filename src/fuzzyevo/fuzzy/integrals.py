@@ -19,8 +19,11 @@ cost threefold); from Python they run as ordinary functions.
 
 from __future__ import annotations
 
-import numba as nb
+import functools
+
 import numpy as np
+
+from fuzzyevo.jit import njit
 
 #: Largest number of Gauss-Legendre nodes tabulated; beyond ``p = 2 * (MAX_NODES - 2)``
 #: (eight VERY hedges) the quadrature is no longer exact, only very accurate.
@@ -38,27 +41,83 @@ def hedge_power(very: int) -> int:
     return 2 ** min(very, MAX_VERY)
 
 
-_NODES = np.zeros((MAX_NODES + 1, MAX_NODES))
-_WEIGHTS = np.zeros((MAX_NODES + 1, MAX_NODES))
-for _n in range(1, MAX_NODES + 1):
-    _x, _w = np.polynomial.legendre.leggauss(_n)
-    _NODES[_n, :_n] = _x
-    _WEIGHTS[_n, :_n] = _w
+def _cosine(theta: np.ndarray) -> np.ndarray:
+    """cos on [0, pi] by its Taylor series: elementwise IEEE arithmetic only, so the
+    same bits on every machine (numpy's ``cos`` may be a SIMD variant of the CPU)."""
+    term = np.ones_like(theta)
+    total = np.ones_like(theta)
+    square = theta * theta
+    for k in range(1, 30):
+        term = -term * square / ((2 * k - 1) * (2 * k))
+        total = total + term
+    return total
 
 
+def _legendre(n: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``P_{n-1}(x)``, ``P_n(x)`` and ``P_n'(x)`` by the three-term recurrences
+    (``P_k' = P_{k-2}' + (2k - 1) P_{k-1}`` for the derivative: no ``1 - x^2``)."""
+    previous, current = np.ones_like(x), x.copy()
+    d_previous, d_current = np.zeros_like(x), np.ones_like(x)
+    for k in range(2, n + 1):
+        previous, current, d_previous, d_current = (
+            current,
+            ((2 * k - 1) * x * current - (k - 1) * previous) / k,
+            d_current,
+            d_previous + (2 * k - 1) * current,
+        )
+    return previous, current, d_current
+
+
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n``-node Gauss-Legendre rule on [-1, 1], nodes ascending.
+
+    Newton's method on the Legendre polynomial ``P_n`` from the classical start
+    ``cos(pi (i + 3/4) / (n + 1/2))``; weights ``2 / (n P_{n-1}(x) P_n'(x))`` (equal
+    to ``2 / ((1 - x^2) P_n'(x)^2)`` at a root). Not
+    ``numpy.polynomial.legendre.leggauss``: it starts from LAPACK's eigenvalues, whose
+    last bits depend on the BLAS build and the processor, and the kernels' areas and
+    moments must be the same everywhere. Only elementwise IEEE arithmetic, in a
+    fixed order, is used here.
+    """
+    half = (n + 1) // 2
+    i = np.arange(half, dtype=float)
+    x = _cosine(np.pi * (i + 0.75) / (n + 0.5))  # descending, in (0, 1)
+    converged = -1
+    for iteration in range(100):
+        _, value, slope = _legendre(n, x)
+        step = value / slope
+        x = x - step
+        if converged < 0 and np.max(np.abs(step)) < 1e-15:
+            converged = iteration
+        if converged >= 0 and iteration >= converged + 2:
+            break
+    if n % 2:  # the middle node is exactly 0
+        x[-1] = 0.0
+    previous, _, slope = _legendre(n, x)
+    weights = 2.0 / (n * previous * slope)
+    nodes = np.concatenate([-x, x[: n // 2][::-1]])
+    return nodes, np.concatenate([weights, weights[: n // 2][::-1]])
+
+
+@functools.cache
 def quadrature_tables() -> tuple[np.ndarray, np.ndarray]:
-    """Gauss-Legendre nodes and weights on [-1, 1]; row ``n`` holds the ``n``-node rule."""
-    return _NODES, _WEIGHTS
+    """Gauss-Legendre nodes and weights on [-1, 1]; row ``n`` holds the ``n``-node rule
+    (made on first use: about 0.2 s)."""
+    nodes = np.zeros((MAX_NODES + 1, MAX_NODES))
+    weights = np.zeros((MAX_NODES + 1, MAX_NODES))
+    for n in range(1, MAX_NODES + 1):
+        nodes[n, :n], weights[n, :n] = gauss_legendre(n)
+    return nodes, weights
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def node_count(power: int) -> int:
     """Gauss-Legendre nodes that integrate ``x * m(x) ** power`` exactly (capped)."""
     n = power // 2 + 2
     return n if n < MAX_NODES else MAX_NODES
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def _polynomial_piece(
     a: float, b: float, ma: float, mb: float, power: int, nodes: np.ndarray, weights: np.ndarray
 ) -> tuple[float, float]:
@@ -86,7 +145,7 @@ def _polynomial_piece(
     return area, moment
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def clipped_integrals(
     xs: np.ndarray,
     ms: np.ndarray,
@@ -139,13 +198,22 @@ def clipped_integrals(
     return area, moment
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def membership(xs: np.ndarray, ms: np.ndarray, start: int, stop: int, x: float) -> float:
-    """Piecewise-linear membership of ``x``; constant beyond the first and last points."""
+    """Piecewise-linear membership of ``x``; constant beyond the first and last points.
+
+    On a segment ``[a, b]`` with ``t = (x - a) / (b - a)``: ``mu_a + t (mu_b - mu_a)``
+    for ``t <= 1/2``, else ``mu_b + (t - 1) (mu_b - mu_a)``, so both ends are exact
+    (a term that falls to 0 at ``b`` is 0 there, not 1e-16) and so is a flat segment.
+    """
     if x <= xs[start]:
         return ms[start]
     for i in range(start + 1, stop):
         if x <= xs[i]:
             x0 = xs[i - 1]
-            return ms[i - 1] + (x - x0) * (ms[i] - ms[i - 1]) / (xs[i] - x0)
+            t = (x - x0) / (xs[i] - x0)
+            change = ms[i] - ms[i - 1]
+            if t <= 0.5:
+                return ms[i - 1] + t * change
+            return ms[i] + (t - 1.0) * change
     return ms[stop - 1]

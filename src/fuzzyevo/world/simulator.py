@@ -59,6 +59,7 @@ from fuzzyevo.fuzzy.compiled import (
     make_scratch,
 )
 from fuzzyevo.fuzzy.rules import Implication
+from fuzzyevo.jit import njit
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.params import WorldParams
@@ -148,7 +149,7 @@ class SimulationResult:
     trajectories: np.ndarray | None  # (agents, max_steps + 1, 3), NaN after the end
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def _wrap(angle: float) -> float:
     """Into (-pi, pi]: straight behind is +pi, whichever way the agent turned there."""
     while angle > math.pi:
@@ -158,7 +159,7 @@ def _wrap(angle: float) -> float:
     return angle
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def _relative(
     dx: float, dy: float, dz: float, yaw: float, pitch: float, three: bool
 ) -> tuple[float, float]:
@@ -179,7 +180,7 @@ def _relative(
     return -theta / math.pi, math.atan2(du, horizontal) / (0.5 * math.pi)
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def _sense(
     state: np.ndarray,
     three: bool,
@@ -305,7 +306,7 @@ def _sense(
     return distance, strength
 
 
-@nb.njit(cache=True, inline="always")
+@njit(inline="always")
 def _evaluate(
     p: PackArrays, s: int, state: np.ndarray, w: Scratch, num: np.ndarray, den: np.ndarray
 ) -> None:
@@ -314,7 +315,7 @@ def _evaluate(
     accumulate(p, s, state, 1.0, w, num, den)
 
 
-@nb.njit(cache=True)
+@njit()
 def _simulate_range(
     p: PackArrays,
     tree: TreeArrays,
@@ -487,7 +488,7 @@ def _simulate_range(
         fitness[a] = score
 
 
-@nb.njit(cache=True, parallel=True)
+@njit(parallel=True)
 def _simulate_parallel(
     p: PackArrays,
     tree: TreeArrays,

@@ -1,0 +1,73 @@
+"""numba's ``njit`` for fuzzyevo's kernels, with an on-disk cache that knows their
+dependencies.
+
+numba caches a compiled function keyed on its own source file only. A kernel that
+inlines a helper from another module (the simulator inlines the fuzzy kernels, which
+inline the quadrature) keeps running the *old* helper after that module changes,
+silently: after a ``git pull`` that touched ``fuzzy/compiled.py`` but not
+``world/simulator.py``, the simulator would compute with stale membership code. So for
+fuzzyevo's own files the cache's source stamp also carries a fingerprint of every
+kernel module of the package (their contents, not their times): any change to any of
+them recompiles every kernel once.
+
+Every kernel module decorates with :func:`njit` from here (which installs the stamp
+before the first decoration creates a cache).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numba as nb
+from numba.core import caching
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+@functools.cache
+def kernel_fingerprint() -> str:
+    """SHA-256 over the contents of every module of the package that compiles kernels."""
+    digest = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        text = path.read_bytes()
+        if b"njit(" in text:
+            digest.update(path.relative_to(PACKAGE).as_posix().encode())
+            digest.update(text)
+    return digest.hexdigest()
+
+
+class _PackageStamp:
+    """Mixed into numba's file-backed cache locators, for fuzzyevo's files only."""
+
+    def get_source_stamp(self) -> Any:
+        return (super().get_source_stamp(), kernel_fingerprint())  # type: ignore[misc]
+
+    @classmethod
+    def from_function(cls, py_func: Callable, py_file: str) -> Any:
+        if not Path(py_file).resolve().is_relative_to(PACKAGE):
+            return None
+        return super().from_function(py_func, py_file)  # type: ignore[misc]
+
+
+def _install() -> None:
+    implementation = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    names = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+    ours = [
+        type(f"Fuzzyevo{name}", (_PackageStamp, base), {})
+        for name in names
+        if (base := getattr(caching, name, None) or getattr(caching, f"_{name}", None))
+    ]
+    if not any(c.__name__.startswith("Fuzzyevo") for c in implementation._locator_classes):
+        implementation._locator_classes[:0] = ours
+
+
+_install()
+
+
+def njit(**options: Any) -> Callable:
+    """``numba.njit(cache=True, **options)``, cached with the package fingerprint."""
+    return nb.njit(cache=True, **options)
