@@ -243,9 +243,16 @@ BEHAVIORS = {"collision-avoidance": "collision", "goal-seek": "goal", "runaway":
 
 
 def output_names() -> frozenset[str]:
-    """The catalog variables that are commands (outputs), lower case; the rest are inputs."""
+    """The catalog variables that are commands (outputs), lower case."""
     names = {"steer-dir", "steer-dir-theta", "steer-dir-phi", "steer-speed"}
     return frozenset(names | {f"{b}-doa" for b in BEHAVIORS})
+
+
+def either_role_names() -> frozenset[str]:
+    """The catalog variables that are an output in one ruleset and an input in another:
+    the dynamic priorities, which a primitive computes and a Small composite reads.
+    Every other catalog variable that is not an :func:`output_names` is an input."""
+    return frozenset(f"{b}-priority" for b in BEHAVIORS)
 
 
 def catalog() -> dict[str, Variable]:

@@ -36,7 +36,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from fuzzyevo.errors import DefinitionError, RulesetSyntaxError
-from fuzzyevo.fuzzy.catalog import catalog, output_names
+from fuzzyevo.fuzzy.catalog import catalog, either_role_names, output_names
 from fuzzyevo.fuzzy.expressions import And, Atom, Expression, Not, Very, conjoin
 from fuzzyevo.fuzzy.rules import Consequent, Implication, Rule, Ruleset
 from fuzzyevo.fuzzy.terms import Term
@@ -158,9 +158,14 @@ class _Scope:
         known: Mapping[str, Variable],
         source: str,
         output_names: frozenset[str] = frozenset(),
+        free_names: frozenset[str] = frozenset(),
     ) -> None:
+        # With output_names, a known variable's role is fixed (an output if named
+        # there, otherwise an input) unless it is one of free_names; without them, and
+        # for free names, its first use fixes it.
         self.declared = declared
         self.output_names = output_names
+        self.free_names = free_names
         self.known = {k.lower(): v for k, v in known.items()}
         self.source = source
         self.used_inputs: dict[str, Variable] = {}
@@ -174,7 +179,7 @@ class _Scope:
                 raise self._role_error(token, variable.name, declared_role)
         elif key in self.known:
             variable = self.known[key]
-            if self.output_names:
+            if self.output_names and key not in self.free_names:
                 known_role = "output" if key in self.output_names else "input"
                 if known_role != role:
                     raise self._role_error(token, variable.name, known_role)
@@ -339,24 +344,27 @@ def parse_ruleset(
     """Parse the text form.
 
     Variables are the file's own declarations, then ``known`` (default: the paper's
-    :func:`~fuzzyevo.fuzzy.catalog.catalog`, whose commands are outputs and the rest
-    inputs; with other ``known`` variables a variable's first use fixes its role).
+    :func:`~fuzzyevo.fuzzy.catalog.catalog`, whose commands and DOAs are outputs, whose
+    dynamic priorities are outputs of a primitive or inputs of a composite, as their
+    first use says, and whose other variables are inputs; with other ``known``
+    variables a variable's first use fixes its role).
     ``inputs``/``outputs`` fix the ruleset's variables (a task's schema) and are the
     only names allowed; otherwise
     the ruleset's variables are the declared ones and those its rules use, in order
     of appearance.
     """
     roles: frozenset[str] = frozenset()
+    free: frozenset[str] = frozenset()
     if inputs is not None or outputs is not None:
         known = {v.name.lower(): v for v in (*(inputs or ()), *(outputs or ()))}
         roles = frozenset(v.name.lower() for v in outputs or ())
     elif known is None:
-        known, roles = catalog(), output_names()
+        known, roles, free = catalog(), output_names(), either_role_names()
     declared: dict[str, tuple[str, Variable]] = {}
     declaring: _Declaring | None = None
     implication = Implication.PRODUCT
     rules: list[Rule] = []
-    scope = _Scope(declared, known, source, roles)
+    scope = _Scope(declared, known, source, roles, free)
     for number, raw in enumerate(text.splitlines(), start=1):
         line = _strip_comment(raw)
         if not line.strip():

@@ -10,6 +10,7 @@ Layout::
      "outputs": [{... , "default": value-when-no-rule-fires}],
      "rules": [{"if": EXPR, "then": [{"variable": ..., "term": ..., "very": 0}]}]}
 
+    An output without "default" gives the middle of its range when no rule fires.
     EXPR = {"is": [variable, term]} | {"and": [EXPR, ...]} | {"not": EXPR} | {"very": EXPR}
 """
 
@@ -44,8 +45,8 @@ def _variable_to_json(variable: Variable, output: bool) -> dict[str, Any]:
         "range": [variable.low, variable.high],
         "terms": [{"name": t.name, "points": [list(p) for p in t.points]} for t in variable.terms],
     }
-    if output:
-        data["default"] = variable.fallback
+    if output and variable.default is not None:  # absent: the middle of the range
+        data["default"] = variable.default
     return data
 
 
