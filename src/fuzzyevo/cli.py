@@ -7,6 +7,7 @@ and every argument error is printed as one line on stderr, with exit status 2.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,19 +16,40 @@ from fuzzyevo import __version__
 from fuzzyevo.errors import FuzzyevoError
 
 
+class UsageError(FuzzyevoError):
+    """Bad arguments; ``prog`` names the (sub)command, which prefixes the message."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+#: A token such as ``-5,3`` or ``-0.5`` is a value the user typed, not an option.
+_NEGATIVE_VALUE = re.compile(r"-[\d.][\d.,eE+-]*")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise FuzzyevoError(f"{self.prog}: {message}")
+        raise UsageError(self.prog, message)
+
+    def _parse_optional(self, arg_string):  # type: ignore[no-untyped-def]
+        # argparse takes "-5,3" for an unknown option and then says "expected one
+        # argument"; no option of ours starts with a digit, so such a token is a value.
+        if _NEGATIVE_VALUE.fullmatch(arg_string):
+            return None
+        return super()._parse_optional(arg_string)
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from fuzzyevo.ge.grammar import load_grammar
     from fuzzyevo.ge.mapping import MappingLimits, map_genome, parse_codons
 
-    grammar = load_grammar(args.grammar)
+    grammar = load_grammar(args.grammar, args.notation)
     codons = parse_codons(args.codons, args.codon_bits)
+    if args.wrapping == "ponyge2" and not args.no_limits:
+        raise UsageError("fuzzyevo map", "--wrapping ponyge2 needs --no-limits")
     limits = None if args.no_limits else MappingLimits(args.max_expansions, args.max_count)
-    result = map_genome(grammar, codons, args.max_wraps, limits)
+    result = map_genome(grammar, codons, args.max_wraps, limits, args.wrapping)
     if not result.valid:
         print(
             f"invalid: nonterminals remain after {result.codons_used} codons and "
@@ -73,6 +95,14 @@ def _cmd_export(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(text)
     return 0
+
+
+def _check_writable(path: Path) -> None:
+    """Fail now, with one line, if ``path`` cannot be written later."""
+    if path.is_dir():
+        raise FuzzyevoError(f"{path}: is a directory, not a file")
+    if not path.parent.is_dir():
+        raise FuzzyevoError(f"{path}: no such directory {path.parent}")
 
 
 def _write_atomically(path: Path, text: str) -> None:
@@ -244,8 +274,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_evolve(args: argparse.Namespace) -> int:
-    from fuzzyevo.experiment.evolution import evolve
+    from fuzzyevo.behaviors.evaluation import parse_world_overrides
+    from fuzzyevo.experiment.evolution import evolve, phenotype_ruleset
     from fuzzyevo.experiment.parameters import GEParams, RunSpec
+    from fuzzyevo.fuzzy.language import format_ruleset
 
     overrides = {
         k: v
@@ -256,7 +288,10 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         ge = GEParams(**overrides)
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
-    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge)
+    world = parse_world_overrides(args.world)
+    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world)
+    if args.out:
+        _check_writable(Path(args.out))  # before a run of minutes, not after it
     print(
         f"{spec.label}: folds train {spec.folds[0]}, validation {spec.folds[1]}, "
         f"test {spec.folds[2]}"
@@ -276,42 +311,46 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     if args.db:
         from fuzzyevo.experiment.grid import Experiment
         from fuzzyevo.experiment.runner import run_experiment
-
-        experiment = Experiment(
-            f"evolve {spec.label}", "command line", {"spec": spec.as_dict()}, (spec,), ()
-        )
-        run_experiment(experiment, args.db, workers=1)
         from fuzzyevo.experiment.store import Store
 
+        name = f"evolve {spec.label}"
+        experiment = Experiment(name, "", "command line", {"spec": spec.as_dict()}, (spec,), ())
+        summary = run_experiment(experiment, args.db, workers=1)
         with Store(args.db) as store:
-            rows = store.rows(
-                "SELECT g.generation, g.best, g.mean, g.median, g.distinct_share, "
-                "g.bog_validation, g.bog_rules FROM generations g JOIN runs r ON "
-                "r.id = g.run_id WHERE r.spec_key = ? ORDER BY g.generation",
-                (spec.key(),),
-            )
-            result = store.rows(
-                "SELECT bor_generation, bor_validation, bor_test, bor_ruleset "
-                "FROM runs WHERE spec_key = ?",
-                (spec.key(),),
-            )[0]
-        for row in rows:
-            print(
-                f"{row[0]:>4} {row[1]:>8.2f} {row[2]:>8.2f} {row[3]:>8.2f} {row[4]:>8.0%} "
-                f"{row[5]:>9.2f} {row[6]:>5}"
-            )
-        generation, validation, test, ruleset = result
+            records, outcome = store.run_history(name, spec)
+        for record in records:
+            show(record)
+        if outcome is None:
+            for failure in summary.failures:
+                print(f"failed: {failure}", file=sys.stderr)
+            print("the run did not finish: run the same command again to resume", file=sys.stderr)
+            return 130 if summary.interrupted else 1
     else:
         _, outcome = evolve(spec, parallel=True, on_generation=show)
-        generation, validation, test, ruleset = (
-            outcome.bor_generation,
-            outcome.bor_validation,
-            outcome.bor_test,
-            outcome.bor_ruleset,
+    print(
+        f"Best of Run: generation {outcome.bor_generation}, validation "
+        f"{outcome.bor_validation:.2f}, testing {outcome.bor_test:.2f}"
+    )
+    print(outcome.bor_ruleset, end="")
+    if args.out:
+        header = (
+            f"# Best of Run of fuzzyevo evolve {spec.label} (generation "
+            f"{outcome.bor_generation}, validation {outcome.bor_validation:.2f}, testing "
+            f"{outcome.bor_test:.2f}); world: {_world_note(world)}\n"
         )
-    print(f"Best of Run: generation {generation}, validation {validation:.2f}, testing {test:.2f}")
-    print(ruleset, end="")
+        ruleset = phenotype_ruleset(spec, outcome.bor_phenotype)
+        _write_atomically(Path(args.out), header + format_ruleset(ruleset, declarations=True))
+        print(f"written: {args.out}")
     return 0
+
+
+def _world_note(world) -> str:
+    """The world parameters that differ from the defaults, as ``--world`` arguments."""
+    from fuzzyevo.world.params import WorldParams
+
+    default = WorldParams().as_dict()
+    changed = [f"{k}={v}" for k, v in world.as_dict().items() if default[k] != v]
+    return " ".join(f"--world {c}" for c in changed) if changed else "the default"
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -368,6 +407,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--no-limits", action="store_true", help="the standard GE mapping: a genome may be invalid"
+    )
+    p.add_argument(
+        "--notation",
+        choices=["auto", "paper", "ponyge2"],
+        default="auto",
+        help="how to read the grammar (default: auto, see the README)",
+    )
+    p.add_argument(
+        "--wrapping",
+        choices=["standard", "ponyge2"],
+        default="standard",
+        help="ponyge2: count wraps as PonyGE2's default mapper does (with --no-limits)",
     )
     p.set_defaults(handler=_cmd_map)
 
@@ -453,7 +504,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)
-    p.add_argument("--db", help="also store the run in this results database")
+    p.add_argument("--db", help="also store the run in this results database (resumable)")
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        help="write the Best-of-Run ruleset to FILE, a standalone ruleset file that "
+        "simulate --rules and export read",
+    )
+    p.add_argument(
+        "--world",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a world parameter (repeatable)",
+    )
     p.set_defaults(handler=_cmd_evolve)
 
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
@@ -476,6 +539,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return int(args.handler(args))
+    except UsageError as error:
+        print(f"{error.prog}: error: {error}", file=sys.stderr)
+        return 2
     except FuzzyevoError as error:
         print(f"fuzzyevo: error: {error}", file=sys.stderr)
         return 2

@@ -270,10 +270,16 @@ def advance(
     return new_state, records
 
 
+def phenotype_ruleset(spec: RunSpec, phenotype: str) -> Ruleset:
+    """The ruleset a phenotype of this run's grammar stands for (over its variables)."""
+    inputs, outputs = controller_variables(get_task(spec.task), spec.dims, spec.controller)
+    return parse_phenotype(phenotype, inputs, outputs)
+
+
 def finish(spec: RunSpec, state: RunState, parallel: bool = False) -> RunResult:
     """Test the Best-of-Run ruleset on the testing fold."""
     ctx = context(spec)
-    ruleset = parse_phenotype(state.bor_phenotype, ctx.inputs, ctx.outputs)
+    ruleset = phenotype_ruleset(spec, state.bor_phenotype)
     per_environment = ctx.controller.fitness([ruleset], ctx.test, ctx.world, parallel=parallel)[0]
     return RunResult(
         state.bor_generation,

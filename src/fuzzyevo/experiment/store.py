@@ -124,6 +124,7 @@ class Store:
             self.connection.execute("PRAGMA busy_timeout = 2000")
             if exists:
                 self._check()
+                self.connection.execute("PRAGMA journal_mode = WAL")
             else:
                 self._create()
         except sqlite3.Error as error:
@@ -198,6 +199,16 @@ class Store:
             raise _explain(self.path, error) from None
 
     def close(self) -> None:
+        """Close; the last connection to close leaves the database one file again.
+
+        WAL mode (crash safety while a grid writes) keeps ``-wal`` and ``-shm`` files
+        beside the database, and a read-only reader later would make them again. So the
+        last writer checkpoints and returns to a rollback journal; while another
+        connection is open this fails at once and the file stays in WAL mode.
+        """
+        with suppress(sqlite3.Error):
+            self.connection.execute("PRAGMA busy_timeout = 0")
+            self.connection.execute("PRAGMA journal_mode = DELETE")
         self.connection.close()
 
     def __enter__(self) -> Store:
@@ -368,6 +379,33 @@ class Store:
             db.execute("UPDATE runs SET attempts = attempts + 1 WHERE id = ?", (run_id,))
 
     # ------------------------------------------------------------ reading
+
+    def run_history(
+        self, experiment: str, spec: RunSpec
+    ) -> tuple[list[GenerationRecord], RunResult | None]:
+        """A run's stored generations, and its result once it is finished."""
+        rows = self.rows(
+            "SELECT g.generation, g.best, g.mean, g.median, g.distinct_share, g.evaluations, "
+            "g.bog_training, g.bog_validation, g.bog_phenotype, g.bog_ruleset, g.bog_rules, "
+            "g.simulated_steps FROM generations g JOIN runs r ON r.id = g.run_id "
+            "JOIN experiments e ON e.id = r.experiment_id WHERE e.name = ? AND r.spec_key = ? "
+            "ORDER BY g.generation",
+            (experiment, spec.key()),
+        )
+        records = [GenerationRecord(*row) for row in rows]
+        done = self.rows(
+            "SELECT r.bor_generation, r.bor_validation, r.bor_test, r.bor_test_per_env, "
+            "r.bor_phenotype, r.bor_ruleset FROM runs r JOIN experiments e "
+            "ON e.id = r.experiment_id WHERE e.name = ? AND r.spec_key = ? AND r.status = 'done'",
+            (experiment, spec.key()),
+        )
+        if not done:
+            return records, None
+        generation, validation, test, per_env, phenotype, ruleset = done[0]
+        result = RunResult(
+            generation, validation, test, tuple(json.loads(per_env)), phenotype, ruleset
+        )
+        return records, result
 
     def rows(self, sql: str, parameters: tuple = ()) -> list[tuple]:
         try:

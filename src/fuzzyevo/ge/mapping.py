@@ -16,12 +16,22 @@ maximum number of rules), only the grammar's *terminating* alternatives are
 allowed, still chosen as ``c mod (their number)``. Those alternatives strictly
 shorten the rest of the derivation (see :class:`~fuzzyevo.ge.grammar.Grammar`),
 so the mapping always ends.
+
+PonyGE2's wrapping (``wrapping="ponyge2"``, standard mapping only): PonyGE2 has two
+standard mappers. Its tree mapper (used with subtree operators) is the mapping
+above. Its default one, ``map_ind_from_genome`` (linear operators), counts a wrap at
+every step of the derivation, a terminal's included, taken while the read position
+is a positive multiple of the genome's length and a nonterminal is pending; more
+than ``max_wraps`` of them make the genome invalid. So with wrapping on, a genome
+can be invalid there and valid here (never the reverse, and the phenotypes of the
+genomes valid in both are the same); this option counts wraps its way.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -89,11 +99,22 @@ def map_genome(
     codons: Sequence[int] | np.ndarray,
     max_wraps: int = 2,
     limits: MappingLimits | None = DEFAULT_LIMITS,
+    wrapping: Literal["standard", "ponyge2"] = "standard",
 ) -> Mapping:
-    """Map integer codons through ``grammar``; ``limits=None`` is the standard mapping."""
+    """Map integer codons through ``grammar``; ``limits=None`` is the standard mapping.
+
+    ``wrapping="ponyge2"`` counts wraps as PonyGE2's default mapper does (see the
+    module docstring); it needs ``limits=None``.
+    """
     if max_wraps < 0:
         raise MappingError("max_wraps cannot be negative")
     values = [int(c) for c in codons]
+    if wrapping == "ponyge2":
+        if limits is not None:
+            raise MappingError("PonyGE2's wrapping is for the standard mapping (limits=None)")
+        return _map_ponyge2(grammar, values, max_wraps)
+    if wrapping != "standard":
+        raise MappingError(f"wrapping must be 'standard' or 'ponyge2', not {wrapping!r}")
     n = len(values)
     productions = grammar.productions
     terminating = grammar.terminating
@@ -155,6 +176,39 @@ def map_genome(
     )
 
 
+def _map_ponyge2(grammar: Grammar, values: list[int], max_wraps: int) -> Mapping:
+    productions = grammar.productions
+    n = len(values)
+    if n == 0:
+        return Mapping(False, (), 0, 0, 0, 0, False, grammar.separator)
+    terminals: list[str] = []
+    stack: list[tuple[str, bool]] = [(grammar.start, True)]
+    pending = 1  # nonterminals on the stack
+    used = counted_wraps = expansions = count = 0
+    while stack:
+        # PonyGE2 checks this before every step, not only before reading a codon
+        if used and used % n == 0 and pending:
+            counted_wraps += 1
+            if counted_wraps > max_wraps:
+                wraps = (used - 1) // n
+                return Mapping(False, (), used, wraps, expansions, count, False, grammar.separator)
+        text, nonterminal = stack.pop()
+        if not nonterminal:
+            terminals.append(text)
+            continue
+        pending -= 1
+        alternatives = productions[text]
+        chosen = alternatives[values[used % n] % len(alternatives)]
+        used += 1
+        expansions += 1
+        count += text == grammar.start
+        for symbol in reversed(chosen):
+            stack.append((symbol.text, symbol.nonterminal))
+            pending += symbol.nonterminal
+    wraps = (used - 1) // n if used else 0
+    return Mapping(True, tuple(terminals), used, wraps, expansions, count, False, grammar.separator)
+
+
 def parse_codons(text: str, codon_bits: int = 8) -> list[int]:
     """Codons from ``"3,250,17"``; each must fit in ``codon_bits`` bits."""
     if not 1 <= codon_bits <= 62:
@@ -166,7 +220,9 @@ def parse_codons(text: str, codon_bits: int = 8) -> list[int]:
             value = int(part)
         except ValueError:
             raise MappingError(f"--codons: item {i} ({part!r}) is not a whole number") from None
-        if not 0 <= value < (1 << codon_bits):
+        if value < 0:
+            raise MappingError(f"--codons: item {i} ({value}) is negative; codons are 0 or more")
+        if value >= 1 << codon_bits:
             raise MappingError(
                 f"--codons: item {i} ({value}) does not fit in {codon_bits} bits "
                 f"(0 to {(1 << codon_bits) - 1})"
