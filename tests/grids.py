@@ -1,6 +1,6 @@
 """Small experiment grids shared by the tests, and how to compare their databases."""
 
-import sqlite3
+from fuzzyevo.experiment.store import comparable_results
 
 TINY = """
 name = "tiny"
@@ -31,16 +31,6 @@ KILLABLE = (
 
 
 def results(path):
-    """Everything a run produced, without timings: equal databases hold equal science."""
-    db = sqlite3.connect(path)
-    generations = db.execute(
-        "SELECT r.spec_key, g.generation, g.best, g.mean, g.median, g.distinct_share, "
-        "g.evaluations, g.bog_training, g.bog_validation, g.bog_phenotype, g.bog_ruleset "
-        "FROM generations g JOIN runs r ON r.id = g.run_id ORDER BY 1, 2"
-    ).fetchall()
-    runs = db.execute(
-        "SELECT spec_key, status, bor_generation, bor_validation, bor_test, "
-        "bor_test_per_env, bor_phenotype, bor_ruleset FROM runs ORDER BY 1"
-    ).fetchall()
-    db.close()
-    return generations, runs
+    """Every result a database holds (every column but the cost figures the store names
+    in ``COST_COLUMNS``): equal databases hold equal science."""
+    return comparable_results(path)

@@ -65,7 +65,7 @@ def test_a_full_disk_or_a_read_only_database_stops_cleanly_and_resumes(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and str(db) in err[0]
     stored = _consistent(db)
-    assert 0 < stored < results(reference_db)[0].__len__()  # stopped part-way
+    assert 0 < stored < len(results(reference_db)["generations"])  # stopped part-way
     assert main(args) == 0  # space freed, permissions back: the same command resumes
     assert results(db) == results(reference_db)
 

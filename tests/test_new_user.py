@@ -120,3 +120,22 @@ def test_evolve_checks_its_output_path_before_running(tmp_path, capsys):
         capsys, "evolve", "ca-gs", "--controller", "full", "--out", tmp_path / "no" / "x.rules"
     )
     assert code == 2 and "no such directory" in err and out == ""
+
+
+def test_a_finished_grid_and_its_report_leave_the_database_one_file(tmp_path, capsys):
+    from grids import TINY
+
+    (tmp_path / "tiny.toml").write_text(TINY)
+    db = tmp_path / "out" / "results.db"
+    assert (
+        main(["run", str(tmp_path / "tiny.toml"), "--db", str(db), "--workers", "1", "--quiet"])
+        == 0
+    )
+    assert sorted(p.name for p in db.parent.iterdir()) == ["results.db"]
+    assert main(["report", str(db), "--out", str(tmp_path / "report"), "--replay"]) == 0
+    assert sorted(p.name for p in db.parent.iterdir()) == ["results.db"]
+    capsys.readouterr()
+    assert main(["export", str(db), "--digest"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in lines][-1] == "all" and len(lines[0].split()[0]) == 64
+    assert sorted(p.name for p in db.parent.iterdir()) == ["results.db"]

@@ -71,6 +71,13 @@ def _cmd_infer(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    if args.digest:
+        from fuzzyevo.experiment.store import Store, results_digest
+
+        Store(args.rules, create=False).close()  # one clear line if it is not ours
+        for table, digest in results_digest(args.rules).items():
+            print(f"{digest}  {table}")
+        return 0
     if args.csv:
         from fuzzyevo.experiment.store import Store
 
@@ -434,6 +441,12 @@ def build_parser() -> argparse.ArgumentParser:
         "rules", help="a ruleset (.json or ruleset-language text), or with --csv a results database"
     )
     p.add_argument("--csv", metavar="DIR", help="write every table of the database RULES to DIR")
+    p.add_argument(
+        "--digest",
+        action="store_true",
+        help="print SHA-256 digests of the results in the database RULES (cost figures left "
+        "out): equal digests, equal results",
+    )
     p.add_argument("--format", choices=["json", "fcl", "text", "phenotype"], default="json")
     p.add_argument("--out", help="write to this file (default: standard output)")
     p.set_defaults(handler=_cmd_export)

@@ -23,9 +23,10 @@ from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Rule, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
-from fuzzyevo.world.environments import Environment, standard_environments
+from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.standard import standard_environments
 
 LEVELS = ("full", "large", "medium", "small")
 CONTROLLERS = ("monolithic", *LEVELS, "primitive")

@@ -84,6 +84,24 @@ TABLES = (
 )
 
 
+#: Columns that record what a result cost, or when, where and by what it was made,
+#: not the result itself: they differ between executors, machines and sessions
+#: (``simulated_steps`` depends on each worker's fitness cache). Every other column
+#: of these tables is a pure function of the experiment's run specs, and
+#: :func:`comparable_results` compares exactly those. ``meta`` and ``sessions`` are
+#: all bookkeeping; ids are replaced by the experiment's name and the run's spec key.
+COST_COLUMNS = {
+    "experiments": frozenset({"id", "source", "created"}),
+    "runs": frozenset(
+        {"id", "experiment_id", "attempts", "started", "finished", "seconds", "package_version"}
+    ),
+    "generations": frozenset({"run_id", "simulated_steps"}),
+    "checkpoints": frozenset({"run_id"}),
+    "replays": frozenset({"run_id"}),
+    "initial_populations": frozenset({"run_id"}),
+}
+
+
 class StoreError(FuzzyevoError):
     """The database cannot be used (not ours, another version, read-only, locked, full)."""
 
@@ -122,9 +140,9 @@ class Store:
         try:
             self.connection = sqlite3.connect(self.path, timeout=2.0, isolation_level=None)
             self.connection.execute("PRAGMA busy_timeout = 2000")
+            self.wrote = False  # WAL is taken up at the first write (see close)
             if exists:
                 self._check()
-                self.connection.execute("PRAGMA journal_mode = WAL")
             else:
                 self._create()
         except sqlite3.Error as error:
@@ -167,7 +185,6 @@ class Store:
             )
 
     def _create(self) -> None:
-        self.connection.execute("PRAGMA journal_mode = WAL")
         with self.transaction() as db:
             for statement in SCHEMA.strip().split(";"):
                 if statement.strip():
@@ -184,6 +201,9 @@ class Store:
     @contextmanager
     def transaction(self) -> Iterator[sqlite3.Connection]:
         try:
+            if not self.wrote:
+                self.connection.execute("PRAGMA journal_mode = WAL")
+                self.wrote = True
             self.connection.execute("BEGIN IMMEDIATE")
             try:
                 yield self.connection
@@ -201,14 +221,16 @@ class Store:
     def close(self) -> None:
         """Close; the last connection to close leaves the database one file again.
 
-        WAL mode (crash safety while a grid writes) keeps ``-wal`` and ``-shm`` files
-        beside the database, and a read-only reader later would make them again. So the
-        last writer checkpoints and returns to a rollback journal; while another
-        connection is open this fails at once and the file stays in WAL mode.
+        A connection that writes puts the file in WAL mode (crash safety while a grid
+        writes), which keeps ``-wal`` and ``-shm`` files beside the database, and a
+        read-only reader later would make them again. So a writer checkpoints and
+        returns the file to a rollback journal as it closes; while another connection
+        is open that fails at once and the file stays in WAL mode for the last one.
         """
-        with suppress(sqlite3.Error):
-            self.connection.execute("PRAGMA busy_timeout = 0")
-            self.connection.execute("PRAGMA journal_mode = DELETE")
+        if self.wrote:
+            with suppress(sqlite3.Error):
+                self.connection.execute("PRAGMA busy_timeout = 0")
+                self.connection.execute("PRAGMA journal_mode = DELETE")
         self.connection.close()
 
     def __enter__(self) -> Store:
@@ -439,3 +461,52 @@ class Store:
                 raise StoreError(f"{target}: cannot write ({error.strerror})") from None
             written.append(target)
         return written
+
+
+def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
+    """Every result a database holds, table by table, without the :data:`COST_COLUMNS`,
+    keyed by experiment name and run spec key and sorted: equal for two databases of
+    the same experiments made by any executor, on any machine, in any order."""
+    import sqlite3 as _sqlite3
+
+    connection = _sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        tables: dict[str, list[tuple]] = {}
+        for table, cost in COST_COLUMNS.items():
+            columns = [
+                row[1]
+                for row in connection.execute(f"PRAGMA table_info({table})")
+                if row[1] not in cost
+            ]
+            if table == "experiments":
+                sql = f"SELECT {', '.join(columns)} FROM experiments"
+            elif table == "runs":
+                chosen = ", ".join(f"r.{c}" for c in columns)
+                sql = f"SELECT e.name, {chosen} FROM runs r JOIN experiments e ON e.id = r.experiment_id"
+            else:
+                chosen = ", ".join(f"t.{c}" for c in columns)
+                sql = (
+                    f"SELECT e.name, r.spec_key, {chosen} FROM {table} t JOIN runs r "
+                    "ON r.id = t.run_id JOIN experiments e ON e.id = r.experiment_id"
+                )
+            tables[table] = sorted(connection.execute(sql).fetchall(), key=repr)
+        return tables
+    except _sqlite3.Error as error:
+        raise _explain(Path(path), error) from None
+    finally:
+        connection.close()
+
+
+def results_digest(path: str | Path) -> dict[str, str]:
+    """SHA-256 of each table's :func:`comparable_results` (floats written exactly), and
+    of them all under ``"all"``: two databases hold the same results when these agree."""
+    import hashlib
+
+    digests: dict[str, str] = {}
+    everything = hashlib.sha256()
+    for table, rows in comparable_results(path).items():
+        text = json.dumps(rows, separators=(",", ":")).encode()
+        digests[table] = hashlib.sha256(text).hexdigest()
+        everything.update(digests[table].encode())
+    digests["all"] = everything.hexdigest()
+    return digests

@@ -107,6 +107,22 @@ class EnvironmentBatch:
         )
 
 
+# Small-vector arithmetic written out, in a fixed order: ``ndarray.dot`` and
+# ``np.linalg.norm`` go to BLAS, whose kernels (and so the last bits of the result)
+# differ between processors, and the standard environments must be the same bytes
+# on every machine.
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> float:
+    """``a . b`` for 3-vectors, summed left to right (no BLAS)."""
+    return float(a[0]) * float(b[0]) + float(a[1]) * float(b[1]) + float(a[2]) * float(b[2])
+
+
+def norm(a: np.ndarray) -> float:
+    """Euclidean length of a 3-vector (no BLAS)."""
+    return math.sqrt(dot(a, a))
+
+
 def _unit(rng: np.random.Generator, dims: int, params: WorldParams) -> np.ndarray:
     yaw = rng.uniform(-math.pi, math.pi)
     pitch = rng.uniform(-params.max_elevation, params.max_elevation) if dims == 3 else 0.0
@@ -121,17 +137,38 @@ def _perpendicular(rng: np.random.Generator, axis: np.ndarray, dims: int) -> np.
         return side if rng.random() < 0.5 else -side
     while True:
         v = rng.normal(size=3)
-        v -= v.dot(axis) * axis
-        norm = np.linalg.norm(v)
-        if norm > 1e-9:
-            return v / norm
+        v -= dot(v, axis) * axis
+        length = norm(v)
+        if length > 1e-9:
+            return v / length
 
 
 def segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     """Distance from ``point`` to the segment ``a``-``b``."""
     ab = b - a
-    t = float(np.clip((point - a).dot(ab) / ab.dot(ab), 0.0, 1.0))
-    return float(np.linalg.norm(point - (a + t * ab)))
+    t = min(1.0, max(0.0, dot(point - a, ab) / dot(ab, ab)))
+    return norm(point - (a + t * ab))
+
+
+#: The world parameters :func:`generate` reads (a test holds it to what it reads).
+GENERATOR_FIELDS = (
+    "agent_radius",
+    "goal_distance_min",
+    "goal_distance_max",
+    "goal_radius",
+    "obstacles_min",
+    "obstacles_max",
+    "obstacle_radius_min",
+    "obstacle_radius_max",
+    "hazards_min",
+    "hazards_max",
+    "hazard_radius_min",
+    "hazard_radius_max",
+    "lateral_spread",
+    "heading_spread",
+    "max_elevation",
+    "clearance",
+)
 
 
 def generate(
@@ -157,12 +194,8 @@ def generate(
             along = rng.uniform(0.15, 0.85)
             offset = rng.uniform(0.0, params.lateral_spread) * radius
             center = start + along * (goal - start) + offset * _perpendicular(rng, direction, dims)
-            clear_start = (
-                np.linalg.norm(center - start) > radius + params.agent_radius + params.clearance
-            )
-            clear_goal = (
-                np.linalg.norm(center - goal) > radius + params.goal_radius + params.clearance
-            )
+            clear_start = norm(center - start) > radius + params.agent_radius + params.clearance
+            clear_goal = norm(center - goal) > radius + params.goal_radius + params.clearance
             if clear_start and clear_goal:
                 centers.append(center)
                 radii.append(radius)
@@ -196,10 +229,11 @@ def standard_seed(task: str, dims: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([STANDARD_SEED, int.from_bytes(digest[:8], "little")])
 
 
-def standard_environments(
+def generate_standard(
     task: str, dims: int, params: WorldParams | None = None, hazards: bool = False
 ) -> list[Environment]:
-    """The task's 40 standard environments (10 folds of 4: fold k is 4k .. 4k + 3)."""
+    """Generate the task's 40 standard environments from their fixed seed (what
+    :func:`fuzzyevo.world.standard.standard_environments` ships, for the defaults)."""
     params = params or WorldParams()
     rng = np.random.default_rng(standard_seed(task, dims))
     return [generate(rng, dims, params, hazards) for _ in range(STANDARD_COUNT)]
@@ -229,8 +263,8 @@ def hazard_on_path(environment: Environment) -> bool:
 
 def overlaps_start_or_goal(environment: Environment, params: WorldParams) -> bool:
     for c, r in zip(environment.obstacle_centers, environment.obstacle_radii, strict=True):
-        if np.linalg.norm(c - environment.start) < r + params.agent_radius:
+        if norm(c - environment.start) < r + params.agent_radius:
             return True
-        if np.linalg.norm(c - environment.goal) < r + params.goal_radius:
+        if norm(c - environment.goal) < r + params.goal_radius:
             return True
     return False

@@ -1,0 +1,173 @@
+"""Same seed, same result on any machine: nothing on the path from a seed to a fitness
+may depend on the processor (BLAS kernels, SIMD variants of numpy's functions).
+
+OPENBLAS_CORETYPE makes OpenBLAS use another processor's kernels and
+NPY_DISABLE_CPU_FEATURES turns off numpy's AVX-512 variants, so one machine can stand
+in for several. Before the fix the standard environments' bytes changed with
+OPENBLAS_CORETYPE (SkylakeX gave one set; Haswell, Zen and Sandybridge another;
+Prescott a third).
+"""
+
+import dataclasses
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from grids import TINY
+
+from fuzzyevo.experiment.store import comparable_results
+from fuzzyevo.fuzzy.integrals import gauss_legendre, quadrature_tables
+from fuzzyevo.world import standard
+from fuzzyevo.world.environments import GENERATOR_FIELDS, generate, generate_standard
+from fuzzyevo.world.params import WorldParams
+
+CORETYPES = ("SkylakeX", "Haswell", "Zen", "Sandybridge", "Prescott")
+NO_AVX512 = "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
+
+
+def environment_bytes(environments) -> bytes:
+    parts = []
+    for e in environments:
+        parts += [e.start, e.goal, e.obstacle_centers, e.obstacle_radii]
+        parts += [e.hazard_centers, e.hazard_radii, np.array([e.yaw, e.pitch])]
+    return b"".join(np.ascontiguousarray(p, float).tobytes() for p in parts)
+
+
+FINGERPRINT = """
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+from test_determinism import environment_bytes
+from fuzzyevo.fuzzy.integrals import quadrature_tables
+from fuzzyevo.world import standard
+from fuzzyevo.world.environments import generate_standard
+digest = hashlib.sha256()
+for task, dims, hazards, obstacles in standard.SHIPPED:
+    digest.update(environment_bytes(
+        generate_standard(task, dims, standard.shipped_params(obstacles), hazards)))
+nodes, weights = quadrature_tables()
+digest.update(nodes.tobytes() + weights.tobytes())
+print(digest.hexdigest())
+"""
+
+
+def _fingerprint(environment: dict[str, str]) -> str:
+    code = FINGERPRINT.format(tests=os.path.dirname(__file__))
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**os.environ, **environment},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return result.stdout.strip()
+
+
+def test_generated_environments_and_quadrature_are_the_same_under_every_coretype():
+    digests = {c: _fingerprint({"OPENBLAS_CORETYPE": c}) for c in CORETYPES}
+    digests["no AVX-512"] = _fingerprint({"NPY_DISABLE_CPU_FEATURES": NO_AVX512})
+    assert len(set(digests.values())) == 1, digests
+
+
+@pytest.mark.parametrize(("task", "dims", "hazards", "obstacles"), standard.SHIPPED)
+def test_the_shipped_environments_are_what_the_generator_makes(task, dims, hazards, obstacles):
+    params = standard.shipped_params(obstacles)
+    generated = generate_standard(task, dims, params, hazards)
+    shipped = standard.standard_environments(task, dims, params, hazards)
+    assert environment_bytes(shipped) == environment_bytes(generated), (
+        "the generator changed: if on purpose, run python -m fuzzyevo.world.standard"
+    )
+    assert all(e.dims == dims for e in shipped) and len(shipped) == 40
+
+
+def test_shipped_environments_are_read_only_for_their_generator_settings():
+    params = WorldParams()
+    shipped = standard.standard_environments("ca-gs", 2, params)
+    # a parameter the generator does not read: still the shipped set
+    assert standard.standard_environments("ca-gs", 2, WorldParams(max_steps=99)) == shipped
+    wider = WorldParams(lateral_spread=3.0)
+    assert standard.generator_settings(wider, False) != standard.generator_settings(params, False)
+    other = standard.standard_environments("ca-gs", 2, wider)
+    assert environment_bytes(other) == environment_bytes(generate_standard("ca-gs", 2, wider))
+    assert environment_bytes(other) != environment_bytes(shipped)
+
+
+def test_the_generator_reads_exactly_its_fields():
+    class Recording:
+        def __init__(self, params):
+            self.params, self.read = params, set()
+
+        def __getattr__(self, name):
+            self.read.add(name)
+            return getattr(self.params, name)
+
+    recording = Recording(WorldParams())
+    rng = np.random.default_rng(0)
+    for dims in (2, 3):
+        for hazards in (False, True):
+            for _ in range(20):
+                generate(rng, dims, recording, hazards)
+    assert recording.read == set(GENERATOR_FIELDS)
+    assert set(GENERATOR_FIELDS) <= {f.name for f in dataclasses.fields(WorldParams)}
+
+
+def test_gauss_legendre_is_the_textbook_rule():
+    for n in (1, 2, 3, 7, 16, 64, 130):
+        nodes, weights = gauss_legendre(n)
+        reference_nodes, reference_weights = np.polynomial.legendre.leggauss(n)
+        assert np.max(np.abs(nodes - reference_nodes)) < 1e-15
+        assert np.max(np.abs(weights - reference_weights) / reference_weights) < 1e-10
+        assert np.all(np.diff(nodes) > 0) and np.all(nodes == -nodes[::-1])
+        for k in range(0, 2 * n, max(1, n // 4)):  # exact for degree 2n - 1
+            exact = 2.0 / (k + 1) if k % 2 == 0 else 0.0
+            assert abs(np.sum(weights * nodes**k) - exact) < 1e-13
+    table_nodes, table_weights = quadrature_tables()
+    assert np.array_equal(table_nodes[5, :5], gauss_legendre(5)[0])
+    assert np.array_equal(table_weights[5, :5], gauss_legendre(5)[1])
+
+
+GRID = """
+import sys
+from fuzzyevo.cli import main
+sys.exit(main(["run", {toml!r}, "--db", {db!r}, "--workers", "1", "--quiet"]))
+"""
+
+
+#: 3D as well: in 2D the generator's BLAS calls only decided comparisons, and the old
+#: code's grid agreed across coretypes there; in 3D it did not.
+GRID_TOML = (
+    TINY
+    + """
+[[block]]
+tasks = ["ca-gs-ra"]
+dims = [3]
+controllers = ["full"]
+seeds = 2
+"""
+)
+
+
+def test_a_grid_gives_identical_databases_under_every_coretype(tmp_path):
+    (tmp_path / "tiny.toml").write_text(GRID_TOML)
+    variants = {
+        "Haswell": {"OPENBLAS_CORETYPE": "Haswell"},
+        "Prescott": {"OPENBLAS_CORETYPE": "Prescott"},
+        "SkylakeX without AVX-512 in numpy": {
+            "OPENBLAS_CORETYPE": "SkylakeX",
+            "NPY_DISABLE_CPU_FEATURES": NO_AVX512,
+        },
+    }
+    databases = {}
+    for name, environment in variants.items():
+        db = tmp_path / f"{len(databases)}.db"
+        code = GRID.format(toml=str(tmp_path / "tiny.toml"), db=str(db))
+        subprocess.run([sys.executable, "-c", code], env={**os.environ, **environment}, check=True)
+        databases[name] = comparable_results(db)
+    first = next(iter(databases.values()))
+    assert first["runs"] and first["generations"]
+    for name, results in databases.items():
+        assert results == first, name
+    # and the generations carry real numbers, not a constant: (name, key, generation, best ...)
+    assert len({row[3] for row in first["generations"]}) > 1
