@@ -69,5 +69,13 @@ _install()
 
 
 def njit(**options: Any) -> Callable:
-    """``numba.njit(cache=True, **options)``, cached with the package fingerprint."""
-    return nb.njit(cache=True, **options)
+    """``numba.njit(cache=True, error_model="numpy", **options)``, cached with the
+    package fingerprint.
+
+    ``error_model="numpy"``: a float division is IEEE division, with no zero test that
+    raises ``ZeroDivisionError``. The raising path is an out-of-line call, and one in
+    an inlined helper made the per-state fuzzy kernel six times slower (measured:
+    3.1M to 0.55M inferences/s for one division per input column). The kernels never
+    divide by zero on purpose; the results of every other division are the same.
+    """
+    return nb.njit(cache=True, **{"error_model": "numpy", **options})

@@ -494,13 +494,9 @@ def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
             j += 1
         left = bp_x[bp + j]
         t = (x - left) / (bp_x[bp + j + 1] - left)
-        base = 4 * (col_coef_start[c] + j * col_terms[c])
-        if t <= 0.5:
-            col_frac[c] = t
-            col_base[c] = base
-        else:
-            col_frac[c] = t - 1.0  # exact for t >= 1/2
-            col_base[c] = base + 2
+        upper = 1 if t > 0.5 else 0  # anchor at the nearer end; t - 1 is exact there
+        col_frac[c] = t - upper
+        col_base[c] = 4 * (col_coef_start[c] + j * col_terms[c]) + 2 * upper
     coef = p.coef
     entry_vterm = p.entry_vterm
     entry_col = p.entry_col
@@ -754,7 +750,7 @@ def _infer_blocks(
     """
     n_cols = p.col_low.shape[0]
     n_outputs = out.shape[1]
-    dx = np.zeros((n_cols, BLOCK))
+    fractions = np.zeros((n_cols, BLOCK))
     base = np.zeros((n_cols, BLOCK), np.int64)
     degree = np.zeros((max(p.vterm_term.shape[0], 1), BLOCK))
     strength = np.zeros(BLOCK)
@@ -800,19 +796,16 @@ def _infer_blocks(
                         j += 1
                     left = bp_x[bp + j]
                     frac = (x - left) / (bp_x[bp + j + 1] - left)
-                    if frac <= 0.5:
-                        dx[c, t] = frac
-                        base[c, t] = 4 * (coef_start + j * n_terms)
-                    else:
-                        dx[c, t] = frac - 1.0
-                        base[c, t] = 4 * (coef_start + j * n_terms) + 2
+                    upper = 1 if frac > 0.5 else 0  # as in term_degrees
+                    fractions[c, t] = frac - upper
+                    base[c, t] = 4 * (coef_start + j * n_terms) + 2 * upper
             for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
                 c = p.entry_col[k]
                 v = p.entry_vterm[k]
                 local = 4 * p.entry_local[k]
                 for t in range(m):
                     i = base[c, t] + local
-                    degree[v, t] = coef[i] + coef[i + 1] * dx[c, t]
+                    degree[v, t] = coef[i] + coef[i + 1] * fractions[c, t]
                 for h in range(p.entry_chain_start[k], p.entry_chain_stop[k]):
                     if p.chain_op[h] == HEDGE_NOT:
                         for t in range(m):
