@@ -482,7 +482,10 @@ def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
                 sql = f"SELECT {', '.join(columns)} FROM experiments"
             elif table == "runs":
                 chosen = ", ".join(f"r.{c}" for c in columns)
-                sql = f"SELECT e.name, {chosen} FROM runs r JOIN experiments e ON e.id = r.experiment_id"
+                sql = (
+                    f"SELECT e.name, {chosen} FROM runs r "
+                    "JOIN experiments e ON e.id = r.experiment_id"
+                )
             else:
                 chosen = ", ".join(f"t.{c}" for c in columns)
                 sql = (
