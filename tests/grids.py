@@ -21,6 +21,21 @@ seeds = [3]
 """
 
 
+# Every kind of controller and both dimensions, so that every kernel a grid needs
+# compiles: what a cold-cache test must cover. (In 2D the old generator's BLAS calls
+# only decided comparisons; in 3D they moved obstacles, so results differed by CPU.)
+ACROSS = (
+    TINY.replace('name = "tiny"', 'name = "across"')
+    + """
+[[block]]
+tasks = ["ca-gs-ra"]
+dims = [3]
+controllers = ["full"]
+seeds = 2
+"""
+)
+
+
 # Long enough (about 9 s in one process) to be killed part-way.
 KILLABLE = (
     TINY.replace('name = "tiny"', 'name = "killable"')

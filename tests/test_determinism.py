@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 import pytest
-from grids import TINY
+from grids import ACROSS
 
 from fuzzyevo.experiment.store import comparable_results
 from fuzzyevo.fuzzy.integrals import gauss_legendre, quadrature_tables
@@ -135,22 +135,8 @@ sys.exit(main(["run", {toml!r}, "--db", {db!r}, "--workers", "1", "--quiet"]))
 """
 
 
-#: 3D as well: in 2D the generator's BLAS calls only decided comparisons, and the old
-#: code's grid agreed across coretypes there; in 3D it did not.
-GRID_TOML = (
-    TINY
-    + """
-[[block]]
-tasks = ["ca-gs-ra"]
-dims = [3]
-controllers = ["full"]
-seeds = 2
-"""
-)
-
-
 def test_a_grid_gives_identical_databases_under_every_coretype(tmp_path):
-    (tmp_path / "tiny.toml").write_text(GRID_TOML)
+    (tmp_path / "tiny.toml").write_text(ACROSS)
     variants = {
         "Haswell": {"OPENBLAS_CORETYPE": "Haswell"},
         "Prescott": {"OPENBLAS_CORETYPE": "Prescott"},
