@@ -54,12 +54,14 @@ def finished_runs(db: Path) -> tuple[int, int]:
 
 
 def test_worker_processes_run_a_grid_from_a_cold_cache(tmp_path, across_reference):
+    """Also compiled for a generic x86-64 instead of this processor (NUMBA_CPU_NAME):
+    other instructions, the same results to the bit."""
     (tmp_path / "across.toml").write_text(ACROSS)
     db = tmp_path / "workers.db"
     command = [fuzzyevo_command(), "run", str(tmp_path / "across.toml")]
     result = subprocess.run(
         [*command, "--db", str(db), "--workers", "2", "--quiet"],
-        env=cold(tmp_path),
+        env={**cold(tmp_path), "NUMBA_CPU_NAME": "generic"},
         capture_output=True,
         text=True,
         timeout=900,

@@ -6,6 +6,7 @@ Figures are agent-steps or inferences per second; each is the median over
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from typing import Any
@@ -43,6 +44,13 @@ IF goal-dir IS NOT CENTER AND time-till-collision IS SOON THEN steer-dir IS RIGH
 """
 
 
+#: The workloads (module constants, so that a test can run the command on small ones).
+INFERENCE_STATES = 1_000_000
+SIMULATOR_BATCHES = (200, 10_000)
+EVOLUTION_GENERATIONS = 50  # and the population, the paper's (Table 1)
+EVOLUTION_POPULATION = 50
+
+
 def median_rate(work: Callable[[], Any], items: int, repeats: int) -> float:
     """Items per second: the median of ``repeats`` timed calls (after one warm-up call)."""
     work()
@@ -54,7 +62,8 @@ def median_rate(work: Callable[[], Any], items: int, repeats: int) -> float:
     return items / float(np.median(times))
 
 
-def inference_figures(n_states: int = 1_000_000, repeats: int = 5) -> dict[str, float]:
+def inference_figures(n_states: int | None = None, repeats: int = 5) -> dict[str, float]:
+    n_states = INFERENCE_STATES if n_states is None else n_states
     ruleset = parse_ruleset(TEN_RULES, "bench", known=catalog())
     pack = compile_rulesets([ruleset])
     rng = np.random.default_rng(0)
@@ -88,11 +97,10 @@ def _thirty_rules(dims: int) -> Ruleset:
     return Ruleset(inputs, outputs, tuple(rules))
 
 
-def simulator_figures(
-    repeats: int = 5, batches: tuple[int, ...] = (200, 10_000)
-) -> dict[str, float]:
+def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) -> dict[str, float]:
     """Agent-steps per second: hierarchical CA-GS-RA (the shipped example composite) in
     2D and 3D, and a 30-rule monolithic ruleset in 2D, in the standard environments."""
+    batches = SIMULATOR_BATCHES if batches is None else batches
     params = WorldParams()
     task = get_task("ca-gs-ra")
     figures: dict[str, float] = {}
@@ -111,9 +119,7 @@ def simulator_figures(
                     continue
                 steps = int(controller.run(rulesets, envs, params, parallel=parallel).steps.sum())
                 figures[f"{name}_batch_{batch}_{cores}_agent_steps_per_s"] = median_rate(
-                    lambda c=controller, r=rulesets, p=parallel, e=envs: c.run(
-                        r, e, params, parallel=p
-                    ),
+                    functools.partial(controller.run, rulesets, envs, params, parallel=parallel),
                     steps,
                     repeats,
                 )
@@ -136,7 +142,8 @@ def evolution_figures(repeats: int = 3) -> dict[str, float]:
         times = []
         for seed in range(repeats):
             started = time.perf_counter()
-            evolve(RunSpec(task, dims, controller, seed, GEParams()))
+            ge = GEParams(population=EVOLUTION_POPULATION, generations=EVOLUTION_GENERATIONS)
+            evolve(RunSpec(task, dims, controller, seed, ge))
             times.append(time.perf_counter() - started)
         key = f"evolution_run_{task.replace('-', '_')}_{dims}d_{controller}_seconds"
         figures[key] = float(np.median(times))

@@ -2,6 +2,8 @@
 
 Every step resumes: the grid continues from the database's checkpoints, replays
 are made only where missing, and the report is written anew from the database.
+Last, ``results.digest`` holds the digests of the results, to compare with the
+reference run's (``docs/reference-run/``) on any machine.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from pathlib import Path
 from fuzzyevo.experiment.grid import Experiment, load_preset
 from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
 from fuzzyevo.experiment.runner import GridSummary, Progress, run_experiment
-from fuzzyevo.experiment.store import Store
+from fuzzyevo.experiment.store import Store, results_digest
 
 
 @dataclass(frozen=True)
@@ -41,4 +43,15 @@ def reproduce(
         survey_initial_populations(store, experiment.name)
     from fuzzyevo.report import write_report  # the report needs matplotlib: only now
 
-    return Reproduction(experiment, grid, write_report(database, out, experiment.name))
+    report = write_report(database, out, experiment.name)
+    write_digest(database, out / "results.digest")
+    return Reproduction(experiment, grid, report)
+
+
+def write_digest(database: Path, path: Path) -> None:
+    """The database's results digest (``fuzzyevo export DB --digest``), to compare with
+    ``docs/reference-run/*.digest``: equal digests, equal results to the last bit."""
+    lines = [f"{digest}  {table}" for table, digest in results_digest(database).items()]
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    temporary.replace(path)
