@@ -32,7 +32,7 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(self.prog, message)
 
-    def _parse_optional(self, arg_string):  # type: ignore[no-untyped-def]
+    def _parse_optional(self, arg_string):
         # argparse takes "-5,3" for an unknown option and then says "expected one
         # argument"; no option of ours starts with a digit, so such a token is a value.
         if _NEGATIVE_VALUE.fullmatch(arg_string):
@@ -160,11 +160,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.plot:
         from fuzzyevo.world.plotting import plot_trajectories
 
+        trajectories = report.result.trajectories
+        assert trajectories is not None  # recorded: record=True with --plot
         try:
             plot_trajectories(
                 args.plot,
                 report.environments,
-                report.result.trajectories,
+                trajectories,
                 report.result.outcome,
                 report.result.steps,
                 [f"env {i}" for i in indices],

@@ -54,7 +54,10 @@ class _PackageStamp:
 
 
 def _install() -> None:
-    implementation = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    implementation = getattr(caching, "CacheImpl", None)
+    if implementation is None:
+        # older numba names it _CacheImpl; mypy only knows the installed numba's name
+        implementation = caching._CacheImpl  # type: ignore[attr-defined]
     names = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
     ours = [
         type(f"Fuzzyevo{name}", (_PackageStamp, base), {})

@@ -61,12 +61,14 @@ class Controller:
         return tuple(motor_part(b, self.dims) for b in self.task.primitives)
 
     def tree(self, needs_priorities: bool) -> TreeArrays:
+        ints = lambda values: np.array(values, np.int64)  # noqa: E731
         if self.kind == "single":
-            return TreeArrays(*(np.array([v], np.int64) for v in (-1, 0, -1, -1, -1, -1)), 0)
+            return TreeArrays(
+                ints([-1]), ints([0]), ints([-1]), ints([-1]), ints([-1]), ints([-1]), 0
+            )
         out = schema(self.dims).output_names
         feature_names = features(self.dims)
         behaviors = self.task.primitives
-        ints = lambda values: np.array(values, np.int64)  # noqa: E731
         return TreeArrays(
             node_ruleset=ints([-1, *range(len(behaviors))]),
             node_composite=ints([1] + [0] * len(behaviors)),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -45,7 +46,7 @@ def parse_env_range(text: str) -> list[int]:
 
 def parse_world_overrides(items: list[str] | None) -> WorldParams:
     """``["max_steps=500", "agent_radius=0.3"]`` -> WorldParams (defaults otherwise)."""
-    values: dict[str, float] = {}
+    values: dict[str, Any] = {}  # int and float fields by name: WorldParams checks them
     known = WorldParams().as_dict()
     for item in items or []:
         name, _, raw = item.partition("=")

@@ -14,7 +14,7 @@ section 6), and ``primitive`` (the goalseek task's ruleset).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 
 from fuzzyevo.errors import FuzzyevoError
@@ -184,5 +184,5 @@ def task_environments(
     """The task's 40 standard environments."""
     params = params or WorldParams()
     if not task.obstacles:
-        params = WorldParams(**{**params.as_dict(), "obstacles_min": 0, "obstacles_max": 0})
+        params = replace(params, obstacles_min=0, obstacles_max=0)
     return standard_environments(task.name, check_dims(dims), params, task.hazards)

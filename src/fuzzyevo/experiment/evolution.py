@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import functools
 from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -29,6 +31,7 @@ from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
 from fuzzyevo.fuzzy.phenotype_parser import PhenotypeParser
 from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.ge.grammar import Grammar
 from fuzzyevo.ge.mapping import MappingLimits, map_genome
 from fuzzyevo.ge.operators import breed, random_population
 from fuzzyevo.world.environments import EnvironmentBatch, fold_indices
@@ -57,7 +60,7 @@ class GenerationRecord:
 class RunState:
     generation: int  # the next generation to evaluate
     genomes: tuple[np.ndarray, ...]
-    rng_state: dict
+    rng_state: Mapping[str, Any]  # the bit generator's state, as numpy gives it
     bor_generation: int = -1
     bor_validation: float = float("-inf")
     bor_phenotype: str = ""
@@ -102,7 +105,7 @@ class _Context:
     """What a process needs to evaluate a configuration (built once per process)."""
 
     controller: Controller
-    grammar: object
+    grammar: Grammar
     inputs: tuple
     outputs: tuple
     world: WorldParams
@@ -126,12 +129,14 @@ def _context(
     dims: int,
     controller: str,
     world: WorldParams,
-    folds: tuple[int, ...],
+    folds: tuple[int, int, int],
     max_expansions: int,
     max_rules: int,
 ) -> _Context:
     environments = task_environments(get_task(task), dims, world)
-    batches = [EnvironmentBatch.of([environments[i] for i in fold_indices(f)]) for f in folds]
+    train, validation, test = (
+        EnvironmentBatch.of([environments[i] for i in fold_indices(f)]) for f in folds
+    )
     inputs, outputs = controller_variables(get_task(task), dims, controller)
     return _Context(
         Controller.for_evolution(task, dims, controller),
@@ -139,7 +144,9 @@ def _context(
         inputs,
         outputs,
         world,
-        *batches,
+        train,
+        validation,
+        test,
         MappingLimits(max_expansions=max_expansions, max_count=max_rules),
         PhenotypeParser(inputs, outputs),
     )

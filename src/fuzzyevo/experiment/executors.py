@@ -16,9 +16,14 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.evolution import RunState
+from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.tasks import TaskOutcome, advance_run, set_kernel_threads
 
-Job = tuple  # (run_id, spec, state, generations)
+#: The arguments of :func:`advance_run` but the threads: (run_id, spec, state, generations).
+Job = tuple[int, RunSpec, RunState | None, int]
+#: A finished job: what its task returned, or the exception it raised.
+Finished = tuple[Job, TaskOutcome | Exception]
 
 
 class ExecutorError(FuzzyevoError):
@@ -73,7 +78,7 @@ class InlineExecutor:
     def submit(self, job: Job) -> None:
         self.queue.append(job)
 
-    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+    def completed(self) -> Iterator[Finished]:
         while self.queue:
             job = self.queue.pop(0)
             try:
@@ -123,13 +128,13 @@ class ProcessExecutor:
         except BrokenProcessPool:
             self._recover([job])
 
-    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+    def completed(self) -> Iterator[Finished]:
         while self.futures:
             done, _ = wait(list(self.futures), return_when=FIRST_COMPLETED)
             # Take every finished future out before yielding: the caller submits more
             # work while we yield, and a broken pool found then rebuilds self.futures.
             ready = [(future, self.futures.pop(future)) for future in done]
-            outcomes: list[tuple[Job, TaskOutcome]] = []
+            outcomes: list[Finished] = []
             lost = []
             for future, job in ready:
                 try:
@@ -190,7 +195,7 @@ class DaskExecutor:
         future = self.client.submit(advance_run, *job, 1, pure=False, retries=2)
         self.futures[future] = job
 
-    def completed(self) -> Iterator[tuple[Job, TaskOutcome]]:
+    def completed(self) -> Iterator[Finished]:
         from distributed import as_completed
 
         while self.futures:
@@ -210,7 +215,9 @@ class DaskExecutor:
         self.client.close()
 
 
-def make_executor(workers: int | None, scheduler: str | None):
+def make_executor(
+    workers: int | None, scheduler: str | None
+) -> InlineExecutor | ProcessExecutor | DaskExecutor:
     if scheduler:
         return DaskExecutor(scheduler)
     cores = available_cores()

@@ -70,6 +70,8 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
     result = ctx.controller.run(
         [ruleset], EnvironmentBatch.of(environments), spec.world, record=True
     )
+    trajectories = result.trajectories
+    assert trajectories is not None  # recorded: record=True
     rows = []
     for k, (index, environment) in enumerate(zip(indices, environments, strict=True)):
         steps = int(result.steps[k])
@@ -81,7 +83,7 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
                 steps,
                 float(result.fitness[k]),
                 json.dumps(geometry(environment, spec.world.goal_radius)),
-                json.dumps(_thin(result.trajectories[k, : steps + 1], PATH_POINTS)),
+                json.dumps(_thin(trajectories[k, : steps + 1], PATH_POINTS)),
             )
         )
     store.save_replays(rows)

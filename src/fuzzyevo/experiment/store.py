@@ -363,7 +363,8 @@ class Store:
                 "INSERT INTO sessions (experiment, started, workers, machine) VALUES (?, ?, ?, ?)",
                 (experiment, time.time(), workers, json.dumps(machine, sort_keys=True)),
             )
-            return int(cursor.lastrowid)
+            assert cursor.lastrowid is not None  # set by the INSERT
+            return cursor.lastrowid
 
     def update_session(self, session: int, runs_finished: int, interrupted: bool = False) -> None:
         # Kept current as runs finish, so a session that was killed still says how far it got.

@@ -205,7 +205,8 @@ def _column_tables(schema: Schema) -> tuple[dict, list[int], list[int], dict]:
     term_input: list[int] = []
     term_local: list[int] = []
     lows, highs, inv_cells, cell_starts, cells = [], [], [], [0], []
-    bp_starts, bps, n_terms, coef_starts, coefficients = [0], [], [], [], []
+    bp_starts, bps, n_terms, coef_starts = [0], [], [], []
+    coefficients: list[float] = []
     for column, variable in enumerate(schema.inputs):
         for local, term in enumerate(variable.terms):
             term_id[(variable.name.lower(), term.name.upper())] = len(term_input)
@@ -333,11 +334,15 @@ def compile_rulesets(rulesets: Sequence[Ruleset], schema: Schema | None = None) 
     builder = _Builder(schema)
     input_names = {v.name.lower() for v in schema.inputs}
     output_names = {v.name.lower() for v in schema.outputs}
-    used_col_start, used_cols, used_vterm_start, used_vterms = [0], [], [0], []
+    used_col_start, used_cols, used_vterm_start = [0], [], [0]
+    used_vterms: list[int] = []
     used_hedged_start: list[int] = []
     entry_col, entry_local, entry_chain_start, entry_chain_stop = [], [], [], []
     rule_start, flat_start, flat_vterm = [0], [0], []
-    prog_start, ops, args, cons_ptr, rule_cons = [0], [], [], [0], []
+    prog_start, cons_ptr = [0], [0]
+    ops: list[int] = []
+    args: list[int] = []
+    rule_cons: list[int] = []
     implications: set[Implication] = set()
     max_stack = 1
     for ruleset in rulesets:

@@ -479,9 +479,13 @@ def format_ruleset(ruleset: Ruleset, declarations: bool = False) -> str:
 
 # ---------------------------------------------------------------- phenotype form
 
+#: One item of a phenotype: a condition ``("ant", Expression)`` or a consequent
+#: ``("cons", Consequent)``.
+PhenotypeItem = tuple[str, Expression | Consequent]
 
-def _phenotype_items(cursor: _Cursor, scope: _Scope, closing: bool) -> list[tuple[str, object]]:
-    items: list[tuple[str, object]] = []
+
+def _phenotype_items(cursor: _Cursor, scope: _Scope, closing: bool) -> list[PhenotypeItem]:
+    items: list[PhenotypeItem] = []
     while True:
         token = cursor.peek
         if token.kind == "end":
@@ -516,7 +520,11 @@ def _phenotype_items(cursor: _Cursor, scope: _Scope, closing: bool) -> list[tupl
                         )
                     )
             else:
-                body = conjoin(*(e for _, e in inner))  # type: ignore[misc]
+                conditions: list[Expression] = []
+                for _, condition in inner:
+                    assert not isinstance(condition, Consequent)
+                    conditions.append(condition)
+                body = conjoin(*conditions)
                 items.append(("ant", Not(body) if token.upper == "NOT" else Very(body)))
             continue
         cursor.expect_punct("(")
@@ -544,14 +552,14 @@ def parse_phenotype(
     """Parse the paper's phenotype form into a ruleset over ``inputs`` and ``outputs``."""
     known = {v.name.lower(): v for v in (*inputs, *outputs)}
     scope = _Scope({}, known, source, frozenset(v.name.lower() for v in outputs))
-    items: list[tuple[str, object]] = []
+    items: list[PhenotypeItem] = []
     for number, line in enumerate(text.splitlines() or [""], start=1):
         cursor = _Cursor(tokenize(line, source, number), source)
         items += _phenotype_items(cursor, scope, closing=False)
     return Ruleset(inputs, outputs, rules_from_items(items, source), implication)
 
 
-def rules_from_items(items: list[tuple[str, object]], source: str) -> tuple[Rule, ...]:
+def rules_from_items(items: list[PhenotypeItem], source: str) -> tuple[Rule, ...]:
     """A phenotype's flat sequence of conditions ("ant") and consequents ("cons") as
     rules: each run of conditions, ANDed, implies the consequents after it."""
     rules: list[Rule] = []
@@ -562,11 +570,13 @@ def rules_from_items(items: list[tuple[str, object]], source: str) -> tuple[Rule
             if consequents:
                 rules.append(Rule(conjoin(*antecedents), tuple(consequents)))
                 antecedents, consequents = [], []
-            antecedents.append(item)  # type: ignore[arg-type]
+            assert not isinstance(item, Consequent)
+            antecedents.append(item)
         else:
             if not antecedents:
                 raise RulesetSyntaxError("a consequent with no condition before it", source)
-            consequents.append(item)  # type: ignore[arg-type]
+            assert isinstance(item, Consequent)
+            consequents.append(item)
     if antecedents:
         if not consequents:
             raise RulesetSyntaxError("the last rule has no consequent", source)

@@ -15,8 +15,8 @@ from __future__ import annotations
 import re
 
 from fuzzyevo.errors import RulesetSyntaxError
-from fuzzyevo.fuzzy.expressions import Atom, Not, Very, conjoin
-from fuzzyevo.fuzzy.language import parse_phenotype, rules_from_items
+from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very, conjoin
+from fuzzyevo.fuzzy.language import PhenotypeItem, parse_phenotype, rules_from_items
 from fuzzyevo.fuzzy.rules import Consequent, Implication, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
 
@@ -41,7 +41,7 @@ class PhenotypeParser:
         self.outputs = outputs
         self.implication = implication
         # (variable, value) as written, case-insensitively -> the item it stands for
-        self.items: dict[tuple[str, str], tuple[str, object]] = {}
+        self.items: dict[tuple[str, str], PhenotypeItem] = {}
         for variable in inputs:
             for term in variable.terms:
                 self.items[variable.name.lower(), term.name.lower()] = (
@@ -66,7 +66,7 @@ class PhenotypeParser:
             raise _Unexpected
         tokens = _TOKENS.findall(text)
         # items: ("ant", Expression) or ("cons", Consequent), built group by group
-        groups: list[tuple[str, list[tuple[str, object]]]] = [("", [])]
+        groups: list[tuple[str, list[PhenotypeItem]]] = [("", [])]
         k = 0
         n = len(tokens)
         while k < n:
@@ -100,7 +100,7 @@ class PhenotypeParser:
         return Ruleset(self.inputs, self.outputs, rules, self.implication)
 
 
-def _apply(hedge: str, inner: list[tuple[str, object]]) -> list[tuple[str, object]]:
+def _apply(hedge: str, inner: list[PhenotypeItem]) -> list[PhenotypeItem]:
     """A VERY or NOT group as the full parser reads it."""
     kinds = {kind for kind, _ in inner}
     if not inner or len(kinds) > 1:
@@ -108,9 +108,16 @@ def _apply(hedge: str, inner: list[tuple[str, object]]) -> list[tuple[str, objec
     if kinds == {"cons"}:
         if hedge == "NOT":
             raise _Unexpected
-        return [
-            ("cons", Consequent(c.variable, c.term, c.very + 1))  # type: ignore[attr-defined]
-            for _, c in inner
-        ]
-    body = conjoin(*(e for _, e in inner))  # type: ignore[misc]
+        hedged: list[PhenotypeItem] = []
+        for _, consequent in inner:
+            assert isinstance(consequent, Consequent)
+            hedged.append(
+                ("cons", Consequent(consequent.variable, consequent.term, consequent.very + 1))
+            )
+        return hedged
+    conditions: list[Expression] = []
+    for _, condition in inner:
+        assert not isinstance(condition, Consequent)
+        conditions.append(condition)
+    body = conjoin(*conditions)
     return [("ant", Not(body) if hedge == "NOT" else Very(body))]

@@ -160,7 +160,8 @@ def _head_candidates(text: str) -> list[_Head]:
         while last + 1 < len(ends) and not _SPACE.search(text, ends[last][0], ends[last + 1][0]):
             last += 1
         gt = ends[last][0]
-        word = len(_NONSPACE_RUN.match(backwards, len(text) - gt).group()) if gt else 0
+        run = _NONSPACE_RUN.match(backwards, len(text) - gt) if gt else None  # \S* always matches
+        word = len(run.group()) if run else 0
         opening = text.find("<", gt - word, gt - 1)
         if opening >= 0:
             inside = sum(1 for g, _ in ends[first : last + 1] if g >= opening + 2)

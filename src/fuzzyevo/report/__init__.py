@@ -95,10 +95,10 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
             if key in figures:
                 out += ["", f"![{key[0]} {task}](figures/{figures[key]})"]
         for dims in sorted({d for t, d in data.configurations() if t == task}):
-            key = ("convergence", task, dims)
+            per_dims = ("convergence", task, dims)
             out += ["", f"### {TASK_TITLES.get(task, task)} {dims}D", ""]
-            if key in figures:
-                out += [f"![convergence {task} {dims}D](figures/{figures[key]})", ""]
+            if per_dims in figures:
+                out += [f"![convergence {task} {dims}D](figures/{figures[per_dims]})", ""]
             out += [results_table(data, task, dims)]
             tests = tests_section(data, task, dims)
             if tests:

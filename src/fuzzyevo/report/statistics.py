@@ -48,11 +48,11 @@ def mean_band(curves: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray,
 def a12(x: Sequence[float], y: Sequence[float]) -> float:
     """Vargha and Delaney's A12: P(X > Y) + P(X = Y) / 2 over all pairs; 0.5 means no
     effect, 0.71 and above is conventionally "large" (0.29 and below, in reverse)."""
-    x = np.asarray(x, dtype=float)[:, None]
-    y = np.asarray(y, dtype=float)[None, :]
-    if x.size == 0 or y.size == 0:
+    column = np.asarray(x, dtype=float)[:, None]
+    row = np.asarray(y, dtype=float)[None, :]
+    if column.size == 0 or row.size == 0:
         return float("nan")
-    return float(np.mean((x > y) + 0.5 * (x == y)))
+    return float(np.mean((column > row) + 0.5 * (column == row)))
 
 
 def a12_magnitude(value: float) -> str:
@@ -83,24 +83,24 @@ def holm(p_values: Sequence[float]) -> np.ndarray:
 
 def kruskal(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
     """Kruskal-Wallis H and p across groups; ``(0, 1)`` when every value is equal."""
-    groups = [np.asarray(g, dtype=float) for g in groups if len(g)]
-    if len(groups) < 2:
+    arrays = [np.asarray(g, dtype=float) for g in groups if len(g)]
+    if len(arrays) < 2:
         return float("nan"), float("nan")
-    if np.ptp(np.concatenate(groups)) == 0:
+    if np.ptp(np.concatenate(arrays)) == 0:
         return 0.0, 1.0
-    result = stats.kruskal(*groups)
+    result = stats.kruskal(*arrays)
     return float(result.statistic), float(result.pvalue)
 
 
 def mann_whitney(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
     """Two-sided Mann-Whitney U of x against y and its p; ``(n*m/2, 1)`` if all equal."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.size == 0 or y.size == 0:
+    xs = np.asarray(x, dtype=float)
+    ys = np.asarray(y, dtype=float)
+    if xs.size == 0 or ys.size == 0:
         return float("nan"), float("nan")
-    if np.ptp(np.concatenate([x, y])) == 0:
-        return x.size * y.size / 2, 1.0
-    result = stats.mannwhitneyu(x, y, alternative="two-sided")
+    if np.ptp(np.concatenate([xs, ys])) == 0:
+        return xs.size * ys.size / 2, 1.0
+    result = stats.mannwhitneyu(xs, ys, alternative="two-sided")
     return float(result.statistic), float(result.pvalue)
 
 
@@ -131,7 +131,7 @@ def against_baseline(
     groups: dict[str, Sequence[float]], baseline: Sequence[float]
 ) -> list[Comparison]:
     tests = [mann_whitney(values, baseline) for values in groups.values()]
-    adjusted = holm([p for _, p in tests]) if tests else []
+    adjusted: np.ndarray | list[float] = holm([p for _, p in tests]) if tests else []
     return [
         Comparison(name, u, p, float(q), a12(values, baseline))
         for (name, values), (u, p), q in zip(groups.items(), tests, adjusted, strict=True)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fuzzyevo.fuzzy.inference import infer
+from fuzzyevo.fuzzy.inference import InferenceResult, infer
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
@@ -136,7 +136,7 @@ def control(
 ) -> tuple[float, ...]:
     """The motor commands of a behavior tree in ``state`` (paper, Eqs. 3 and 4)."""
     names = motors(dims)
-    done: dict[int, object] = {}
+    done: dict[int, InferenceResult] = {}
     if needs_priorities:
         for primitive in _primitives(root):
             result = infer(primitive.ruleset, state)

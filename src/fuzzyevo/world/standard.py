@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -114,7 +115,7 @@ def shipped_params(obstacles: bool) -> WorldParams:
     params = WorldParams()
     if obstacles:
         return params
-    return WorldParams(**{**params.as_dict(), "obstacles_min": 0, "obstacles_max": 0})
+    return replace(params, obstacles_min=0, obstacles_max=0)
 
 
 def write_shipped(directory: Path = DATA) -> list[Path]:
