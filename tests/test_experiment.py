@@ -1,5 +1,6 @@
 """Evolution runs, experiment files, the results store, executors and fault tolerance."""
 
+import contextlib
 import dataclasses
 import os
 import random
@@ -83,6 +84,17 @@ def _cli(*args, **kwargs):
     )
 
 
+def _stored_generations(db: Path) -> int:
+    """Generation records committed so far (0 before the database exists)."""
+    if not db.exists():
+        return 0
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as connection:
+            return connection.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
+    except sqlite3.Error:  # not created yet, or locked for a moment
+        return 0
+
+
 def test_sigkill_of_the_main_process_then_resume_equals_an_uninterrupted_grid(
     tmp_path, killable_reference
 ):
@@ -91,12 +103,15 @@ def test_sigkill_of_the_main_process_then_resume_equals_an_uninterrupted_grid(
     rng = random.Random(4)
     kills = 0
     for _attempt in range(12):
+        # kill at a random point of progress (so many more generations stored), not at
+        # a random time: the grid's speed must not decide whether the test kills at all
+        target = _stored_generations(db) + rng.randint(1, 20)
         process = _cli(
             "run", str(tmp_path / "tiny.toml"), "--db", str(db), "--workers", "1", "--quiet"
         )
-        try:
-            process.wait(timeout=rng.uniform(1.5, 5.0))
-        except subprocess.TimeoutExpired:
+        while process.poll() is None and _stored_generations(db) < target:
+            time.sleep(rng.uniform(0.0, 0.05))
+        if process.poll() is None:
             process.send_signal(signal.SIGKILL)
             process.wait()
             kills += 1
@@ -109,11 +124,12 @@ def test_sigkill_of_the_main_process_then_resume_equals_an_uninterrupted_grid(
                 )[0][0]
                 assert orphans == 0 and 0 <= done <= 7
             continue
+        process.wait()
         assert process.returncode == 0, process.stderr.read().decode()
         break
     else:
         pytest.fail("the grid never finished")
-    assert kills >= 1
+    assert kills >= 3
     assert results(db) == results(killable_reference)
 
 
