@@ -9,7 +9,8 @@ from test_simulator import lone_environment, reference_episode
 
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import example_composite, get_task
-from fuzzyevo.fuzzy.compiled import compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.batch import infer_batch
+from fuzzyevo.fuzzy.compiled import compile_rulesets
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.world.environments import EnvironmentBatch

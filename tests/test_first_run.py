@@ -111,19 +111,19 @@ PROBE = """
 import sys
 import numpy as np
 from fuzzyevo.fuzzy import compile_rulesets, infer_batch, parse_ruleset
-from fuzzyevo.fuzzy import compiled
+from fuzzyevo.fuzzy import batch
 
-assert compiled.__file__.startswith(sys.argv[1]), compiled.__file__
+assert batch.__file__.startswith(sys.argv[1]), batch.__file__
 rules = parse_ruleset("IMPLICATION minimum\\nIF goal-dir IS LEFT THEN steer-dir IS LEFT\\n")
 infer_batch(compile_rulesets([rules]), np.array([[-0.4]]))
-stats = compiled._infer_rows_clipped.stats
+stats = batch._infer_rows_clipped.stats
 print(sum(stats.cache_hits.values()), sum(stats.cache_misses.values()))
 """
 
 
 def test_a_kernel_recompiles_when_a_module_it_inlines_changes(tmp_path):
     """numba keys a cached kernel on its own file only; the min-implication kernel in
-    fuzzy/compiled.py inlines fuzzy/integrals.py, so a change there alone once left it
+    fuzzy/batch.py inlines fuzzy/integrals.py, so a change there alone once left it
     running the old code. The package fingerprint in fuzzyevo.jit prevents that."""
     package = tmp_path / "package"
     shutil.copytree(SOURCE, package / "fuzzyevo", ignore=shutil.ignore_patterns("__pycache__"))

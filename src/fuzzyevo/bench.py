@@ -21,8 +21,9 @@ from fuzzyevo.behaviors.tasks import (
     get_task,
     task_environments,
 )
+from fuzzyevo.fuzzy.batch import infer_batch
 from fuzzyevo.fuzzy.catalog import catalog
-from fuzzyevo.fuzzy.compiled import compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.compiled import compile_rulesets
 from fuzzyevo.fuzzy.expressions import Atom, conjoin
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Consequent, Rule, Ruleset
@@ -150,11 +151,31 @@ def evolution_figures(repeats: int = 3) -> dict[str, float]:
     return figures
 
 
+#: The sketch's workload per timed call: agents times steps.
+SKETCH_AGENTS = 200
+SKETCH_STEPS = 1000
+
+
+def reference_figures(repeats: int = 5) -> dict[str, float]:
+    """The fixed plain loop of :mod:`fuzzyevo.bench_sketch`: this machine's speed now."""
+    from fuzzyevo.bench_sketch import sketch_steps, sketch_tables
+
+    tables = sketch_tables()
+    return {
+        "reference_sketch_hierarchy_2d_one_core_agent_steps_per_s": median_rate(
+            functools.partial(sketch_steps, SKETCH_AGENTS, SKETCH_STEPS, *tables),
+            SKETCH_AGENTS * SKETCH_STEPS,
+            repeats,
+        )
+    }
+
+
 def run_benchmarks(repeats: int = 5, evolution: bool = False) -> dict[str, Any]:
     from fuzzyevo.experiment.executors import machine
 
     return {
         "machine": {**machine(), "numba_threads": nb.config.NUMBA_NUM_THREADS},
+        **reference_figures(repeats),
         **simulator_figures(repeats),
         **inference_figures(repeats=repeats),
         **(evolution_figures(repeats) if evolution else {}),

@@ -7,8 +7,9 @@ import time
 import numpy as np
 
 from fuzzyevo.behaviors.grammar_generation import ruleset_grammar
+from fuzzyevo.fuzzy.batch import infer_batch
 from fuzzyevo.fuzzy.catalog import catalog
-from fuzzyevo.fuzzy.compiled import compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.compiled import compile_rulesets
 from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
 from fuzzyevo.ge.grammar import parse_grammar
 from fuzzyevo.ge.mapping import map_genome

@@ -1,6 +1,6 @@
 """Controllers: how evolved (or hand-written) rulesets drive an agent, and their fitness.
 
-A controller is a tree of behaviors (see :class:`~fuzzyevo.world.simulator.TreeArrays`):
+A controller is a tree of behaviors (see :class:`~fuzzyevo.world.episode.TreeArrays`):
 a fuzzy behavior hierarchy is a composite root over the task's primitives; a
 monolithic or primitive controller is a single ruleset that gives the motor
 commands. Every ruleset is compiled over the task's joint schema, the shipped
@@ -21,15 +21,17 @@ from fuzzyevo.behaviors.tasks import (
     get_task,
     motor_part,
     primitive_ruleset,
+    priority_part,
     schema,
 )
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.compiled import compile_rulesets
 from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
 from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.episode import TreeArrays
 from fuzzyevo.world.features import PRIORITIES, features
 from fuzzyevo.world.params import WorldParams
-from fuzzyevo.world.simulator import SimulationResult, TreeArrays, simulate
+from fuzzyevo.world.simulator import SimulationResult, simulate
 
 
 @dataclass(frozen=True)
@@ -60,25 +62,38 @@ class Controller:
             return ()
         return tuple(motor_part(b, self.dims) for b in self.task.primitives)
 
+    @property
+    def priority_parts(self) -> tuple[Ruleset, ...]:
+        if self.kind == "single":
+            return ()
+        return tuple(priority_part(b, self.dims) for b in self.task.primitives)
+
+    def fixed_rulesets(self, needs_priorities: bool) -> tuple[Ruleset, ...]:
+        """The pack's first rulesets: each primitive's motor rules, and its priority
+        rules when some composite reads priorities (the tree's indices are into these)."""
+        return self.motor_parts + (self.priority_parts if needs_priorities else ())
+
     def tree(self, needs_priorities: bool) -> TreeArrays:
         ints = lambda values: np.array(values, np.int64)  # noqa: E731
         if self.kind == "single":
-            return TreeArrays(
-                ints([-1]), ints([0]), ints([-1]), ints([-1]), ints([-1]), ints([-1]), 0
-            )
+            none = ints([-1])
+            return TreeArrays(none, ints([0]), none, none, none, none, none)
         out = schema(self.dims).output_names
         feature_names = features(self.dims)
         behaviors = self.task.primitives
+        count = len(behaviors)
         return TreeArrays(
-            node_ruleset=ints([-1, *range(len(behaviors))]),
-            node_composite=ints([1] + [0] * len(behaviors)),
-            node_parent=ints([-1] + [0] * len(behaviors)),
+            node_ruleset=ints([-1, *range(count)]),
+            node_composite=ints([1] + [0] * count),
+            node_parent=ints([-1] + [0] * count),
             node_doa_output=ints([-1] + [out.index(f"{b}-doa") for b in behaviors]),
+            node_priority_ruleset=ints(
+                [-1, *(range(count, 2 * count) if needs_priorities else [-1] * count)]
+            ),
             node_priority_output=ints([-1] + [out.index(f"{b}-priority") for b in behaviors]),
             node_priority_column=ints(
                 [-1] + [feature_names.index(f"{b}-priority") for b in behaviors]
             ),
-            needs_priorities=int(needs_priorities),
         )
 
     def allowed_variables(self) -> tuple[tuple, tuple]:
@@ -108,9 +123,7 @@ class Controller:
         needs = self.kind == "hierarchy" and any(
             name in PRIORITIES for r in rulesets for name in used_inputs(r)
         )
-        # No composite reads a priority: the primitives' priority-only rules would be
-        # evaluated at every step for nothing.
-        fixed = self.primitives if needs else self.motor_parts
+        fixed = self.fixed_rulesets(needs)
         pack = compile_rulesets([*fixed, *rulesets], schema(self.dims))
         n_env = len(environments)
         agent_ruleset = np.repeat(np.arange(len(rulesets)) + len(fixed), n_env)

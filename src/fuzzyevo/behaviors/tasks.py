@@ -169,6 +169,21 @@ def motor_part(behavior: str, dims: int) -> Ruleset:
     return Ruleset(whole.inputs, whole.outputs, tuple(rules), whole.implication)
 
 
+@functools.cache
+def priority_part(behavior: str, dims: int) -> Ruleset:
+    """The primitive's rules that set its dynamic priority, with only that consequent:
+    what a Small composite needs before it runs. With :func:`motor_part` it gives the
+    primitive's priority and motor sums to the last bit."""
+    whole = primitive_ruleset(behavior, dims)
+    name = f"{behavior}-priority"
+    rules = []
+    for rule in whole.rules:
+        kept = tuple(c for c in rule.consequents if c.variable == name)
+        if kept:
+            rules.append(Rule(rule.antecedent, kept))
+    return Ruleset(whole.inputs, whole.outputs, tuple(rules), whole.implication)
+
+
 def example_composite(task: Task, dims: int) -> Ruleset:
     """The shipped hand-written composite ruleset (Full state) of a task."""
     inputs, outputs = controller_variables(task, dims, "full")

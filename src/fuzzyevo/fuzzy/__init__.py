@@ -1,7 +1,8 @@
 """Fuzzy inference: variables, terms, rules, hedges, Center of Sums, and the compiled
 flat-array form that kernels evaluate. Imports nothing else of fuzzyevo."""
 
-from fuzzyevo.fuzzy.compiled import CompiledPack, Schema, compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.batch import infer_batch
+from fuzzyevo.fuzzy.compiled import CompiledPack, Schema, compile_rulesets
 from fuzzyevo.fuzzy.expressions import And, Atom, Expression, Not, Very, conjoin
 from fuzzyevo.fuzzy.inference import InferenceResult, infer
 from fuzzyevo.fuzzy.language import (

@@ -9,7 +9,8 @@ import math
 import numpy as np
 
 from fuzzyevo.errors import RulesetSyntaxError
-from fuzzyevo.fuzzy.compiled import compile_rulesets, infer_batch
+from fuzzyevo.fuzzy.batch import infer_batch
+from fuzzyevo.fuzzy.compiled import compile_rulesets
 from fuzzyevo.fuzzy.rules import Ruleset
 
 

@@ -1,0 +1,251 @@
+"""The pieces of one simulation step, as inlined numba functions of explicit state.
+
+An agent is its position, heading (yaw; in 3D also pitch), speed, and the cosines
+and sines of its heading, which the step that turned it computed and the next
+sensing reuses (the same values, so the same bits, as computing them again). The
+model is described in :mod:`fuzzyevo.world.simulator`; the batch loop
+(:mod:`fuzzyevo.world.episode`) calls these pieces for every agent of a lockstep
+batch, and :mod:`fuzzyevo.world.reference` is the slow, obvious reference they are
+held to.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fuzzyevo.jit import njit
+
+# Positions in WorldParams.kernel_array().
+(
+    P_AGENT_RADIUS,
+    P_MIN_SPEED,
+    P_MAX_SPEED,
+    P_INITIAL_SPEED,
+    P_MAX_TURN,
+    P_MAX_SPEED_CHANGE,
+    P_MAX_STEPS,
+    P_COLLISION_HORIZON,
+    P_ARRIVAL_HORIZON,
+    P_GOAL_REWARD,
+    P_COLLISION_PENALTY,
+    P_DISTANCE_WEIGHT,
+    P_RUNAWAY_WEIGHT,
+    P_DISTANCE_CAP,
+    P_GOAL_RADIUS,
+    P_SENSING_MARGIN,
+) = range(16)
+
+TIMEOUT, GOAL, COLLISION = 0, 1, 2
+
+TINY_SPEED = 1e-9
+
+
+@njit(inline="always")
+def wrap(angle: float) -> float:
+    """Into (-pi, pi]: straight behind is +pi, whichever way the agent turned there."""
+    while angle > math.pi:
+        angle -= 2.0 * math.pi
+    while angle <= -math.pi:
+        angle += 2.0 * math.pi
+    return angle
+
+
+@njit(inline="always")
+def relative(
+    dx: float,
+    dy: float,
+    dz: float,
+    yaw: float,
+    cy: float,
+    sy: float,
+    cp: float,
+    sp: float,
+    three: bool,
+) -> tuple[float, float]:
+    """Normalized (azimuth, elevation) of a world vector in the agent's frame
+    (``cy, sy, cp, sp``: the cosines and sines of its yaw and pitch)."""
+    if not three:
+        if dx == 0.0 and dy == 0.0:
+            return 0.0, 0.0
+        return -wrap(math.atan2(dy, dx) - yaw) / math.pi, 0.0
+    df = dx * cp * cy + dy * cp * sy + dz * sp
+    dl = -dx * sy + dy * cy
+    du = -dx * sp * cy - dy * sp * sy + dz * cp
+    horizontal = math.sqrt(df * df + dl * dl)
+    if horizontal == 0.0 and du == 0.0:
+        return 0.0, 0.0
+    theta = math.atan2(dl, df) if horizontal > 0.0 else 0.0
+    return -theta / math.pi, math.atan2(du, horizontal) / (0.5 * math.pi)
+
+
+@njit(inline="always")
+def sense(
+    state: np.ndarray,
+    three: bool,
+    px: float,
+    py: float,
+    pz: float,
+    yaw: float,
+    cy: float,
+    sy: float,
+    cp: float,
+    sp: float,
+    speed: float,
+    e: int,
+    obstacle_centers: np.ndarray,
+    obstacle_radii: np.ndarray,
+    obstacle_count: np.ndarray,
+    hazard_centers: np.ndarray,
+    hazard_radii: np.ndarray,
+    hazard_count: np.ndarray,
+    goal: np.ndarray,
+    params: np.ndarray,
+) -> tuple[float, float]:
+    """Write the sensed features into ``state`` (one agent's row); returns (goal
+    distance, runaway strength)."""
+    fx = cp * cy
+    fy = cp * sy
+    fz = sp
+    moving = max(speed, TINY_SPEED)
+    # collision along the heading
+    inflation = params[P_AGENT_RADIUS] + params[P_SENSING_MARGIN]
+    best = math.inf
+    best_j = -1
+    for j in range(obstacle_count[e]):
+        ox = obstacle_centers[e, j, 0] - px
+        oy = obstacle_centers[e, j, 1] - py
+        oz = obstacle_centers[e, j, 2] - pz
+        reach = obstacle_radii[e, j] + inflation
+        c = ox * ox + oy * oy + oz * oz - reach * reach
+        b = ox * fx + oy * fy + oz * fz
+        if b > 0.0:
+            if c <= 0.0:  # within the margin and heading closer: now
+                best = 0.0
+                best_j = j
+                break
+            disc = b * b - c
+            if disc >= 0.0:
+                t = b - math.sqrt(disc)
+                if t < best:
+                    best = t
+                    best_j = j
+    ttc = 1.0
+    c_theta = 0.0
+    c_phi = 0.0
+    if best_j >= 0:
+        steps = best / moving / params[P_COLLISION_HORIZON]
+        if steps < 1.0:
+            ttc = steps
+            c_theta, c_phi = relative(
+                obstacle_centers[e, best_j, 0] - px,
+                obstacle_centers[e, best_j, 1] - py,
+                obstacle_centers[e, best_j, 2] - pz,
+                yaw,
+                cy,
+                sy,
+                cp,
+                sp,
+                three,
+            )
+    # goal
+    gx = goal[e, 0] - px
+    gy = goal[e, 1] - py
+    gz = goal[e, 2] - pz
+    distance = math.sqrt(gx * gx + gy * gy + gz * gz)
+    g_theta, g_phi = relative(gx, gy, gz, yaw, cy, sy, cp, sp, three)
+    arrival = min(1.0, distance / moving / params[P_ARRIVAL_HORIZON])
+    # runaway
+    rx = 0.0
+    ry = 0.0
+    rz = 0.0
+    for h in range(hazard_count[e]):
+        hx = px - hazard_centers[e, h, 0]
+        hy = py - hazard_centers[e, h, 1]
+        hz = pz - hazard_centers[e, h, 2]
+        d = math.sqrt(hx * hx + hy * hy + hz * hz)
+        r = hazard_radii[e, h]
+        if d < r:
+            if d > 0.0:
+                push = (1.0 - d / r) / d
+                rx += push * hx
+                ry += push * hy
+                rz += push * hz
+            else:  # on top of the hazard: pushed straight back
+                rx -= fx
+                ry -= fy
+                rz -= fz
+    strength = min(1.0, math.sqrt(rx * rx + ry * ry + rz * rz))
+    r_theta = 0.0
+    r_phi = 0.0
+    if strength > 0.0:
+        r_theta, r_phi = relative(rx, ry, rz, yaw, cy, sy, cp, sp, three)
+    if three:
+        state[0] = c_theta
+        state[1] = c_phi
+        state[2] = ttc
+        state[3] = g_theta
+        state[4] = g_phi
+        state[5] = arrival
+        state[6] = r_theta
+        state[7] = r_phi
+        state[8] = strength
+        state[9] = abs(c_theta)
+        state[10] = abs(c_phi)
+        state[11] = max(abs(c_theta), 0.5 * abs(c_phi))
+        state[12] = abs(g_theta)
+        state[13] = abs(g_phi)
+        state[14] = max(abs(g_theta), 0.5 * abs(g_phi))
+        state[15] = abs(r_theta)
+        state[16] = abs(r_phi)
+        state[17] = max(abs(r_theta), 0.5 * abs(r_phi))
+    else:
+        state[0] = c_theta
+        state[1] = ttc
+        state[2] = g_theta
+        state[3] = arrival
+        state[4] = r_theta
+        state[5] = strength
+        state[6] = abs(c_theta)
+        state[7] = abs(g_theta)
+        state[8] = abs(r_theta)
+    return distance, strength
+
+
+@njit(inline="always")
+def add_step_reward(score: float, distance: float, strength: float, params: np.ndarray) -> float:
+    """The score after Table 2's dense terms for the state the agent is in before it
+    acts (the two terms subtracted one after the other, always in this order)."""
+    score -= params[P_DISTANCE_WEIGHT] * min(distance / params[P_DISTANCE_CAP], 1.0)
+    score -= params[P_RUNAWAY_WEIGHT] * strength
+    return score
+
+
+@njit(inline="always")
+def collided(
+    px: float,
+    py: float,
+    pz: float,
+    e: int,
+    obstacle_centers: np.ndarray,
+    obstacle_radii: np.ndarray,
+    obstacle_count: np.ndarray,
+    agent_radius: float,
+) -> bool:
+    for j in range(obstacle_count[e]):
+        ox = obstacle_centers[e, j, 0] - px
+        oy = obstacle_centers[e, j, 1] - py
+        oz = obstacle_centers[e, j, 2] - pz
+        reach = obstacle_radii[e, j] + agent_radius
+        if ox * ox + oy * oy + oz * oz < reach * reach:
+            return True
+    return False
+
+
+@njit(inline="always")
+def reached(px: float, py: float, pz: float, e: int, goal: np.ndarray, radius: float) -> bool:
+    gx = goal[e, 0] - px
+    gy = goal[e, 1] - py
+    gz = goal[e, 2] - pz
+    return gx * gx + gy * gy + gz * gz < radius * radius
