@@ -12,6 +12,7 @@ from fuzzyevo.behaviors.tasks import controller_variables, get_task
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.language import parse_phenotype
 from fuzzyevo.fuzzy.phenotype_parser import PhenotypeParser
+from fuzzyevo.ge.compiled import compile_grammar, map_population
 from fuzzyevo.ge.mapping import DEFAULT_LIMITS, map_genome
 
 
@@ -29,10 +30,25 @@ def test_equal_on_random_genomes_of_every_grammar(configuration):
     inputs, outputs = controller_variables(get_task(task), dims, controller)
     fast = PhenotypeParser(inputs, outputs)
     rng = np.random.default_rng(len(task) * 10 + dims)
-    for _ in range(150):
-        genome = rng.integers(0, 256, rng.integers(50, 201))
+    compiled = compile_grammar(grammar)
+    genomes = [rng.integers(0, 256, rng.integers(50, 201)) for _ in range(150)]
+    mapped = map_population(compiled, genomes, 2, DEFAULT_LIMITS)
+    for i, genome in enumerate(genomes):
         text = map_genome(grammar, genome, 2, DEFAULT_LIMITS).phenotype
-        assert fast.parse(text) == parse_phenotype(text, inputs, outputs)
+        full = parse_phenotype(text, inputs, outputs)
+        assert fast.parse(text) == full
+        # from the derivation's terminals, without the text: the same ruleset
+        from_terminals = fast.parse_terminals(compiled.terminals, mapped.terminal_ids(i))
+        assert from_terminals == full
+        assert from_terminals.rules == full.rules and from_terminals.inputs == full.inputs
+
+
+def test_terminals_that_are_not_whole_items_go_the_long_way():
+    """A grammar may split an item over terminals: the text's meaning still holds."""
+    terminals = ("goal-seek-doa", "( HIGH )", "goal-dir-theta(", "LEFT", ")")
+    ruleset = FAST.parse_terminals(terminals, [2, 3, 4, 0, 1])
+    text = "goal-dir-theta( LEFT ) goal-seek-doa ( HIGH )"
+    assert ruleset == parse_phenotype(text, INPUTS, OUTPUTS) and len(ruleset.rules) == 1
 
 
 INPUTS, OUTPUTS = controller_variables(get_task("ca-gs-ra"), 3, "full")

@@ -31,8 +31,8 @@ from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
 from fuzzyevo.fuzzy.phenotype_parser import PhenotypeParser
 from fuzzyevo.fuzzy.rules import Ruleset
-from fuzzyevo.ge.grammar import Grammar
-from fuzzyevo.ge.mapping import MappingLimits, map_genome
+from fuzzyevo.ge.compiled import CompiledGrammar, MappedPopulation, compile_grammar, map_population
+from fuzzyevo.ge.mapping import MappingLimits
 from fuzzyevo.ge.operators import breed, random_population
 from fuzzyevo.world.environments import EnvironmentBatch, fold_indices
 from fuzzyevo.world.params import WorldParams
@@ -105,7 +105,7 @@ class _Context:
     """What a process needs to evaluate a configuration (built once per process)."""
 
     controller: Controller
-    grammar: Grammar
+    grammar: CompiledGrammar
     inputs: tuple
     outputs: tuple
     world: WorldParams
@@ -140,7 +140,7 @@ def _context(
     inputs, outputs = controller_variables(get_task(task), dims, controller)
     return _Context(
         Controller.for_evolution(task, dims, controller),
-        controller_grammar(task, dims, controller),
+        compile_grammar(controller_grammar(task, dims, controller)),
         inputs,
         outputs,
         world,
@@ -173,15 +173,19 @@ def start(spec: RunSpec) -> RunState:
 
 
 class _Rulesets(dict):
-    """Phenotype -> ruleset, parsed on first use only (most phenotypes of a later
-    generation have a cached fitness and are never parsed)."""
+    """Phenotype -> ruleset, read on first use only (most phenotypes of a later
+    generation have a cached fitness and are never read), from the derivation's
+    terminals rather than the text."""
 
-    def __init__(self, ctx: _Context) -> None:
+    def __init__(self, ctx: _Context, mapped: MappedPopulation, phenotypes: list[str]) -> None:
         super().__init__()
         self.ctx = ctx
+        self.mapped = mapped
+        self.genome_of = {p: i for i, p in reversed(list(enumerate(phenotypes)))}
 
     def __missing__(self, phenotype: str) -> Ruleset:
-        ruleset = self.ctx.parser.parse(phenotype)
+        terminals = self.mapped.terminal_ids(self.genome_of[phenotype])
+        ruleset = self.ctx.parser.parse_terminals(self.ctx.grammar.terminals, terminals)
         self[phenotype] = ruleset
         return ruleset
 
@@ -229,10 +233,9 @@ def advance(
     generation = state.generation
     stop = min(ge.generations, generation + generations)
     while generation < stop:
-        phenotypes = [
-            map_genome(ctx.grammar, g, ge.max_wraps, ctx.limits).phenotype for g in genomes
-        ]
-        rulesets = _Rulesets(ctx)
+        mapped = map_population(ctx.grammar, genomes, ge.max_wraps, ctx.limits)
+        phenotypes = [mapped.phenotype(i) for i in range(len(genomes))]
+        rulesets = _Rulesets(ctx, mapped, phenotypes)
         fitness, training_steps = _fitness(
             ctx, ctx.training_cache, phenotypes, rulesets, ctx.train, parallel
         )

@@ -23,7 +23,7 @@ from fuzzyevo.experiment.evolution import context, start
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
 from fuzzyevo.fuzzy.language import parse_phenotype
-from fuzzyevo.ge.mapping import map_genome
+from fuzzyevo.ge.compiled import map_population
 from fuzzyevo.world.environments import fold_indices
 from fuzzyevo.world.plotting import geometry
 from fuzzyevo.world.simulator import OUTCOMES
@@ -108,9 +108,8 @@ def survey_initial_population(spec: RunSpec, parallel: bool = False) -> tuple[in
     fitness) of the run's generation 0, counting duplicates as the population does."""
     ctx = context(spec)
     genomes = start(spec).genomes
-    phenotypes = [
-        map_genome(ctx.grammar, g, spec.ge.max_wraps, ctx.limits).phenotype for g in genomes
-    ]
+    mapped = map_population(ctx.grammar, genomes, spec.ge.max_wraps, ctx.limits)
+    phenotypes = [mapped.phenotype(i) for i in range(len(genomes))]
     distinct = list(dict.fromkeys(phenotypes))
     rulesets = [parse_phenotype(p, ctx.inputs, ctx.outputs) for p in distinct]
     means = ctx.controller.fitness(rulesets, ctx.validation, ctx.world, parallel=parallel).mean(

@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fuzzyevo.fuzzy.compiled import HEDGE_NOT, OP_AND, OP_ATOM, OP_NOT, PackArrays
+from fuzzyevo.fuzzy.kernels import locate
 from fuzzyevo.jit import njit
 
 #: States per block: big enough to amortize each rule's loop overhead, small enough
@@ -74,36 +75,11 @@ def block_sums(
     num = w.num
     den = w.den
     coef = p.coef
-    bp_x = p.bp_x
     flat_vterm = p.flat_vterm
     for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
         c = p.used_cols[k]
-        low = p.col_low[c]
-        high = p.col_high[c]
-        cell_start = p.col_cell_start[c]
-        last_cell = p.col_cell_start[c + 1] - cell_start - 1
-        bp = p.col_bp_start[c]
-        last_interval = p.col_bp_start[c + 1] - bp - 2
-        inv_cell = p.col_inv_cell[c]
-        coef_start = p.col_coef_start[c]
-        n_terms = p.col_terms[c]
         for t in range(m):
-            x = states[rows[first + t], c]
-            if not x >= low:  # below the range, or NaN: the low end's memberships
-                x = low
-            elif x > high:
-                x = high
-            cell = int((x - low) * inv_cell)
-            if cell > last_cell:
-                cell = last_cell
-            j = p.cell_interval[cell_start + cell]
-            while j < last_interval and x > bp_x[bp + j + 1]:
-                j += 1
-            left = bp_x[bp + j]
-            frac = (x - left) / (bp_x[bp + j + 1] - left)
-            upper = 1 if frac > 0.5 else 0  # anchor at the nearer end (see compiled)
-            fractions[c, t] = frac - upper
-            base[c, t] = 4 * (coef_start + j * n_terms) + 2 * upper
+            fractions[c, t], base[c, t] = locate(p, c, states[rows[first + t], c])
     for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
         c = p.entry_col[k]
         v = p.entry_vterm[k]
@@ -131,6 +107,13 @@ def block_sums(
                         strength[t] = d
         else:  # NOT over a conjunction: the stack machine, over the block
             _block_program(p, p.prog_start[r], p.prog_start[r + 1], m, degree, w.stack, strength)
+        fired = False
+        for t in range(m):
+            if strength[t] > 0.0:
+                fired = True
+                break
+        if not fired:  # adding 0 * a set changes no sum (which never is -0.0)
+            continue
         for k in range(p.cons_ptr[r], p.cons_ptr[r + 1]):
             o = p.slot_output[k]
             moment = p.slot_moment[k]

@@ -36,43 +36,41 @@ def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
 
 
 @njit(inline="always")
+def locate(p: PackArrays, c: int, x: float) -> tuple[float, int]:
+    """Where ``x`` lies on column ``c``'s merged breakpoints: ``(fraction, base)``, the
+    fraction ``t`` of the way along its interval ``[a, b]`` (or ``t - 1`` in the upper
+    half) and the index of the interval's coefficients, anchored at the nearer end
+    (see :mod:`fuzzyevo.fuzzy.compiled`). Every kernel places a value with this."""
+    low = p.col_low[c]
+    if not x >= low:  # below the range, or NaN: memberships hold their low-end values
+        x = low
+    elif x > p.col_high[c]:
+        x = p.col_high[c]
+    cell_start = p.col_cell_start[c]
+    cell = int((x - low) * p.col_inv_cell[c])
+    last_cell = p.col_cell_start[c + 1] - cell_start - 1
+    if cell > last_cell:
+        cell = last_cell
+    j = p.cell_interval[cell_start + cell]
+    bp = p.col_bp_start[c]
+    last_interval = p.col_bp_start[c + 1] - bp - 2
+    bp_x = p.bp_x
+    while j < last_interval and x > bp_x[bp + j + 1]:
+        j += 1
+    left = bp_x[bp + j]
+    t = (x - left) / (bp_x[bp + j + 1] - left)
+    upper = 1 if t > 0.5 else 0  # anchor at the nearer end; t - 1 is exact there
+    return t - upper, 4 * (p.col_coef_start[c] + j * p.col_terms[c]) + 2 * upper
+
+
+@njit(inline="always")
 def term_degrees(p: PackArrays, s: int, state: np.ndarray, w: Scratch) -> None:
     """Degrees of the virtual terms that ruleset ``s`` uses, into ``w.degree``."""
-    col_low = p.col_low
-    col_high = p.col_high
-    col_inv_cell = p.col_inv_cell
-    col_cell_start = p.col_cell_start
-    cell_interval = p.cell_interval
-    col_bp_start = p.col_bp_start
-    col_coef_start = p.col_coef_start
-    col_terms = p.col_terms
-    bp_x = p.bp_x
     col_frac = w.col_frac
     col_base = w.col_base
-    used_cols = p.used_cols
     for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
-        c = used_cols[k]
-        low = col_low[c]
-        x = state[c]
-        if not x >= low:  # below the range, or NaN: memberships hold their low-end values
-            x = low
-        elif x > col_high[c]:
-            x = col_high[c]
-        cell_start = col_cell_start[c]
-        cell = int((x - low) * col_inv_cell[c])
-        last_cell = col_cell_start[c + 1] - cell_start - 1
-        if cell > last_cell:
-            cell = last_cell
-        j = cell_interval[cell_start + cell]
-        bp = col_bp_start[c]
-        last_interval = col_bp_start[c + 1] - bp - 2
-        while j < last_interval and x > bp_x[bp + j + 1]:
-            j += 1
-        left = bp_x[bp + j]
-        t = (x - left) / (bp_x[bp + j + 1] - left)
-        upper = 1 if t > 0.5 else 0  # anchor at the nearer end; t - 1 is exact there
-        col_frac[c] = t - upper
-        col_base[c] = 4 * (col_coef_start[c] + j * col_terms[c]) + 2 * upper
+        c = p.used_cols[k]
+        col_frac[c], col_base[c] = locate(p, c, state[c])
     coef = p.coef
     entry_vterm = p.entry_vterm
     entry_col = p.entry_col

@@ -13,6 +13,9 @@ then parses it or raises its usual error, so both give the same result always.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
+
+import numpy as np
 
 from fuzzyevo.errors import RulesetSyntaxError
 from fuzzyevo.fuzzy.expressions import Atom, Expression, Not, Very, conjoin
@@ -28,6 +31,11 @@ class _Unexpected(Exception):
     """Leave this text to the full parser."""
 
 
+#: What a token run of a phenotype does: ("item", an antecedent or consequent),
+#: ("open", "VERY" or "NOT") or ("close", "").
+_Action = tuple[str, "PhenotypeItem | str"]
+
+
 class PhenotypeParser:
     """``parse(text)`` equals ``parse_phenotype(text, inputs, outputs, ...)``."""
 
@@ -40,6 +48,7 @@ class PhenotypeParser:
         self.inputs = inputs
         self.outputs = outputs
         self.implication = implication
+        self._known_terminals: dict[str, list[_Action]] = {}
         # (variable, value) as written, case-insensitively -> the item it stands for
         self.items: dict[tuple[str, str], PhenotypeItem] = {}
         for variable in inputs:
@@ -57,16 +66,38 @@ class PhenotypeParser:
 
     def parse(self, text: str) -> Ruleset:
         try:
-            return self._parse(text)
+            return self._build(self._actions(text))
         except (_Unexpected, RulesetSyntaxError):
             return parse_phenotype(text, self.inputs, self.outputs, implication=self.implication)
 
-    def _parse(self, text: str) -> Ruleset:
+    def parse_terminals(
+        self, terminals: tuple[str, ...], ids: Sequence[int] | np.ndarray
+    ) -> Ruleset:
+        """``parse(" ".join(terminals[i] for i in ids))`` without the text: a grammar's
+        terminals are read once each (and remembered), and the phenotype is their
+        actions in order. Anything unusual goes the way of :meth:`parse`."""
+        actions: list[_Action] = []
+        try:
+            for i in ids:
+                actions.extend(self._terminal_actions(terminals[i]))
+            return self._build(actions)
+        except (_Unexpected, RulesetSyntaxError):
+            return self.parse(" ".join(terminals[i] for i in ids))
+
+    def _terminal_actions(self, terminal: str) -> list[_Action]:
+        found = self._known_terminals.get(terminal)
+        if found is None:
+            found = self._actions(terminal)  # raises _Unexpected before remembering
+            self._known_terminals[terminal] = found
+        return found
+
+    def _actions(self, text: str) -> list[_Action]:
+        """The text's tokens as actions: ("item", item), ("open", "VERY" or "NOT") or
+        ("close", "")."""
         if _OTHER.search(text):  # line breaks and the like: the full parser's business
             raise _Unexpected
         tokens = _TOKENS.findall(text)
-        # items: ("ant", Expression) or ("cons", Consequent), built group by group
-        groups: list[tuple[str, list[PhenotypeItem]]] = [("", [])]
+        actions: list[_Action] = []
         k = 0
         n = len(tokens)
         while k < n:
@@ -74,17 +105,14 @@ class PhenotypeParser:
             if other:
                 raise _Unexpected
             if punct == ")":
-                if len(groups) == 1:
-                    raise _Unexpected
-                hedge, inner = groups.pop()
-                groups[-1][1].extend(_apply(hedge, inner))
+                actions.append(("close", ""))
                 k += 1
                 continue
             if punct or k + 1 >= n or tokens[k + 1][1] != "(":
                 raise _Unexpected
             upper = word.upper()
             if upper in ("VERY", "NOT"):
-                groups.append((upper, []))
+                actions.append(("open", upper))
                 k += 2
                 continue
             if k + 3 >= n or not tokens[k + 2][0] or tokens[k + 3][1] != ")":
@@ -92,12 +120,30 @@ class PhenotypeParser:
             item = self.items.get((word.lower(), tokens[k + 2][0].lower()))
             if item is None:
                 raise _Unexpected
-            groups[-1][1].append(item)
+            actions.append(("item", item))
             k += 4
+        return actions
+
+    def _build(self, actions: list[_Action]) -> Ruleset:
+        # items: ("ant", Expression) or ("cons", Consequent), built group by group
+        groups: list[tuple[str, list[PhenotypeItem]]] = [("", [])]
+        for kind, value in actions:
+            if kind == "item":
+                assert not isinstance(value, str)
+                groups[-1][1].append(value)
+            elif kind == "open":
+                assert isinstance(value, str)
+                groups.append((value, []))
+            else:
+                if len(groups) == 1:
+                    raise _Unexpected
+                hedge, inner = groups.pop()
+                groups[-1][1].extend(_apply(hedge, inner))
         if len(groups) != 1:
             raise _Unexpected
         rules = rules_from_items(groups[0][1], "<phenotype>")
-        return Ruleset(self.inputs, self.outputs, rules, self.implication)
+        # The items hold the variables' own spellings: the ruleset is canonical as built.
+        return Ruleset.canonical(self.inputs, self.outputs, rules, self.implication)
 
 
 def _apply(hedge: str, inner: list[PhenotypeItem]) -> list[PhenotypeItem]:

@@ -90,6 +90,25 @@ class Ruleset:
             self, "rules", tuple(canonical_rule(r, inputs, outputs) for r in self.rules)
         )
 
+    @classmethod
+    def canonical(
+        cls,
+        inputs: tuple[Variable, ...],
+        outputs: tuple[Variable, ...],
+        rules: tuple[Rule, ...],
+        implication: Implication = Implication.PRODUCT,
+    ) -> Ruleset:
+        """A ruleset from rules already in canonical form (every name spelled as its
+        variable and term define it, every variable among ``inputs``/``outputs``):
+        what a parser that builds its atoms from the variables themselves makes. The
+        checks of the constructor are skipped; equal to ``Ruleset(...)`` of the same."""
+        ruleset = object.__new__(cls)
+        object.__setattr__(ruleset, "inputs", inputs)
+        object.__setattr__(ruleset, "outputs", outputs)
+        object.__setattr__(ruleset, "rules", rules)
+        object.__setattr__(ruleset, "implication", implication)
+        return ruleset
+
     def input(self, name: str) -> Variable:
         return _lookup(self.inputs)[name.lower()]
 
