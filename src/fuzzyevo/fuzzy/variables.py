@@ -55,6 +55,15 @@ class Variable:
             if not self.low <= self.default <= self.high:
                 raise DefinitionError(f"variable {self.name}: default outside the range")
 
+    def __hash__(self) -> int:
+        # Variables key the compiler's caches (consequent sets, column tables) and are
+        # immutable: the hash, which walks every term's points, is computed once.
+        cached = self.__dict__.get("_hash")
+        if cached is None:
+            cached = hash((self.name, self.low, self.high, self.terms, self.default))
+            object.__setattr__(self, "_hash", cached)
+        return cached
+
     @property
     def fallback(self) -> float:
         """The value an output takes when no rule fires for it."""
