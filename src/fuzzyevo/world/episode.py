@@ -92,6 +92,7 @@ class EnvArrays(NamedTuple):
 def run_range(
     p: PackArrays,
     tree: TreeArrays,
+    angle_bit: np.ndarray,
     three: bool,
     n_motor: int,
     env: EnvArrays,
@@ -106,7 +107,8 @@ def run_range(
     lo: int,
     hi: int,
 ) -> None:
-    """The episodes of agents ``lo:hi``, in lockstep."""
+    """The episodes of agents ``lo:hi``, in lockstep. ``angle_bit[c]``: the relative
+    angles feature column ``c`` is made of (features.angle_bits)."""
     obstacle_centers = env.obstacle_centers  # the arrays leave the tuples once
     obstacle_radii = env.obstacle_radii
     obstacle_count = env.obstacle_count
@@ -158,6 +160,23 @@ def run_range(
     speed = np.empty(n)
     score = np.zeros(n)
     states = np.zeros((n, p.col_low.shape[0]))
+    # The angles each agent's rulesets can read: its own ruleset's and, if the tree
+    # has fixed rulesets, theirs; sensing leaves the others out.
+    n_rulesets = p.rule_start.shape[0] - 1
+    reads = np.zeros(max(n_rulesets, 1), np.int64)
+    for s in range(n_rulesets):
+        for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
+            reads[s] |= angle_bit[p.used_cols[k]]
+    fixed_reads = 0
+    own_read = False
+    for k in range(n_nodes):
+        if node_ruleset[k] >= 0:
+            fixed_reads |= reads[node_ruleset[k]]
+        else:
+            own_read = True
+        if node_priority_ruleset[k] >= 0:
+            fixed_reads |= reads[node_priority_ruleset[k]]
+    wanted = np.empty(n, np.int64)
     weight = np.zeros((n, n_nodes))
     motor_num = np.zeros((n, n_motor))
     motor_den = np.zeros((n, n_motor))
@@ -179,6 +198,7 @@ def run_range(
         cp[i] = math.cos(pitch[i])
         sp[i] = math.sin(pitch[i])
         speed[i] = params[P_INITIAL_SPEED]
+        wanted[i] = fixed_reads | (reads[agent_ruleset[a]] if own_read else 0)
         outcome[a] = TIMEOUT
         steps_taken[a] = max_steps
         active[i] = i
@@ -216,6 +236,7 @@ def run_range(
                 hazard_count,
                 goal,
                 params,
+                wanted[i],
             )
             score[i] = add_step_reward(score[i], distance, strength, params)
             for k in range(n_nodes):
@@ -326,6 +347,7 @@ def run_range(
 def run_parallel(
     p: PackArrays,
     tree: TreeArrays,
+    angle_bit: np.ndarray,
     three: bool,
     n_motor: int,
     env: EnvArrays,
@@ -345,6 +367,7 @@ def run_parallel(
         run_range(
             p,
             tree,
+            angle_bit,
             three,
             n_motor,
             env,

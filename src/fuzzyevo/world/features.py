@@ -63,3 +63,35 @@ def features(dims: int) -> tuple[str, ...]:
 def motors(dims: int) -> tuple[str, ...]:
     features(dims)
     return MOTORS_2D if dims == 2 else MOTORS_3D
+
+
+#: The relative angles the simulator computes, as bits (world.step.WANT_*): for each
+#: sensor its azimuth (theta; the direction in 2D) and its elevation (phi).
+ANGLE_BITS = {
+    ("collision", "theta"): 1,
+    ("collision", "phi"): 2,
+    ("goal", "theta"): 4,
+    ("goal", "phi"): 8,
+    ("runaway", "theta"): 16,
+    ("runaway", "phi"): 32,
+}
+
+
+def angle_bits(dims: int) -> tuple[int, ...]:
+    """Per feature column: the angles it is made of (0 for the other features), so
+    the simulator computes only the angles some ruleset reads."""
+    bits = []
+    for name in features(dims):
+        sensor, _, rest = name.partition("-")
+        if not rest.startswith("dir"):
+            bits.append(0)
+            continue
+        theta = ANGLE_BITS[(sensor, "theta")]
+        phi = ANGLE_BITS[(sensor, "phi")]
+        if rest in ("dir", "dir-abs", "dir-theta", "dir-theta-abs"):
+            bits.append(theta)
+        elif rest in ("dir-phi", "dir-phi-abs"):
+            bits.append(phi)
+        else:  # dir-max-abs: the larger of both
+            bits.append(theta | phi)
+    return tuple(bits)

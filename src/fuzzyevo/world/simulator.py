@@ -54,7 +54,7 @@ from fuzzyevo.fuzzy.compiled import CompiledPack
 from fuzzyevo.fuzzy.rules import Implication
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import EnvArrays, TreeArrays, run_parallel, run_range
-from fuzzyevo.world.features import features, motors
+from fuzzyevo.world.features import angle_bits, features, motors
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.step import COLLISION, GOAL, TIMEOUT
 
@@ -126,6 +126,7 @@ def simulate(
     args = (
         pack.arrays,
         tree,
+        np.array(angle_bits(dims), np.int64),
         dims == 3,
         n_motor,
         _env_arrays(environments),

@@ -41,6 +41,12 @@ TIMEOUT, GOAL, COLLISION = 0, 1, 2
 
 TINY_SPEED = 1e-9
 
+#: The relative angles :func:`sense` can leave out (see features.angle_bits).
+WANT_COLLISION_THETA, WANT_COLLISION_PHI = 1, 2
+WANT_GOAL_THETA, WANT_GOAL_PHI = 4, 8
+WANT_RUNAWAY_THETA, WANT_RUNAWAY_PHI = 16, 32
+WANT_ALL = 63
+
 
 @njit(inline="always")
 def wrap(angle: float) -> float:
@@ -63,11 +69,14 @@ def relative(
     cp: float,
     sp: float,
     three: bool,
+    want_theta: bool = True,
+    want_phi: bool = True,
 ) -> tuple[float, float]:
     """Normalized (azimuth, elevation) of a world vector in the agent's frame
-    (``cy, sy, cp, sp``: the cosines and sines of its yaw and pitch)."""
+    (``cy, sy, cp, sp``: the cosines and sines of its yaw and pitch). An angle not
+    wanted is not computed (0 instead: nobody reads it); the other is the same."""
     if not three:
-        if dx == 0.0 and dy == 0.0:
+        if (dx == 0.0 and dy == 0.0) or not want_theta:
             return 0.0, 0.0
         return -wrap(math.atan2(dy, dx) - yaw) / math.pi, 0.0
     df = dx * cp * cy + dy * cp * sy + dz * sp
@@ -76,8 +85,9 @@ def relative(
     horizontal = math.sqrt(df * df + dl * dl)
     if horizontal == 0.0 and du == 0.0:
         return 0.0, 0.0
-    theta = math.atan2(dl, df) if horizontal > 0.0 else 0.0
-    return -theta / math.pi, math.atan2(du, horizontal) / (0.5 * math.pi)
+    theta = math.atan2(dl, df) if horizontal > 0.0 and want_theta else 0.0
+    phi = math.atan2(du, horizontal) / (0.5 * math.pi) if want_phi else 0.0
+    return -theta / math.pi, phi
 
 
 @njit(inline="always")
@@ -102,9 +112,12 @@ def sense(
     hazard_count: np.ndarray,
     goal: np.ndarray,
     params: np.ndarray,
+    wanted: int = WANT_ALL,
 ) -> tuple[float, float]:
     """Write the sensed features into ``state`` (one agent's row); returns (goal
-    distance, runaway strength)."""
+    distance, runaway strength). ``wanted``: the angles some ruleset of this agent
+    reads (bits WANT_*; features.angle_bits); the others are not computed and read
+    0: a relative angle costs an atan2, and many rulesets read few directions."""
     fx = cp * cy
     fy = cp * sy
     fz = sp
@@ -138,23 +151,41 @@ def sense(
         steps = best / moving / params[P_COLLISION_HORIZON]
         if steps < 1.0:
             ttc = steps
-            c_theta, c_phi = relative(
-                obstacle_centers[e, best_j, 0] - px,
-                obstacle_centers[e, best_j, 1] - py,
-                obstacle_centers[e, best_j, 2] - pz,
-                yaw,
-                cy,
-                sy,
-                cp,
-                sp,
-                three,
-            )
+            if wanted & (WANT_COLLISION_THETA | WANT_COLLISION_PHI):
+                c_theta, c_phi = relative(
+                    obstacle_centers[e, best_j, 0] - px,
+                    obstacle_centers[e, best_j, 1] - py,
+                    obstacle_centers[e, best_j, 2] - pz,
+                    yaw,
+                    cy,
+                    sy,
+                    cp,
+                    sp,
+                    three,
+                    (wanted & WANT_COLLISION_THETA) != 0,
+                    (wanted & WANT_COLLISION_PHI) != 0,
+                )
     # goal
     gx = goal[e, 0] - px
     gy = goal[e, 1] - py
     gz = goal[e, 2] - pz
     distance = math.sqrt(gx * gx + gy * gy + gz * gz)
-    g_theta, g_phi = relative(gx, gy, gz, yaw, cy, sy, cp, sp, three)
+    g_theta = 0.0
+    g_phi = 0.0
+    if wanted & (WANT_GOAL_THETA | WANT_GOAL_PHI):
+        g_theta, g_phi = relative(
+            gx,
+            gy,
+            gz,
+            yaw,
+            cy,
+            sy,
+            cp,
+            sp,
+            three,
+            (wanted & WANT_GOAL_THETA) != 0,
+            (wanted & WANT_GOAL_PHI) != 0,
+        )
     arrival = min(1.0, distance / moving / params[P_ARRIVAL_HORIZON])
     # runaway
     rx = 0.0
@@ -179,8 +210,20 @@ def sense(
     strength = min(1.0, math.sqrt(rx * rx + ry * ry + rz * rz))
     r_theta = 0.0
     r_phi = 0.0
-    if strength > 0.0:
-        r_theta, r_phi = relative(rx, ry, rz, yaw, cy, sy, cp, sp, three)
+    if strength > 0.0 and wanted & (WANT_RUNAWAY_THETA | WANT_RUNAWAY_PHI):
+        r_theta, r_phi = relative(
+            rx,
+            ry,
+            rz,
+            yaw,
+            cy,
+            sy,
+            cp,
+            sp,
+            three,
+            (wanted & WANT_RUNAWAY_THETA) != 0,
+            (wanted & WANT_RUNAWAY_PHI) != 0,
+        )
     if three:
         state[0] = c_theta
         state[1] = c_phi
