@@ -298,19 +298,25 @@ def run_range(
             e = agent_env[a]
             d0 = motor_den[i, 0]
             turn = motor_num[i, 0] / d0 if d0 > 0.0 else 0.0
-            yaw[i] = wrap(yaw[i] - turn * max_turn)
+            # A heading that did not change keeps its cosine and sine (the same
+            # values: an angle equal to the last, and not a zero whose sign may
+            # have flipped); agents going straight are common.
+            turned = wrap(yaw[i] - turn * max_turn)
+            if turned != yaw[i] or turned == 0.0:
+                cy[i] = math.cos(turned)
+                sy[i] = math.sin(turned)
+            yaw[i] = turned
             if three:
                 d1 = motor_den[i, 1]
                 lift = motor_num[i, 1] / d1 if d1 > 0.0 else 0.0
-                pitch[i] = min(0.5 * math.pi, max(-0.5 * math.pi, pitch[i] + lift * max_turn))
+                tilted = min(0.5 * math.pi, max(-0.5 * math.pi, pitch[i] + lift * max_turn))
+                if tilted != pitch[i] or tilted == 0.0:
+                    cp[i] = math.cos(tilted)
+                    sp[i] = math.sin(tilted)
+                pitch[i] = tilted
             dl = motor_den[i, n_motor - 1]
             faster = motor_num[i, n_motor - 1] / dl if dl > 0.0 else 0.0
             speed[i] = min(max_speed, max(min_speed, speed[i] + faster * speed_change))
-            cy[i] = math.cos(yaw[i])
-            sy[i] = math.sin(yaw[i])
-            if three:
-                cp[i] = math.cos(pitch[i])
-                sp[i] = math.sin(pitch[i])
             px[i] += speed[i] * cp[i] * cy[i]
             py[i] += speed[i] * cp[i] * sy[i]
             pz[i] += speed[i] * sp[i]
