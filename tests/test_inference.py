@@ -176,10 +176,11 @@ EDGE_INPUTS = (*INPUTS, CATALOG["goal-seek-priority"], CATALOG["goal-dir-abs"])
 
 
 def edge_values(variable):
-    """Every breakpoint of the variable's terms and its range ends, exactly and 1e-12
-    to either side: where a piecewise-linear degree is most easily off by one ulp."""
+    """Every breakpoint of the variable's terms and its range ends, exactly, one ulp
+    and 1e-12 to either side: where a piecewise-linear degree is most easily off."""
     points = {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
-    return sorted(p + d for p in points for d in (0.0, -1e-12, 1e-12))
+    near = [np.nextafter(p, -np.inf) for p in points] + [np.nextafter(p, np.inf) for p in points]
+    return sorted([p + d for p in points for d in (0.0, -1e-12, 1e-12)] + near)
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -216,3 +217,33 @@ def test_a_term_that_falls_to_zero_at_a_breakpoint_is_exactly_zero_there():
         values, fired = infer_batch(compile_rulesets([ruleset]), states, per_state=per_state)
         assert fired[:, 0].tolist() == [False, True, True, False]
         assert values[0, 0] == 0.0  # the DEFAULT, not HIGH's centroid
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_memberships_stay_in_zero_one_one_ulp_beside_every_breakpoint_and_cell_edge(dims):
+    """The kernels place a value by a grid of cells, then walk to its interval. One ulp
+    below a breakpoint that is also a cell edge, the grid once named the next interval:
+    memberships came out as -1.4e-16 or 1 + 2e-16 (a negative firing strength then
+    pulled the Center of Sums). Every membership must be in [0, 1] and equal the
+    reference, on every variable of the task schema."""
+    from fuzzyevo.behaviors.tasks import schema
+    from fuzzyevo.fuzzy.kernels import locate
+
+    pack = compile_rulesets([], schema(dims))
+    p = pack.arrays
+    checked = 0
+    for c, variable in enumerate(pack.schema.inputs):
+        cells = p.col_cell_start[c + 1] - p.col_cell_start[c]
+        width = (variable.high - variable.low) / cells
+        points = {variable.low, variable.high, *(x for t in variable.terms for x, _ in t.points)}
+        edges = {variable.low + k * width for k in range(cells + 1)}
+        for x0 in points | edges:
+            for x in (np.nextafter(x0, -np.inf), x0, np.nextafter(x0, np.inf)):
+                fraction, base = locate(p, c, x)
+                inside = min(max(x, variable.low), variable.high)
+                for local, term in enumerate(variable.terms):
+                    degree = p.coef[base + 4 * local] + p.coef[base + 4 * local + 1] * fraction
+                    assert 0.0 <= degree <= 1.0, (variable.name, term.name, x, degree)
+                    assert degree == pytest.approx(term.membership(inside), abs=1e-12)
+                    checked += 1
+    assert checked > 5000

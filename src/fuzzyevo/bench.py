@@ -124,6 +124,35 @@ def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) 
                     steps,
                     repeats,
                 )
+    figures.update(_generation_figures(repeats))
+    return figures
+
+
+def _generation_figures(repeats: int) -> dict[str, float]:
+    """A generation's work as evolution sees it: 50 random Full composites of the
+    paper's grammar (from 50 to 200 codons) in 4 environments each, one call."""
+    from fuzzyevo.behaviors.grammars import controller_grammar
+    from fuzzyevo.experiment.evolution import phenotype_ruleset
+    from fuzzyevo.experiment.parameters import RunSpec
+    from fuzzyevo.ge.mapping import map_genome
+
+    params = WorldParams()
+    figures: dict[str, float] = {}
+    for dims in (2, 3):
+        spec = RunSpec("ca-gs-ra", dims, "full", 0)
+        grammar = controller_grammar("ca-gs-ra", dims, "full")
+        rng = np.random.default_rng(50 + dims)
+        rulesets = [
+            phenotype_ruleset(spec, map_genome(grammar, rng.integers(0, 256, n)).phenotype)
+            for n in rng.integers(50, 201, 50)
+        ]
+        controller = Controller.for_evolution("ca-gs-ra", dims, "full")
+        task = get_task("ca-gs-ra")
+        envs = EnvironmentBatch.of(task_environments(task, dims, params)[:4])
+        steps = int(controller.run(rulesets, envs, params).steps.sum())
+        figures[f"generation_ca_gs_ra_{dims}d_50_random_full_x4_one_core_agent_steps_per_s"] = (
+            median_rate(functools.partial(controller.run, rulesets, envs, params), steps, repeats)
+        )
     return figures
 
 
@@ -170,6 +199,45 @@ def reference_figures(repeats: int = 5) -> dict[str, float]:
     }
 
 
+#: The mapping workload (as in the speed issue's comparison with PonyGE2): random
+#: genomes of 50 to 200 8-bit codons, standard mapping, no wraps.
+MAPPING_GENOMES = 20_000
+
+#: A grammar of the shape of PonyGE2's ``letter.bnf`` (a recursive string of letters
+#: through several levels), written here for the mapping figure.
+LETTERS = """
+<string> ::= <letter> | <letter> <string>
+<letter> ::= <vowel> | <consonant> | <mark>
+<mark> ::= "," | "." | "!" | "?"
+<vowel> ::= "a" | "e" | "i" | "o" | "u" | "A" | "E" | "I" | "O" | "U"
+<consonant> ::= <lower> | <upper>
+<lower> ::= "b" | "c" | "d" | "f" | "g" | "h" | "k" | "l" | "m" | "n" | "p" | "r" | "s" | "t"
+<upper> ::= "B" | "C" | "D" | "F" | "G" | "H" | "K" | "L" | "M" | "N" | "P" | "R" | "S" | "T"
+"""
+
+
+def mapping_figures(repeats: int = 5) -> dict[str, float]:
+    """Genomes mapped per second by the compiled mapping, one call per population."""
+    from fuzzyevo.behaviors.grammars import controller_grammar
+    from fuzzyevo.ge.compiled import compile_grammar, map_population
+    from fuzzyevo.ge.grammar import parse_grammar
+
+    rng = np.random.default_rng(7)
+    genomes = [rng.integers(0, 256, rng.integers(50, 201)) for _ in range(MAPPING_GENOMES)]
+    figures = {}
+    for name, grammar in (
+        ("paper_figure_3", controller_grammar("ca-gs", 2, "monolithic")),
+        ("letters", parse_grammar(LETTERS, "letters")),
+    ):
+        compiled = compile_grammar(grammar)
+        figures[f"mapping_{name}_genomes_per_s"] = median_rate(
+            functools.partial(map_population, compiled, genomes, 0, None),
+            len(genomes),
+            repeats,
+        )
+    return figures
+
+
 def run_benchmarks(repeats: int = 5, evolution: bool = False) -> dict[str, Any]:
     from fuzzyevo.experiment.executors import machine
 
@@ -178,15 +246,25 @@ def run_benchmarks(repeats: int = 5, evolution: bool = False) -> dict[str, Any]:
         **reference_figures(repeats),
         **simulator_figures(repeats),
         **inference_figures(repeats=repeats),
+        **mapping_figures(repeats),
         **(evolution_figures(repeats) if evolution else {}),
     }
 
 
+REFERENCE = "reference_sketch_hierarchy_2d_one_core_agent_steps_per_s"
+
+
 def format_report(figures: dict[str, Any]) -> str:
+    """One line per figure; agent-step rates also as a share of the reference sketch
+    measured in the same run (what carries over from one machine to another)."""
     lines = [f"machine: {figures['machine']}"]
+    reference = figures.get(REFERENCE)
     for key, value in figures.items():
         if key.endswith("_seconds"):
-            lines.append(f"{key:<64} {value:8.2f} s")
+            lines.append(f"{key:<72} {value:8.2f} s")
         elif key != "machine":
-            lines.append(f"{key:<64} {value / 1e6:8.2f} M")
+            share = ""
+            if reference and key.endswith("agent_steps_per_s") and key != REFERENCE:
+                share = f"   ({value / reference:.2f} of the reference)"
+            lines.append(f"{key:<72} {value / 1e6:8.2f} M{share}")
     return "\n".join(lines)

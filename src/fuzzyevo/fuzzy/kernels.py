@@ -57,6 +57,11 @@ def locate(p: PackArrays, c: int, x: float) -> tuple[float, int]:
     bp_x = p.bp_x
     while j < last_interval and x > bp_x[bp + j + 1]:
         j += 1
+    # The grid's guess can be one interval too far: x one ulp below a breakpoint
+    # that is also a cell edge rounds into the next cell. There t would be negative
+    # and a membership -1e-16 or 1 + 1e-16; step back to the interval x is in.
+    while j > 0 and x < bp_x[bp + j]:
+        j -= 1
     left = bp_x[bp + j]
     t = (x - left) / (bp_x[bp + j + 1] - left)
     upper = 1 if t > 0.5 else 0  # anchor at the nearer end; t - 1 is exact there
