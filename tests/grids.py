@@ -36,11 +36,11 @@ seeds = 2
 )
 
 
-# Long enough (about 9 s in one process) to be killed part-way.
+# Long enough to be killed part-way (about 5 s in one process, with the lockstep kernel).
 KILLABLE = (
     TINY.replace('name = "tiny"', 'name = "killable"')
-    .replace("population = 8", "population = 16")
-    .replace("generations = 4", "generations = 12")
+    .replace("population = 8", "population = 24")
+    .replace("generations = 4", "generations = 16")
     .replace("seeds = 2", "seeds = 3")
 )
 

@@ -102,7 +102,7 @@ def test_sigkill_of_the_main_process_then_resume_equals_an_uninterrupted_grid(
     db = tmp_path / "killed.db"
     rng = random.Random(4)
     kills = 0
-    for _attempt in range(12):
+    for _attempt in range(40):
         # kill at a random point of progress (so many more generations stored), not at
         # a random time: the grid's speed must not decide whether the test kills at all
         target = _stored_generations(db) + rng.randint(1, 20)
@@ -153,7 +153,7 @@ def test_a_killed_worker_is_replaced_and_its_run_redone(tmp_path, killable_refer
     victim = None
     deadline = time.time() + 60
     while victim is None and time.time() < deadline:
-        time.sleep(0.5)
+        time.sleep(0.05)
         workers = [
             c
             for c in _children(process.pid)
@@ -162,10 +162,10 @@ def test_a_killed_worker_is_replaced_and_its_run_redone(tmp_path, killable_refer
         if workers and db.exists():
             with Store(db) as store:
                 started = store.rows("SELECT COUNT(*) FROM generations")[0][0]
-            if started:
+            if 0 < started < 7 * 16 // 2:  # (KILLABLE: 7 runs of 16 generations)
                 victim = workers[0]
     assert victim is not None, "no worker was seen running"
-    os.kill(victim, signal.SIGKILL)
+    os.kill(victim, signal.SIGKILL)  # while the grid runs: it has stored generations, not all
     _, err = process.communicate(timeout=300)
     assert process.returncode == 0, err.decode()
     assert results(db) == results(killable_reference)

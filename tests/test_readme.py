@@ -204,7 +204,7 @@ def fuzzyevo() -> str:
 
 
 def _long_reproduce(tmp_path: Path) -> None:
-    """The whole paper takes about 20 minutes: it must start, work, stop cleanly on
+    """The whole paper takes about 10 minutes: it must start, work, stop cleanly on
     Ctrl-C and say how to resume."""
     code, _, err = _interrupted_after([fuzzyevo(), "reproduce", "--quiet"], 40, tmp_path)
     assert code == 130, err[-2000:]
@@ -455,7 +455,7 @@ INLINE = {
     "fuzzyevo export": "test_table_examples",
     "python -m pytest tests/test_behaviors.py -k baselines": "test_the_baselines_command",
     "fuzzyevo bench": "test_table_examples",
-    "fuzzyevo run experiments/paper.toml --workers 2": "test_the_paper_grid_starts",
+    "fuzzyevo reproduce --workers 2": "test_the_paper_grid_starts_on_two_workers",
     "fuzzyevo bench --evolution": "test_table_examples",
 }
 
@@ -480,9 +480,14 @@ def test_the_baselines_command():
     assert re.search(r"\d+ passed", result.stdout)
 
 
-def test_the_paper_grid_starts(tmp_path):
-    """The paper's grid takes about 20 minutes: it must start and stop cleanly."""
-    command = [fuzzyevo(), "run", str(REPO / "experiments" / "paper.toml"), "--workers", "2"]
-    code, out, err = _interrupted_after([*command, "--db", "paper.db", "--quiet"], 25, tmp_path)
+def test_the_paper_grid_starts_on_two_workers(tmp_path):
+    """The paper's grid takes about 10 minutes: on 2 workers it must start, store
+    results and stop cleanly on Ctrl-C."""
+    command = [fuzzyevo(), "reproduce", "--workers", "2", "--out", "paper", "--quiet"]
+    code, _, err = _interrupted_after(command, 35, tmp_path)
     assert code == 130, err[-2000:]
-    assert "Traceback" not in err and "interrupted; run the same command again" in out
+    assert "Traceback" not in err and "run the same command again to resume" in err
+    with sqlite3.connect(tmp_path / "paper" / "results.db") as connection:
+        runs = connection.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        generations = connection.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
+    assert runs == 570 and generations > 0
