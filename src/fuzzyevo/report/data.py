@@ -82,6 +82,28 @@ class Session:
     machine: dict
 
 
+#: The kinds of baseline controller: the best state-free composite of the seed's folds,
+#: the shipped example hierarchy, and each primitive alone.
+BASELINE_KINDS = ("constant", "example", "collision-avoidance", "goal-seek", "runaway")
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """A controller that is not evolved, scored with a seed's fold protocol (the folds
+    of the runs with that seed), so it pairs with those runs."""
+
+    task: str
+    dims: int
+    kind: str  # one of BASELINE_KINDS
+    seed: int
+    folds: tuple[int, int, int]  # training, validation, testing
+    description: str  # for "constant": the DOA terms it holds, e.g. "HIGH, LOW"
+    training: float  # mean fitness on the training fold
+    validation: float  # mean fitness on the validation fold
+    test: float  # mean fitness on the testing fold
+    test_goal_share: float  # share of the testing fold's episodes that reach the goal
+
+
 @dataclass(frozen=True)
 class ReportData:
     database: Path
@@ -92,6 +114,7 @@ class ReportData:
     replays: dict[int, tuple[Replay, ...]]
     world: dict  # the world parameters of the runs (one set, or the first)
     ge: dict  # the GE parameters of the first run of each experiment
+    baselines: tuple[Baseline, ...] = ()  # none when the database has none
 
     def configurations(self) -> list[tuple[str, int]]:
         """(task, dims) pairs in the order of the report."""
@@ -103,6 +126,11 @@ class ReportData:
 
     def select(self, task: str, dims: int, controller: str) -> list[Run]:
         return [r for r in self.runs if (r.task, r.dims, r.controller) == (task, dims, controller)]
+
+    def baseline(self, task: str, dims: int, kind: str) -> list[Baseline]:
+        """The baselines of one kind for (task, dims), by seed."""
+        chosen = [b for b in self.baselines if (b.task, b.dims, b.kind) == (task, dims, kind)]
+        return sorted(chosen, key=lambda b: b.seed)
 
 
 def _connect(path: Path) -> sqlite3.Connection:
