@@ -21,6 +21,7 @@ from fuzzyevo.world.environments import (
     overlaps_start_or_goal,
 )
 from fuzzyevo.world.params import WorldParameterError, WorldParams
+from fuzzyevo.world.presets import PRESETS, world_preset
 
 PARAMS = WorldParams()
 
@@ -55,20 +56,23 @@ def test_goalseek_environments_have_no_obstacles():
     assert all(len(e.obstacle_radii) == 0 and len(e.hazard_radii) == 0 for e in envs)
 
 
+@pytest.mark.parametrize("preset", list(PRESETS))
 @pytest.mark.parametrize(
     ("task", "dims"), [("ca-gs", 2), ("ca-gs", 3), ("ca-gs-ra", 2), ("ca-gs-ra", 3)]
 )
-def test_sanity_baselines(task, dims):
+def test_sanity_baselines(task, dims, preset):
+    """The worlds' acceptance criteria, in every preset (fixed before any evolution)."""
+    params = world_preset(preset)
     t = T.get_task(task)
-    envs_list = T.task_environments(t, dims, PARAMS)
+    envs_list = T.task_environments(t, dims, params)
     envs = EnvironmentBatch.of(envs_list)
     single = Controller(t, dims, "single")
-    goal_seek = single.run([T.primitive_ruleset("goal-seek", dims)], envs, PARAMS)
-    is_blocked = np.array([blocked(e, PARAMS) for e in envs_list])
+    goal_seek = single.run([T.primitive_ruleset("goal-seek", dims)], envs, params)
+    is_blocked = np.array([blocked(e, params) for e in envs_list])
     assert np.mean(goal_seek.outcome[is_blocked] == 2) > 0.5  # collides in most
-    avoid = single.run([T.primitive_ruleset("collision-avoidance", dims)], envs, PARAMS)
+    avoid = single.run([T.primitive_ruleset("collision-avoidance", dims)], envs, params)
     assert np.mean(avoid.outcome == 1) < 0.1  # rarely reaches the goal
-    hierarchy = Controller(t, dims, "hierarchy").run([T.example_composite(t, dims)], envs, PARAMS)
+    hierarchy = Controller(t, dims, "hierarchy").run([T.example_composite(t, dims)], envs, params)
     assert np.mean(hierarchy.outcome == 1) >= 0.9
 
 

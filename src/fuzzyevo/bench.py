@@ -2,6 +2,9 @@
 
 Figures are agent-steps or inferences per second; each is the median over
 ``repeats`` timed calls after one untimed call that compiles (or loads) the kernel.
+Everything runs in the ``compact`` world (:data:`BENCH_WORLD`), so the figures stay
+comparable with those measured before the ``paper`` preset became the default (a step
+costs about the same in both; ``paper`` episodes are about five times longer).
 """
 
 from __future__ import annotations
@@ -28,7 +31,10 @@ from fuzzyevo.fuzzy.expressions import Atom, conjoin
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Consequent, Rule, Ruleset
 from fuzzyevo.world.environments import EnvironmentBatch
-from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import world_preset
+
+#: The world of every figure (see the module's docstring).
+BENCH_WORLD = "compact"
 
 #: The benchmark ruleset: 10 rules over 2 inputs, in the style of the paper's rules.
 TEN_RULES = """
@@ -102,7 +108,7 @@ def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) 
     """Agent-steps per second: hierarchical CA-GS-RA (the shipped example composite) in
     2D and 3D, and a 30-rule monolithic ruleset in 2D, in the standard environments."""
     batches = SIMULATOR_BATCHES if batches is None else batches
-    params = WorldParams()
+    params = world_preset(BENCH_WORLD)
     task = get_task("ca-gs-ra")
     figures: dict[str, float] = {}
     cases = [
@@ -136,10 +142,10 @@ def _generation_figures(repeats: int) -> dict[str, float]:
     from fuzzyevo.experiment.parameters import RunSpec
     from fuzzyevo.ge.mapping import map_genome
 
-    params = WorldParams()
+    params = world_preset(BENCH_WORLD)
     figures: dict[str, float] = {}
     for dims in (2, 3):
-        spec = RunSpec("ca-gs-ra", dims, "full", 0)
+        spec = RunSpec("ca-gs-ra", dims, "full", 0, world=params)
         grammar = controller_grammar("ca-gs-ra", dims, "full")
         rng = np.random.default_rng(50 + dims)
         rulesets = [
@@ -168,12 +174,13 @@ def evolution_figures(repeats: int = 3) -> dict[str, float]:
 
     figures = {}
     for task, dims, controller in EVOLUTION_CASES:
-        evolve(RunSpec(task, dims, controller, 99, GEParams(population=10, generations=2)))
+        world = world_preset(BENCH_WORLD)
+        evolve(RunSpec(task, dims, controller, 99, GEParams(population=10, generations=2), world))
         times = []
         for seed in range(repeats):
             started = time.perf_counter()
             ge = GEParams(population=EVOLUTION_POPULATION, generations=EVOLUTION_GENERATIONS)
-            evolve(RunSpec(task, dims, controller, seed, ge))
+            evolve(RunSpec(task, dims, controller, seed, ge, world))
             times.append(time.perf_counter() - started)
         key = f"evolution_run_{task.replace('-', '_')}_{dims}d_{controller}_seconds"
         figures[key] = float(np.median(times))

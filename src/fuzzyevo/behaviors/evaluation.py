@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
 from fuzzyevo.world.features import PRIORITIES
 from fuzzyevo.world.params import WorldParameterError, WorldParams
+from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
 
 SIMULATE_CONTROLLERS = ("hierarchy", "monolithic", "primitive")
@@ -44,10 +45,12 @@ def parse_env_range(text: str) -> list[int]:
     return indices
 
 
-def parse_world_overrides(items: list[str] | None) -> WorldParams:
-    """``["max_steps=500", "agent_radius=0.3"]`` -> WorldParams (defaults otherwise)."""
+def parse_world_overrides(items: list[str] | None, preset: str = DEFAULT_PRESET) -> WorldParams:
+    """``["max_steps=500", "agent_radius=0.3"]`` -> the world preset ``preset`` with those
+    fields changed."""
     values: dict[str, Any] = {}  # int and float fields by name: WorldParams checks them
-    known = WorldParams().as_dict()
+    base = world_preset(preset)
+    known = base.as_dict()
     for item in items or []:
         name, _, raw = item.partition("=")
         name = name.strip().replace("-", "_")
@@ -61,7 +64,7 @@ def parse_world_overrides(items: list[str] | None) -> WorldParams:
             raise FuzzyevoError(f"--world: {name} needs a number, not {raw!r}") from None
         values[name] = int(value) if isinstance(known[name], int) and value == int(value) else value
     try:
-        return WorldParams(**values)
+        return replace(base, **values)
     except WorldParameterError as error:
         raise FuzzyevoError(f"--world: {error}") from None
 

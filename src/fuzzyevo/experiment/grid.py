@@ -7,7 +7,8 @@ Layout::
     [ge]                               # optional: GE parameters for every block
     population = 50
     [world]                            # optional: world parameters for every block
-    max_steps = 1500
+    preset = "paper"                   # a named world (world/presets.py); the default
+    max_steps = 1500                   # single fields override the preset
 
     [[block]]                          # one or more
     tasks = ["ca-gs", "ca-gs-ra"]
@@ -16,6 +17,7 @@ Layout::
     seeds = 30                         # 0 .. 29; or a list, e.g. [0, 5, 9]
     skip = [{ dims = 2, controller = "medium" }]   # optional: combinations left out
     [block.ge]                         # optional overrides for this block
+    [block.world]                      # likewise (preset = "compact", fields)
 
 Unknown keys and bad values are errors naming the file and the key.
 """
@@ -31,6 +33,8 @@ from fuzzyevo.behaviors.tasks import TASKS, controller_variables, get_task
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
+from fuzzyevo.world.presets import world_preset
 
 
 class ExperimentError(FuzzyevoError):
@@ -59,11 +63,17 @@ def _check_keys(source: str, where: str, table: dict, allowed: set[str]) -> None
             )
 
 
-def _params(source: str, where: str, table: Any, cls: type, base: Any) -> Any:
+def _params(
+    source: str, where: str, table: Any, cls: type, base: Any, also: frozenset[str] = frozenset()
+) -> Any:
+    """``cls`` from ``base`` with the fields of ``table`` (``also``: other keys the
+    table may have had, named in the error for an unknown key)."""
     if not isinstance(table, dict):
         raise _fail(source, where, "must be a table")
     allowed = {f.name for f in fields(cls)}
-    _check_keys(source, where, table, allowed)
+    for key in table:
+        if key not in allowed:
+            _check_keys(source, where, {key: None}, allowed | also)
     for key, value in table.items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise _fail(source, f"{where}.{key}", f"must be a number, not {value!r}")
@@ -71,6 +81,21 @@ def _params(source: str, where: str, table: Any, cls: type, base: Any) -> Any:
         return cls(**{**base.as_dict(), **table})
     except FuzzyevoError as error:
         raise _fail(source, where, str(error)) from None
+
+
+def _world(source: str, where: str, table: Any, base: WorldParams) -> WorldParams:
+    """A ``[world]`` table: ``preset = NAME`` (else ``base``), then single fields."""
+    if isinstance(table, dict) and "preset" in table:
+        table = dict(table)
+        name = table.pop("preset")
+        if name not in WORLD_PRESETS:
+            raise _fail(
+                source,
+                f"{where}.preset",
+                f"unknown world preset {name!r} (choose from {', '.join(WORLD_PRESETS)})",
+            )
+        base = world_preset(name)
+    return _params(source, where, table, WorldParams, base, frozenset({"preset"}))
 
 
 def _string_list(source: str, where: str, value: Any, choices: tuple | None = None) -> list:
@@ -104,7 +129,11 @@ def _seeds(source: str, where: str, value: Any) -> list[int]:
     raise _fail(source, where, "must be a count (e.g. 30) or a list of whole numbers >= 0")
 
 
-def parse_experiment(text: str, source: str = "<experiment>") -> Experiment:
+def parse_experiment(
+    text: str, source: str = "<experiment>", world: WorldParams | None = None
+) -> Experiment:
+    """The experiment in ``text``; ``world`` replaces the default world (the ``paper``
+    preset) that the file's ``[world]`` tables start from."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -117,7 +146,7 @@ def parse_experiment(text: str, source: str = "<experiment>") -> Experiment:
     if not isinstance(description, str):
         raise _fail(source, "description", "must be a string")
     ge = _params(source, "ge", data.get("ge", {}), GEParams, GEParams())
-    world = _params(source, "world", data.get("world", {}), WorldParams, WorldParams())
+    world = _world(source, "world", data.get("world", {}), world or WorldParams())
     blocks = data.get("block")
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
@@ -144,7 +173,7 @@ def parse_experiment(text: str, source: str = "<experiment>") -> Experiment:
         )
         seeds = _seeds(source, f"{where}.seeds", block["seeds"])
         block_ge = _params(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
-        block_world = _params(source, f"{where}.world", block.get("world", {}), WorldParams, world)
+        block_world = _world(source, f"{where}.world", block.get("world", {}), world)
         skips = block.get("skip", [])
         if not isinstance(skips, list) or not all(isinstance(s, dict) for s in skips):
             raise _fail(source, f"{where}.skip", "must be a list of tables")
@@ -188,10 +217,11 @@ def load_experiment(path: str | Path) -> Experiment:
 PRESETS = ("paper", "quick")
 
 
-def load_preset(name: str) -> Experiment:
+def load_preset(name: str, world: WorldParams | None = None) -> Experiment:
+    """A shipped experiment; ``world`` replaces its default world (``--world-preset``)."""
     from importlib.resources import files
 
     if name not in PRESETS:
         raise ExperimentError(f"no shipped experiment {name!r} (there are: {', '.join(PRESETS)})")
     resource = files("fuzzyevo.experiment") / "presets" / f"{name}.toml"
-    return parse_experiment(resource.read_text(encoding="utf-8"), f"{name}.toml")
+    return parse_experiment(resource.read_text(encoding="utf-8"), f"{name}.toml", world)

@@ -2,7 +2,8 @@
 
 Units: lengths in world units, time in steps (one step = one control decision),
 angles in radians. The paper gives none of these values; the defaults below are
-ours, chosen so that the hand-designed hierarchy is effective (see the README).
+ours: the ``paper`` preset, calibrated so that the hand-designed controllers score
+about 140, the paper's anchor (see ``fuzzyevo.world.presets``).
 """
 
 from __future__ import annotations
@@ -54,16 +55,18 @@ class WorldParams:
         clearance: the least gap between an obstacle and the start or the goal area.
     """
 
+    # The defaults are the ``paper`` preset (world/presets.py says how it was
+    # calibrated; ``compact`` is the world of the first reference runs).
     agent_radius: float = 0.5
-    min_speed: float = 0.1
-    max_speed: float = 1.0
-    initial_speed: float = 0.5
-    max_turn: float = 0.25
-    max_speed_change: float = 0.05
+    min_speed: float = 0.06
+    max_speed: float = 0.19
+    initial_speed: float = 0.095
+    max_turn: float = 0.07
+    max_speed_change: float = 0.0018
     max_steps: int = 1500
-    collision_horizon: float = 30.0
-    sensing_margin: float = 1.0
-    arrival_horizon: float = 300.0
+    collision_horizon: float = 320.0
+    sensing_margin: float = 2.0
+    arrival_horizon: float = 1600.0
     goal_reward: float = 150.0
     collision_penalty: float = 150.0
     distance_weight: float = 0.03
