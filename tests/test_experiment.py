@@ -286,6 +286,7 @@ def test_export_csv_and_the_evolve_command(tmp_path, reference_db, capsys):
     assert main(["export", str(reference_db), "--csv", str(tmp_path / "csv")]) == 0
     names = sorted(p.name for p in (tmp_path / "csv").iterdir())
     assert names == [
+        "baselines.csv",
         "checkpoints.csv",
         "experiments.csv",
         "generations.csv",

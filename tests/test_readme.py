@@ -440,7 +440,7 @@ def test_reproduce_options(line, tmp_path, capsys, monkeypatch, request):
     out = capsys.readouterr().out
     assert "readme: 2 of 2 runs finished" in out
     assert (tmp_path / "out" / "report.md").exists()
-    assert (tmp_path / "out" / "results.digest").read_text().count("\n") == 7
+    assert (tmp_path / "out" / "results.digest").read_text().count("\n") == 8
 
 
 # ---------------------------------------------------------------- inline commands

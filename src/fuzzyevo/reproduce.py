@@ -1,7 +1,8 @@
 """The paper end to end: run the shipped grid, replay the best rulesets, write the report.
 
-Every step resumes: the grid continues from the database's checkpoints, replays
-are made only where missing, and the report is written anew from the database.
+Every step resumes: the grid continues from the database's checkpoints, replays,
+surveys and control baselines (:mod:`fuzzyevo.experiment.baselines`) are made only
+where missing, and the report is written anew from the database.
 Last, ``results.digest`` holds the digests of the results, to compare with the
 reference run's (``docs/reference-run/``) on any machine.
 """
@@ -12,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from fuzzyevo.experiment.baselines import compute_baselines
 from fuzzyevo.experiment.grid import Experiment, load_preset
 from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
 from fuzzyevo.experiment.runner import GridSummary, Progress, run_experiment
@@ -41,6 +43,7 @@ def reproduce(
     with Store(database) as store:
         replay_best(store, experiment.name)
         survey_initial_populations(store, experiment.name)
+        compute_baselines(store, experiment.name)
     from fuzzyevo.report import write_report  # the report needs matplotlib: only now
 
     report = write_report(database, out, experiment.name)

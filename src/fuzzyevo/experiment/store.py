@@ -5,9 +5,12 @@ status, timings, package version, folds, Best-of-Run), ``generations`` (per
 generation statistics and the BoG ruleset), ``checkpoints`` (a run's state after its
 last stored generation), ``sessions`` (each time a grid was run: wall time, workers,
 machine), ``replays`` (the best Best-of-Run rulesets replayed in their test
-environments, with the paths, for the report). The file is in WAL mode and every change is one
-transaction, so killing the process at any moment loses at most the work that was
-not yet committed and never corrupts the file; opening it again resumes.
+environments, with the paths, for the report), ``initial_populations`` (each run's
+generation 0 validated whole), ``baselines`` (controllers that are not evolved,
+scored per seed with the runs' folds: :mod:`fuzzyevo.experiment.baselines`). The
+file is in WAL mode and every change is one transaction, so killing the process at
+any moment loses at most the work that was not yet committed and never corrupts the
+file; opening it again resumes.
 """
 
 from __future__ import annotations
@@ -15,17 +18,21 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fuzzyevo import __version__
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.evolution import GenerationRecord, RunResult, RunState
 from fuzzyevo.experiment.parameters import RunSpec
 
+if TYPE_CHECKING:  # baselines simulate; the store only stores their rows
+    from fuzzyevo.experiment.baselines import BaselineResult
+
 APPLICATION = "fuzzyevo"
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -54,7 +61,7 @@ CREATE TABLE checkpoints (
     state TEXT NOT NULL);
 """
 
-# Versions 2 and 3 added these tables (only tables): an older file is upgraded in
+# Versions 2, 3 and 4 added these tables (only tables): an older file is upgraded in
 # place on opening, and keeps everything it holds.
 ADDED_TABLES = """
 CREATE TABLE IF NOT EXISTS sessions (
@@ -69,6 +76,13 @@ CREATE TABLE IF NOT EXISTS replays (
 CREATE TABLE IF NOT EXISTS initial_populations (
     run_id INTEGER PRIMARY KEY REFERENCES runs(id), rulesets INTEGER NOT NULL,
     effective INTEGER NOT NULL, best_validation REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS baselines (
+    experiment_id INTEGER NOT NULL REFERENCES experiments(id), task TEXT NOT NULL,
+    dims INTEGER NOT NULL, kind TEXT NOT NULL, seed INTEGER NOT NULL,
+    train_fold INTEGER NOT NULL, validation_fold INTEGER NOT NULL, test_fold INTEGER NOT NULL,
+    description TEXT NOT NULL, training REAL NOT NULL, validation REAL NOT NULL,
+    test REAL NOT NULL, test_per_env TEXT NOT NULL, test_goal_share REAL NOT NULL,
+    PRIMARY KEY (experiment_id, task, dims, kind, seed));
 """
 SCHEMA = SCHEMA_V1 + ADDED_TABLES
 
@@ -81,6 +95,7 @@ TABLES = (
     "sessions",
     "replays",
     "initial_populations",
+    "baselines",
 )
 
 
@@ -99,6 +114,8 @@ COST_COLUMNS = {
     "checkpoints": frozenset({"run_id"}),
     "replays": frozenset({"run_id"}),
     "initial_populations": frozenset({"run_id"}),
+    # last, so the digests of the tables before it read as they did before it existed
+    "baselines": frozenset({"experiment_id"}),
 }
 
 
@@ -164,7 +181,7 @@ class Store:
             raise StoreError(
                 f"{self.path}: not a fuzzyevo results database (written by another program)"
             )
-        if meta.get("schema_version") in ("1", "2"):
+        if meta.get("schema_version") in ("1", "2", "3"):
             self._upgrade()
             return
         if meta.get("schema_version") != str(SCHEMA_VERSION):
@@ -397,6 +414,40 @@ class Store:
             stale = [(r,) for (r,) in replayed if r not in run_ids]
             db.executemany("DELETE FROM replays WHERE run_id = ?", stale)
 
+    def replace_baselines(
+        self, experiment: str, task: str, dims: int, rows: Iterable[BaselineResult]
+    ) -> None:
+        """The baselines of the experiment's (task, dims) become ``rows``, in one
+        transaction (none: the configuration has none)."""
+        with self.transaction() as db:
+            (experiment_id,) = db.execute(
+                "SELECT id FROM experiments WHERE name = ?", (experiment,)
+            ).fetchone()
+            db.execute(
+                "DELETE FROM baselines WHERE experiment_id = ? AND task = ? AND dims = ?",
+                (experiment_id, task, dims),
+            )
+            db.executemany(
+                "INSERT INTO baselines VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        experiment_id,
+                        b.task,
+                        b.dims,
+                        b.kind,
+                        b.seed,
+                        *b.folds,
+                        b.description,
+                        b.training,
+                        b.validation,
+                        b.test,
+                        json.dumps(list(b.test_per_environment)),
+                        b.test_goal_share,
+                    )
+                    for b in rows
+                ],
+            )
+
     def count_attempt(self, run_id: int) -> None:
         with self.transaction() as db:
             db.execute("UPDATE runs SET attempts = attempts + 1 WHERE id = ?", (run_id,))
@@ -429,6 +480,27 @@ class Store:
             generation, validation, test, tuple(json.loads(per_env)), phenotype, ruleset
         )
         return records, result
+
+    def specs_by_configuration(self, experiment: str) -> dict[tuple[str, int], list[RunSpec]]:
+        """The specs of every run of the experiment (finished or not), by (task, dims)."""
+        grouped: dict[tuple[str, int], list[RunSpec]] = {}
+        for (spec,) in self.rows(
+            "SELECT r.spec FROM runs r JOIN experiments e ON r.experiment_id = e.id "
+            "WHERE e.name = ? ORDER BY r.id",
+            (experiment,),
+        ):
+            run = RunSpec.from_dict(json.loads(spec))
+            grouped.setdefault((run.task, run.dims), []).append(run)
+        return grouped
+
+    def baseline_keys(self, experiment: str) -> set[tuple[str, int, str, int]]:
+        """(task, dims, kind, seed) of every baseline stored for the experiment."""
+        rows = self.rows(
+            "SELECT b.task, b.dims, b.kind, b.seed FROM baselines b "
+            "JOIN experiments e ON b.experiment_id = e.id WHERE e.name = ?",
+            (experiment,),
+        )
+        return {(task, dims, kind, seed) for task, dims, kind, seed in rows}
 
     def rows(self, sql: str, parameters: tuple = ()) -> list[tuple]:
         try:
@@ -479,12 +551,15 @@ def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
                 for row in connection.execute(f"PRAGMA table_info({table})")
                 if row[1] not in cost
             ]
+            if not columns:  # a table an older version did not have: it holds nothing
+                tables[table] = []
+                continue
             if table == "experiments":
                 sql = f"SELECT {', '.join(columns)} FROM experiments"
-            elif table == "runs":
+            elif table in ("runs", "baselines"):
                 chosen = ", ".join(f"r.{c}" for c in columns)
                 sql = (
-                    f"SELECT e.name, {chosen} FROM runs r "
+                    f"SELECT e.name, {chosen} FROM {table} r "
                     "JOIN experiments e ON e.id = r.experiment_id"
                 )
             else:

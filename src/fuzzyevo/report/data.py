@@ -21,9 +21,10 @@ ABSTRACTIONS = ("full", "large", "medium", "small")
 
 
 #: The results-database schema this module writes for (``fuzzyevo.experiment.store``);
-#: older ones are read too, their missing tables (sessions, replays, surveys) as empty.
-SCHEMA_VERSION = "3"
-READABLE_VERSIONS = ("1", "2", "3")
+#: older ones are read too, their missing tables (sessions, replays, surveys,
+#: baselines) as empty.
+SCHEMA_VERSION = "4"
+READABLE_VERSIONS = ("1", "2", "3", "4")
 
 
 class ReportError(FuzzyevoError):
@@ -196,11 +197,11 @@ def choose_experiment(database: str | Path, experiment: str | None = None) -> st
     return _choose(database, names, experiment)
 
 
-def _rows(db: sqlite3.Connection, table: str, sql: str) -> list[tuple]:
+def _rows(db: sqlite3.Connection, table: str, sql: str, parameters: tuple = ()) -> list[tuple]:
     """The rows of ``sql``; none when an older database has no ``table``."""
     if not db.execute("SELECT 1 FROM sqlite_master WHERE name = ?", (table,)).fetchone():
         return []
-    return db.execute(sql).fetchall()
+    return db.execute(sql, parameters).fetchall()
 
 
 def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> ReportData:
@@ -287,6 +288,23 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         )
         if e in names.values()
     )
+    baselines = []
+    for row in _rows(
+        db,
+        "baselines",
+        "SELECT task, dims, kind, seed, train_fold, validation_fold, test_fold, description, "
+        "training, validation, test, test_goal_share FROM baselines "
+        f"WHERE experiment_id IN ({marks}) ORDER BY task, dims, kind, seed",
+        tuple(names),
+    ):
+        task, dims, kind, seed, *folds, description, training, validation, test, goal = row
+        if kind in BASELINE_KINDS:  # a kind some later version adds is not this report's
+            baselines.append(
+                Baseline(
+                    task, dims, kind, seed, (folds[0], folds[1], folds[2]), description,
+                    training, validation, test, goal,
+                )
+            )  # fmt: skip
     return ReportData(
         database=database,
         experiments=tuple(
@@ -299,6 +317,7 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         replays={k: tuple(v) for k, v in replays.items()},
         world=world,
         ge=ge,
+        baselines=tuple(baselines),
     )
 
 

@@ -1,0 +1,283 @@
+"""Control baselines: controllers that are not evolved, scored with the runs' folds.
+
+What an evolved controller is worth depends on what it needs no evolution to get.
+For each (task, dims) of an experiment and each seed of its runs there, these are
+scored with that seed's fold protocol (train on fold ``seed mod 10``, validate on
+``seed + 1``, test on ``seed + 2``: the folds of the runs with that seed), in the
+world of those runs (their spec's ``world``), so a baseline pairs with the runs of
+its seed:
+
+* ``constant``: the best *constant composite*. A constant composite holds one DOA
+  term per primitive whatever the state, written in the ruleset language as two
+  rules that ignore it (:func:`constant_text`)::
+
+      IF goal-arrival-time IS NOW THEN collision-avoidance-doa IS HIGH AND goal-seek-doa IS LOW
+      IF goal-arrival-time IS NOT NOW THEN collision-avoidance-doa IS HIGH AND goal-seek-doa IS LOW
+
+  Their firing strengths are ``m`` and ``1 - m``, so together they always fire in
+  full measure and each DOA is the Center of Sums of one set, ``M / A``. In floating
+  point ``(m M + (1 - m) M) / (m A + (1 - m) A)`` is that to within a few ulps, not
+  always exactly: a constant composite's DOA moves in the last bits between states
+  (``tests/test_baselines.py`` measures it; no more than 1e-15 relative), so it is
+  constant for every purpose but bit-identity. Every combination of the DOA
+  variables' terms (from the variable catalog: 5 x 5 for CA-GS, 5 x 5 x 5 for
+  CA-GS-RA) is a candidate, listed in :func:`constant_terms`'s order. Per seed the
+  candidate with the highest mean fitness over the 8 environments of its training
+  and validation folds is chosen (the first in that order on ties; the mean is
+  ``math.fsum / 8``, exactly rounded, so no summation order can split a tie) and
+  scored on the testing fold: the strongest controller that needs no state.
+* ``example``: the shipped example hierarchy (``behaviors/data/examples``).
+* ``collision-avoidance``, ``goal-seek``, ``runaway``: each of the task's shipped
+  primitives alone, giving the motor commands itself.
+
+The goalseek task (GOALSEEK evolved alone) has no composite: its only baseline is
+the shipped ``goal-seek`` primitive.
+
+An episode's fitness does not depend on the seed, nor on the other agents of a
+simulator call, so every candidate is simulated once in all 40 standard
+environments of the (task, dims) (one simulator call for all candidates) and each
+seed's choice and scores are read from that table.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.tasks import (
+    Task,
+    controller_variables,
+    example_composite,
+    get_task,
+    primitive_ruleset,
+    task_environments,
+)
+from fuzzyevo.experiment.store import Store
+from fuzzyevo.fuzzy.catalog import catalog
+from fuzzyevo.fuzzy.language import parse_ruleset
+from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.world.environments import FOLDS, EnvironmentBatch, fold_indices
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.simulator import OUTCOMES
+
+#: The input the two rules of a constant composite test: the Full level of every
+#: composite task reads it, and NOW and NOT NOW cover every state between them.
+CONSTANT_INPUT, CONSTANT_TERM = "goal-arrival-time", "NOW"
+GOAL = OUTCOMES.index("goal")
+
+
+@dataclass(frozen=True)
+class BaselineResult:
+    """One baseline of one seed: the rows of the ``baselines`` table."""
+
+    task: str
+    dims: int
+    kind: str
+    seed: int
+    folds: tuple[int, int, int]  # training, validation, testing
+    description: str
+    training: float  # mean fitness on the training fold
+    validation: float
+    test: float
+    test_per_environment: tuple[float, ...]
+    test_goal_share: float  # share of the testing fold's episodes reaching the goal
+
+
+@dataclass(frozen=True)
+class Table:
+    """Candidates simulated in all 40 standard environments of a (task, dims)."""
+
+    descriptions: tuple[str, ...]
+    fitness: np.ndarray  # (candidates, environments)
+    goal: np.ndarray  # (candidates, environments): the episode reached the goal
+
+
+def seed_folds(seed: int) -> tuple[int, int, int]:
+    """The folds of the runs with ``seed`` (``RunSpec.folds``)."""
+    return (seed % FOLDS, (seed + 1) % FOLDS, (seed + 2) % FOLDS)
+
+
+def composite(task: Task) -> bool:
+    """The task evolves composites (goalseek evolves its primitive alone)."""
+    return "full" in task.controllers
+
+
+def baseline_kinds(task: Task) -> tuple[str, ...]:
+    """The kinds of baseline a task has, in the order of ``report.data.BASELINE_KINDS``."""
+    if not composite(task):
+        return ("goal-seek",)
+    return ("constant", "example", *task.primitives)
+
+
+# ------------------------------------------------------------ constant composites
+
+
+def doa_terms(task: Task) -> tuple[tuple[str, ...], ...]:
+    """The terms of each of the task's primitives' DOA output, as the catalog has them."""
+    table = catalog()
+    return tuple(table[f"{b}-doa"].term_names for b in task.primitives)
+
+
+def constant_terms(task: Task) -> list[tuple[str, ...]]:
+    """Every constant composite, one DOA term per primitive (in the task's primitive
+    order), the first primitive varying slowest and each in its catalog term order:
+    the order in which ties are broken."""
+    return list(itertools.product(*doa_terms(task)))
+
+
+def constant_text(task: Task, terms: Sequence[str]) -> str:
+    """The two rules of a constant composite, in the ruleset language."""
+    consequent = " AND ".join(
+        f"{b}-doa IS {t}" for b, t in zip(task.primitives, terms, strict=True)
+    )
+    return "".join(
+        f"IF {CONSTANT_INPUT} IS {hedge}{CONSTANT_TERM} THEN {consequent}\n"
+        for hedge in ("", "NOT ")
+    )
+
+
+def constant_ruleset(task: Task, dims: int, terms: Sequence[str]) -> Ruleset:
+    inputs, outputs = controller_variables(task, dims, "full")
+    return parse_ruleset(
+        constant_text(task, terms), "constant composite", inputs=inputs, outputs=outputs
+    )
+
+
+# ------------------------------------------------------------ simulating
+
+
+def simulate_table(
+    task: Task,
+    dims: int,
+    kind: str,
+    rulesets: Sequence[Ruleset],
+    descriptions: Sequence[str],
+    world: WorldParams,
+    parallel: bool = False,
+) -> Table:
+    """Every ruleset in every standard environment, one simulator call; ``kind`` is
+    the :class:`Controller` kind (``hierarchy`` or ``single``)."""
+    environments = EnvironmentBatch.of(task_environments(task, dims, world))
+    result = Controller(task, dims, kind).run(rulesets, environments, world, parallel=parallel)
+    shape = (len(rulesets), len(environments))
+    return Table(
+        tuple(descriptions), result.fitness.reshape(shape), result.outcome.reshape(shape) == GOAL
+    )
+
+
+def constant_table(task: Task, dims: int, world: WorldParams, parallel: bool = False) -> Table:
+    candidates = constant_terms(task)
+    rulesets = [constant_ruleset(task, dims, terms) for terms in candidates]
+    return simulate_table(
+        task, dims, "hierarchy", rulesets, [", ".join(t) for t in candidates], world, parallel
+    )
+
+
+def selection_score(fitness: np.ndarray, environments: Sequence[int]) -> float:
+    """The mean fitness over ``environments``, exactly rounded (``math.fsum``)."""
+    return math.fsum(float(fitness[e]) for e in environments) / len(environments)
+
+
+def choose(table: Table, seed: int) -> int:
+    """The candidate with the highest mean fitness over the seed's training and
+    validation environments; the first on ties."""
+    training, validation, _ = seed_folds(seed)
+    chosen = fold_indices(training) + fold_indices(validation)
+    scores = [selection_score(row, chosen) for row in table.fitness]
+    return int(np.argmax(scores))  # argmax: the first of equal maxima
+
+
+def score(
+    table: Table, candidate: int, task: str, dims: int, kind: str, seed: int
+) -> BaselineResult:
+    """One candidate of the table scored with the seed's folds."""
+    folds = seed_folds(seed)
+    fitness = table.fitness[candidate]
+    # a mean over a fold as a run's BoR test is computed (evolution.finish): np.mean
+    training, validation, test_mean = (float(np.mean(fitness[fold_indices(f)])) for f in folds)
+    test = fold_indices(folds[2])
+    return BaselineResult(
+        task,
+        dims,
+        kind,
+        seed,
+        folds,
+        table.descriptions[candidate],
+        training,
+        validation,
+        test_mean,
+        tuple(float(x) for x in fitness[test]),
+        float(np.mean(table.goal[candidate][test])),
+    )
+
+
+def baselines_for(
+    task_name: str, dims: int, world: WorldParams, seeds: Sequence[int], parallel: bool = False
+) -> list[BaselineResult]:
+    """Every baseline of (task, dims) in ``world``, for each seed."""
+    task = get_task(task_name)
+    rows: list[BaselineResult] = []
+    if composite(task):
+        constant = constant_table(task, dims, world, parallel)
+        rows += [
+            score(constant, choose(constant, s), task.name, dims, "constant", s) for s in seeds
+        ]
+        example = simulate_table(
+            task,
+            dims,
+            "hierarchy",
+            [example_composite(task, dims)],
+            [f"the shipped example hierarchy (examples/{task.name}-{dims}d.rules)"],
+            world,
+            parallel,
+        )
+        rows += [score(example, 0, task.name, dims, "example", s) for s in seeds]
+    alone = simulate_table(
+        task,
+        dims,
+        "single",
+        [primitive_ruleset(b, dims) for b in task.primitives],
+        [f"{b} alone (primitives/{b}-{dims}d.rules)" for b in task.primitives],
+        world,
+        parallel,
+    )
+    for k, behavior in enumerate(task.primitives):
+        if behavior in baseline_kinds(task):
+            rows += [score(alone, k, task.name, dims, behavior, s) for s in seeds]
+    return rows
+
+
+# ------------------------------------------------------------ the experiment
+
+
+def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> int:
+    """Store the baselines of every (task, dims) of the experiment; rows written.
+
+    The seeds and the world of a (task, dims) are those of its runs. A (task, dims)
+    whose baselines are all stored already is skipped (they are a pure function of
+    the seeds and the world), so running it again writes nothing and duplicates
+    nothing; otherwise its baselines are all made again and replace what it had. A
+    (task, dims) whose runs live in more than one world gets none (and loses any it
+    had): a baseline pairs with runs only in their world.
+    """
+    written = 0
+    stored = store.baseline_keys(experiment)
+    for (task, dims), specs in sorted(store.specs_by_configuration(experiment).items()):
+        worlds = {spec.world for spec in specs}
+        if len(worlds) != 1:
+            if any(key[:2] == (task, dims) for key in stored):
+                store.replace_baselines(experiment, task, dims, [])
+            continue
+        seeds = sorted({spec.seed for spec in specs})
+        kinds = baseline_kinds(get_task(task))
+        if all((task, dims, kind, seed) in stored for kind in kinds for seed in seeds):
+            continue
+        rows = baselines_for(task, dims, worlds.pop(), seeds, parallel)
+        store.replace_baselines(experiment, task, dims, rows)
+        written += len(rows)
+    return written
