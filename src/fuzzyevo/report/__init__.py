@@ -23,6 +23,7 @@ from fuzzyevo.report.figures import (
     trajectory_figure,
 )
 from fuzzyevo.report.markdown import (
+    baselines_section,
     best_ruleset_section,
     claims_section,
     cost_table,
@@ -100,9 +101,16 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
             if per_dims in figures:
                 out += [f"![convergence {task} {dims}D](figures/{figures[per_dims]})", ""]
             out += [results_table(data, task, dims)]
-            tests = tests_section(data, task, dims)
-            if tests:
-                out += ["", tests]
+            if data.baselines:
+                out += [
+                    "",
+                    "Rows in italics are baselines, not evolved: one per seed, scored on the "
+                    "seed's testing fold (their goal share counts episodes that reached the "
+                    "goal).",
+                ]
+            for section in (tests_section(data, task, dims), baselines_section(data, task, dims)):
+                if section:
+                    out += ["", section]
     out += ["", "## What it cost", "", cost_table(data)]
     out += ["", "## The best rulesets", ""]
     for task, dims in data.configurations():
@@ -118,6 +126,14 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
         "- A fitness of about 150 means the goal was reached without collision; about -150, "
         "a collision; near 0 or below, the agent ran out of time.",
     ]
+    if data.baselines:
+        out.append(
+            "- *Baselines* are controllers that are not evolved, scored per seed with the "
+            "folds of that seed's runs and in their world: the best *constant composite* (one "
+            "DOA term per primitive whatever the state, chosen on the seed's training and "
+            "validation folds: the best controller that needs no state), the shipped example "
+            "hierarchy, and each primitive alone."
+        )
     return "\n".join(out) + "\n"
 
 

@@ -2,9 +2,12 @@
 
 Figures 5 and 6 of the paper: the mean Best-of-Generation validation fitness per
 generation over the runs, one line per controller, with a 95% confidence band, a
-panel per dimension. Figure 7: the evolved GOALSEEK primitive's Best-of-Generation
-training and validation fitness. Then box plots of Best-of-Run testing fitness,
-and the paths of each controller's best Best-of-Run ruleset in its test fold.
+panel per dimension, and as horizontal lines the mean testing fitness of two
+baselines that are not evolved (the best constant composite of each seed's folds
+and the shipped example hierarchy), where the database has them. Figure 7: the
+evolved GOALSEEK primitive's Best-of-Generation training and validation fitness.
+Then box plots of Best-of-Run testing fitness, and the paths of each controller's
+best Best-of-Run ruleset in its test fold.
 """
 
 from __future__ import annotations
@@ -26,6 +29,12 @@ COLORS = {
     "primitive": "tab:blue",
 }
 EFFECTIVE_LINE = 140.0  # the paper: "an effective controller ... approximately 140"
+#: The baselines drawn in figures 5 and 6: kind, legend label, colour, line style
+#: (neither dashed like the effective level).
+BASELINE_LINES = (
+    ("constant", "best constant composite", "black", "-."),
+    ("example", "example hierarchy", "tab:brown", ":"),
+)
 TASK_TITLES = {"ca-gs": "CA-GS", "ca-gs-ra": "CA-GS-RA", "goalseek": "GOALSEEK"}
 
 
@@ -63,6 +72,14 @@ def convergence_figure(data: ReportData, task: str, directory: Path, stem: str) 
         for controller in data.controllers(task, dims):
             runs = data.select(task, dims, controller)
             _band(ax, runs, "bog_validation", controller, COLORS[controller])
+        for kind, label, color, style in BASELINE_LINES:
+            baselines = data.baseline(task, dims, kind)
+            if baselines:  # a test mean, not a curve: no evolution, so no generations
+                mean = float(np.mean([b.test for b in baselines]))
+                ax.axhline(
+                    mean, color=color, ls=style, lw=1.2,
+                    label=f"{label}, mean test {mean:.1f} (not evolved)",
+                )  # fmt: skip
         ax.axhline(EFFECTIVE_LINE, color="0.5", ls="--", lw=0.8)
         ax.set_title(f"{dims}-dimensional {TASK_TITLES.get(task, task)}")
         ax.set_xlabel("generation")
@@ -70,7 +87,8 @@ def convergence_figure(data: ReportData, task: str, directory: Path, stem: str) 
         ax.legend(fontsize=8, loc="lower right")
     axes.flat[0].set_ylabel("mean Best-of-Generation validation fitness")
     figure.suptitle(
-        "Mean over runs, 95% confidence band; dashed: the paper's effective level (140)",
+        "Mean over runs, 95% confidence band; grey dashed: the paper's effective level (140)\n"
+        "Baselines (not evolved): mean testing fitness over the seeds",
         fontsize=9,
     )
     figure.tight_layout()

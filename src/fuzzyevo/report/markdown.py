@@ -8,19 +8,38 @@ from collections.abc import Sequence
 import numpy as np
 
 from fuzzyevo.report.claims import Claim, against_monolithic
-from fuzzyevo.report.data import ABSTRACTIONS, ReportData, best_run, stacked, surveyed
+from fuzzyevo.report.data import (
+    ABSTRACTIONS,
+    BASELINE_KINDS,
+    ReportData,
+    best_run,
+    stacked,
+    surveyed,
+)
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
     Summary,
     a12_magnitude,
     first_reaching,
+    holm,
     kruskal,
+    wilcoxon_paired,
 )
 
 #: Episode fitness only reaching the goal gives (+150 less small penalties), and only
 #: a collision gives (-150 and more penalties).
 GOAL_LEVEL, COLLISION_LEVEL = 100.0, -100.0
+
+#: How the report names each kind of baseline (all of them not evolved).
+BASELINE_LABELS = {
+    "constant": "best constant composite",
+    "example": "example hierarchy",
+    "collision-avoidance": "COLLISIONAVOIDANCE alone",
+    "goal-seek": "GOALSEEK alone",
+    "runaway": "RUNAWAY alone",
+}
+assert tuple(BASELINE_LABELS) == BASELINE_KINDS
 
 
 def table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
@@ -127,6 +146,7 @@ def results_table(data: ReportData, task: str, dims: int) -> str:
                 f"{np.mean(episodes <= COLLISION_LEVEL):.0%}",
             )
         )
+    rows += _baseline_rows(data, task, dims)
     return table(
         (
             "controller",
@@ -142,6 +162,102 @@ def results_table(data: ReportData, task: str, dims: int) -> str:
         ),
         rows,
     )
+
+
+def _baseline_rows(data: ReportData, task: str, dims: int) -> list[tuple]:
+    """The results table's rows for the baselines: their testing fitness over the
+    seeds (one per seed, in place of runs) and the share of their test episodes that
+    reached the goal; what only an evolution has is left blank."""
+    rows = []
+    for kind in BASELINE_KINDS:
+        baselines = data.baseline(task, dims, kind)
+        if not baselines:
+            continue
+        test = Summary.of([b.test for b in baselines])
+        rows.append(
+            (
+                f"*{BASELINE_LABELS[kind]} (not evolved)*",
+                f"{test.count} seed{'' if test.count == 1 else 's'}",
+                _number(test.mean),
+                _number(test.sd),
+                _number(test.median),
+                _number(float(np.mean([b.validation for b in baselines]))),
+                "",
+                "",
+                f"{np.mean([b.test_goal_share for b in baselines]):.0%}",
+                "",
+            )
+        )
+    return rows
+
+
+def _reference(data: ReportData, task: str, dims: int) -> str | None:
+    """The baseline every evolved controller of (task, dims) is paired with: the best
+    constant composite, or for a task without composites (goalseek) its primitive."""
+    for kind in ("constant", "goal-seek"):
+        if data.baseline(task, dims, kind):
+            return kind
+    return None
+
+
+def baselines_section(data: ReportData, task: str, dims: int) -> str:
+    """Every evolved controller against the reference baseline, paired by seed."""
+    kind = _reference(data, task, dims)
+    if kind is None:
+        return ""
+    by_seed = {b.seed: b.test for b in data.baseline(task, dims, kind)}
+    measured = []
+    for controller in data.controllers(task, dims):
+        runs = [r for r in data.select(task, dims, controller) if r.seed in by_seed]
+        if runs:  # pairs by seed: a run and the baseline of its seed share their folds
+            x = np.array([r.bor_test for r in runs])
+            y = np.array([by_seed[r.seed] for r in runs])
+            measured.append((controller, x - y, wilcoxon_paired(x, y)))
+    adjusted = holm([test.p for _, _, test in measured])
+    rows = [
+        (
+            controller,
+            test.pairs,
+            _number(test.median_difference),
+            f"{np.sum(d > 0)} / {np.sum(d == 0)} / {np.sum(d < 0)}",
+            _number(test.w_plus, 1),
+            _p(test.p),
+            _p(float(q)),
+            _number(test.rank_biserial, 2),
+        )
+        for (controller, d, test), q in zip(measured, adjusted, strict=True)
+    ]
+    label = ("the " if kind in ("constant", "example") else "") + BASELINE_LABELS[kind]
+    out = [
+        f"Each evolved controller against {label} (not evolved), paired by seed: a run "
+        "and the baseline of its seed share training, validation and testing folds. "
+        "Difference = BoR testing fitness minus the baseline's testing fitness; two-sided "
+        "Wilcoxon signed-rank test (zero differences dropped, W+ the rank sum of the "
+        "positive ones; exact p up to 50 untied pairs, else the tie-corrected normal "
+        "approximation; p = 1 when every difference is zero), Holm-corrected over the "
+        "controllers; r is the matched-pairs rank-biserial correlation (+1: the run is "
+        "better in every pair, -1: worse in every pair).",
+    ]
+    if kind == "constant":
+        chosen: dict[str, int] = {}
+        for b in data.baseline(task, dims, kind):
+            chosen[b.description] = chosen.get(b.description, 0) + 1
+        listed = "; ".join(f"{d} ({n} seeds)" for d, n in chosen.items())
+        out += [
+            "",
+            "The constant composite holds one DOA term per primitive whatever the state; per "
+            "seed the one best on its training and validation folds is chosen. Chosen (DOA "
+            f"terms in the order of the task's primitives): {listed}.",
+        ]
+    out += [
+        "",
+        table(
+            ("controller", "pairs", "median difference", "better / equal / worse", "W+", "p",
+             "p (Holm)", "r (rank-biserial)"),
+            rows,
+        ),
+    ]  # fmt: skip
+    return "\n".join(out)
 
 
 def tests_section(data: ReportData, task: str, dims: int) -> str:
