@@ -147,7 +147,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
 
     indices = parse_env_range(args.envs)
-    params = parse_world_overrides(args.world)
+    params = parse_world_overrides(args.world, args.world_preset)
     report = run_simulation(
         args.task,
         args.dims,
@@ -246,11 +246,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from fuzzyevo.reproduce import reproduce
+    from fuzzyevo.world.presets import DEFAULT_PRESET
 
-    out = args.out or ("results/quick" if args.quick else "results/paper")
+    out = args.out or "results/" + ("quick" if args.quick else "paper") + (
+        "" if args.world_preset == DEFAULT_PRESET else f"-{args.world_preset}"
+    )
     outcome = _with_progress(
         args.quiet,
-        lambda update: reproduce(out, args.quick, args.workers, args.scheduler, update),
+        lambda update: reproduce(
+            out, args.quick, args.workers, args.scheduler, update, args.world_preset
+        ),
     )
     grid = outcome.grid
     print(
@@ -297,7 +302,7 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         ge = GEParams(**overrides)
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
-    world = parse_world_overrides(args.world)
+    world = parse_world_overrides(args.world, args.world_preset)
     spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world)
     if args.out:
         _check_writable(Path(args.out))  # before a run of minutes, not after it
@@ -373,6 +378,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive"]
+
+
+def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None:
+    """--world-preset NAME, and (for one run) --world NAME=VALUE overrides."""
+    from fuzzyevo.world.presets import DEFAULT_PRESET, PRESETS
+
+    p.add_argument(
+        "--world-preset",
+        choices=list(PRESETS),
+        default=DEFAULT_PRESET,
+        help=f"the world (default {DEFAULT_PRESET}; see the README's presets)",
+    )
+    if overrides:
+        p.add_argument(
+            "--world",
+            action="append",
+            metavar="NAME=VALUE",
+            help="override a world parameter of the preset (repeatable)",
+        )
 
 
 def _task_arguments(p: argparse.ArgumentParser) -> None:
@@ -472,12 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
         "GOALSEEK for --controller primitive)",
     )
     p.add_argument("--envs", default="0-39", help="standard environments, e.g. 0-39 or 0,5,8-11")
-    p.add_argument(
-        "--world",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override a world parameter (repeatable)",
-    )
+    _world_arguments(p)
     p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_cmd_simulate)
@@ -495,8 +514,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quick", action="store_true", help="the small grid (a few minutes)")
     p.add_argument(
-        "--out", help="directory for results.db and the report (default results/paper or quick)"
+        "--out",
+        help="directory for results.db and the report (default results/paper or "
+        "results/quick, with -PRESET for another world preset)",
     )
+    _world_arguments(p, overrides=False)
     _grid_arguments(p)
     p.set_defaults(handler=_cmd_reproduce)
 
@@ -526,12 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the Best-of-Run ruleset to FILE, a standalone ruleset file that "
         "simulate --rules and export read",
     )
-    p.add_argument(
-        "--world",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override a world parameter (repeatable)",
-    )
+    _world_arguments(p)
     p.set_defaults(handler=_cmd_evolve)
 
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")

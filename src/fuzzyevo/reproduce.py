@@ -18,6 +18,8 @@ from fuzzyevo.experiment.grid import Experiment, load_preset
 from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
 from fuzzyevo.experiment.runner import GridSummary, Progress, run_experiment
 from fuzzyevo.experiment.store import Store, results_digest
+from fuzzyevo.world import presets
+from fuzzyevo.world.presets import DEFAULT_PRESET
 
 
 @dataclass(frozen=True)
@@ -33,9 +35,12 @@ def reproduce(
     workers: int | None = None,
     scheduler: str | None = None,
     on_progress: Callable[[Progress], None] | None = None,
+    world_preset: str = DEFAULT_PRESET,
 ) -> Reproduction:
+    """The shipped grid (``paper``, or ``quick``) in the world ``world_preset``, into
+    ``out/results.db``, then the replays, the survey, the report and the digest."""
     out = Path(out)
-    experiment = load_preset("quick" if quick else "paper")
+    experiment = load_preset("quick" if quick else "paper", presets.world_preset(world_preset))
     database = out / "results.db"
     grid = run_experiment(experiment, str(database), workers, scheduler, on_progress)
     if grid.interrupted or grid.failures:
