@@ -18,6 +18,8 @@ from scipy import stats
 EFFECTIVE = 130.0
 ALPHA = 0.05
 Alternative = Literal["two-sided", "greater", "less"]
+#: What the tests take: a list or an array of numbers.
+Values = Sequence[float] | np.ndarray
 #: A test episode reaches the goal when its fitness is at least this: +150 for the goal
 #: less the dense per-step costs (a timeout scores at most 0, a collision at most -150).
 #: The same level as the report's tables (``markdown.GOAL_LEVEL``).
@@ -100,7 +102,7 @@ def kruskal(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
 
 
 def mann_whitney(
-    x: Sequence[float], y: Sequence[float], alternative: Alternative = "two-sided"
+    x: Values, y: Values, alternative: Alternative = "two-sided"
 ) -> tuple[float, float]:
     """Mann-Whitney U of x against y and its p (two-sided, or "greater": x tends to be
     larger); ``(n*m/2, 1)`` if all values are equal."""
@@ -160,9 +162,7 @@ class Paired:
     median_difference: float  # over all pairs, zeros included
 
 
-def wilcoxon_paired(
-    x: Sequence[float], y: Sequence[float], alternative: Alternative = "two-sided"
-) -> Paired:
+def wilcoxon_paired(x: Values, y: Values, alternative: Alternative = "two-sided") -> Paired:
     """Wilcoxon's signed-rank test of ``d = x - y`` (x and y paired by position).
 
     Pairs with ``d = 0`` are dropped (Wilcoxon's zero method); the remaining ``n`` are
@@ -218,9 +218,7 @@ class Equivalence:
         return bool(self.p < ALPHA)
 
 
-def tost_paired(
-    x: Sequence[float], y: Sequence[float], margin: float, alpha: float = ALPHA
-) -> Equivalence:
+def tost_paired(x: Values, y: Values, margin: float, alpha: float = ALPHA) -> Equivalence:
     """Schuirmann's two one-sided paired t tests of ``|mean(x - y)| < margin``.
 
     With ``d = x - y``, mean ``m``, sample sd ``s`` and ``se = s / sqrt(n)``:
