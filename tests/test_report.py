@@ -1,5 +1,6 @@
-"""The report: statistics against slow references, claims on made-up data, the whole
-report from a small real database cross-checked against the database itself."""
+"""The report: statistics against slow references, the whole report from a small real
+database cross-checked against the database itself (the claim rules on made-up data are
+in test_report_claims.py)."""
 
 import dataclasses
 import itertools
@@ -25,16 +26,7 @@ from fuzzyevo.experiment.runner import run_experiment
 from fuzzyevo.experiment.store import SCHEMA_V1, SCHEMA_VERSION, Store
 from fuzzyevo.report import load, write_report
 from fuzzyevo.report import statistics as S
-from fuzzyevo.report.claims import (
-    NOT_SUPPORTED,
-    NOT_TESTED,
-    SUPPORTED,
-    check_claims,
-    composites_beat_monolithic,
-    initial_population_3d,
-    monolithic_no_traction,
-)
-from fuzzyevo.report.data import ReportData, Run
+from fuzzyevo.report.claims import NOT_TESTED, check_claims
 
 SMALL = """
 name = "small"
@@ -135,44 +127,6 @@ def test_tests_of_equal_values_and_of_clear_differences():
     assert S.share_at_least([130, 129.9, 150, -10]) == 0.5
 
 
-# ------------------------------------------------------------------ claims
-
-
-def _run(controller, dims, curve, test, run_id=0, task="ca-gs"):
-    curve = np.asarray(curve, dtype=float)
-    return Run(run_id, "x", task, dims, controller, run_id, (0, 1, 2), 1.0, 0, float(curve.max()),
-               test, (test,) * 4, "", curve, curve, 0)  # fmt: skip
-
-
-def _data(runs):
-    return ReportData(Path("x.db"), (("x", "", {}),), tuple(runs), 0, (), {}, {}, {})
-
-
-def test_the_traction_rule_decides_both_ways():
-    flat = [_run("monolithic", 3, [-40, -30, -35], -30, k) for k in range(10)]
-    climbing = [_run("monolithic", 2, [-40, 60, 90], 140, 10 + k) for k in range(10)]
-    assert monolithic_no_traction(_data(flat)).verdict == SUPPORTED
-    assert monolithic_no_traction(_data(climbing)).verdict == NOT_SUPPORTED
-    assert monolithic_no_traction(_data(flat + climbing)).verdict == "partly supported"
-    assert monolithic_no_traction(_data([])).verdict == NOT_TESTED
-
-
-def test_the_initial_population_rule_counts_generation_zero():
-    effective = [_run("full", 3, [140, 140], 140, k) for k in range(9)]
-    late = [_run("full", 3, [20, 140], 140, 9)]
-    assert initial_population_3d(_data(effective + late)).verdict == SUPPORTED  # 90%
-    assert initial_population_3d(_data(effective[:8] + late * 2)).verdict == NOT_SUPPORTED
-
-
-def test_beating_the_monolithic_controller_needs_significance_and_a_large_effect():
-    mono = [_run("monolithic", 2, [0, 0], -30 + k, k) for k in range(10)]
-    good = [_run("full", 2, [140, 140], 148 - k, 10 + k) for k in range(10)]
-    same = [_run("small", 2, [0, 0], -30 + k, 20 + k) for k in range(10)]
-    assert composites_beat_monolithic(_data(mono + good)).verdict == SUPPORTED
-    assert composites_beat_monolithic(_data(mono + same)).verdict == NOT_SUPPORTED
-    assert composites_beat_monolithic(_data(mono + good + same)).verdict == "partly supported"
-
-
 # ------------------------------------------------------------------ the whole report
 
 
@@ -207,7 +161,7 @@ def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db,
     assert small_db.read_bytes() == before  # reading never writes
     text = target.read_text()
     assert "## The paper's claims against this run" in text
-    for k in range(1, 8):
+    for k in range(1, 9):
         assert f"**{k}. " in text
     # every figure the report links exists, as PNG and PDF
     linked = [line.split("](figures/")[1].rstrip(")") for line in text.splitlines()
@@ -232,7 +186,7 @@ def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db,
 def test_claims_on_the_real_database_use_its_runs(small_db):
     data = load(small_db)
     claims = check_claims(data)
-    assert len(claims) == 7
+    assert len(claims) == 8  # the paper's seven and the state-free check
     by_title = {c.title: c for c in claims}
     # 2D and 3D CA-GS are both present, so the traction claim was decided from both
     traction = by_title["Monolithic rulesets gain no traction"]

@@ -1,0 +1,136 @@
+"""What the claim rules share: the verdicts, the thresholds, the ``Claim`` record, and
+the per-run measures and pairings by seed the rules are written in.
+
+Every threshold is a named constant here, so a rule's text and its code read the same
+number, and a reader who disagrees with one changes it in one place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fuzzyevo.report.data import ABSTRACTIONS, ReportData, Run, stacked
+from fuzzyevo.report.statistics import EFFECTIVE, GOAL_LEVEL
+
+COMPOSITE_TASKS = ("ca-gs", "ca-gs-ra")
+SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, UNINFORMATIVE = (
+    "supported",
+    "partly supported",
+    "not supported",
+    "not tested",
+    # the rule could be applied, but in this world it cannot tell abstraction levels
+    # apart: evolved composites do no better than a state-free one
+    "uninformative",
+)
+
+#: "Almost immediately": within the first tenth of the paper's 50 generations.
+IMMEDIATE_GENERATIONS = 5
+#: "Consistently found in the initial population": in at least this share of runs.
+CONSISTENTLY = 0.9
+#: "Succeeded": at least four runs in five have an effective BoG within the first
+#: IMMEDIATE_GENERATIONS generations (fixed before the rule was run on any database).
+SUCCEEDING = 0.8
+#: "No traction": the mean BoG validation fitness stays below half the effective level.
+TRACTION = 70.0
+#: "No traction": at most this share of the BoR test episodes reach the goal.
+GOAL_SHARE_NO_TRACTION = 0.1
+#: The per-run trend compares the mean of the first and of the last this many generations.
+TREND_WINDOW = 5
+#: Vargha and Delaney's threshold of a large effect.
+LARGE_A12 = 0.71
+#: Equivalence margins of the abstraction levels: BoR testing fitness points (a fifteenth
+#: of the distance between reaching the goal and colliding, 300), and generations to the
+#: first effective BoG (the "almost immediately" window).
+FITNESS_MARGIN = 10.0
+SPEED_MARGIN = float(IMMEDIATE_GENERATIONS)
+#: The paper's evolved GOALSEEK: mean BoR testing fitness 139, BoG fitness above 140.
+PAPER_GOALSEEK_TEST, GOALSEEK_TOLERANCE, PAPER_GOALSEEK_BOG = 139.0, 5.0, 140.0
+
+
+@dataclass(frozen=True)
+class Claim:
+    title: str
+    paper: str  # what the paper says
+    rule: str  # how this report decides
+    measured: str  # this run's numbers (markdown)
+    verdict: str
+    #: where the rule was not applied because evolution did not beat the state-free
+    #: composite there (see ``claims_baseline``): "ca-gs 2D" or "ca-gs 2D small"
+    uninformative: tuple[str, ...] = ()
+
+
+def verdict(holds: Sequence[bool], uninformative: int = 0) -> str:
+    """All held: supported; some: partly; none: not supported. Nothing decided: not
+    tested, or uninformative when every entry was set aside as uninformative."""
+    if not holds:
+        return UNINFORMATIVE if uninformative else NOT_TESTED
+    if all(holds):
+        return SUPPORTED
+    return PARTLY if any(holds) else NOT_SUPPORTED
+
+
+def bullets(lines: Iterable[str]) -> str:
+    """Measured lines as a nested markdown list (the report prints "This run:" first)."""
+    return "".join(f"\n  - {line}" for line in lines)
+
+
+def mean_curve(data: ReportData, task: str, dims: int, controller: str) -> np.ndarray:
+    return stacked(data.select(task, dims, controller)).mean(axis=0)
+
+
+def abstractions(data: ReportData, task: str, dims: int) -> list[str]:
+    return [c for c in data.controllers(task, dims) if c in ABSTRACTIONS]
+
+
+def composite_configurations(data: ReportData) -> list[tuple[str, int]]:
+    return [(t, d) for t, d in data.configurations() if t in COMPOSITE_TASKS]
+
+
+def composite_runs(data: ReportData, task: str, dims: int) -> list[Run]:
+    return [r for c in abstractions(data, task, dims) for r in data.select(task, dims, c)]
+
+
+def first_effective(run: Run, level: float = EFFECTIVE) -> int | None:
+    """The first generation whose BoG validation fitness is at least ``level``."""
+    hits = np.flatnonzero(np.asarray(run.bog_validation) >= level)
+    return int(hits[0]) if hits.size else None
+
+
+def goal_share(runs: Sequence[Run]) -> float:
+    """The share of the runs' BoR test episodes that reach the goal (fitness at least
+    ``GOAL_LEVEL``, the level of the report's tables)."""
+    episodes = [f for r in runs for f in r.bor_test_per_environment]
+    return float(np.mean(np.asarray(episodes) >= GOAL_LEVEL)) if episodes else float("nan")
+
+
+def initial_effective_share(run: Run) -> float | None:
+    """The share of the run's generation-0 rulesets effective on validation, from the
+    survey of generation 0 (``initial_populations``: effective / rulesets) when the
+    report's data carries it; None otherwise."""
+    value = getattr(run, "initial_effective_share", None)
+    return None if value is None else float(value)
+
+
+def by_seed(runs: Iterable[Run], value: str = "bor_test") -> dict[int, float]:
+    return {r.seed: float(getattr(r, value)) for r in runs}
+
+
+def paired(a: dict[int, float], b: dict[int, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The values of the seeds both hold, in seed order: runs with one seed share their
+    folds (and so do a run and the baseline of its seed)."""
+    seeds = sorted(set(a) & set(b))
+    return np.array([a[s] for s in seeds], dtype=float), np.array([b[s] for s in seeds])
+
+
+def baseline_tests(data: ReportData, task: str, dims: int, kind: str) -> dict[int, float]:
+    """The testing fitness of one kind of baseline, by seed (empty without baselines)."""
+    return {b.seed: b.test for b in data.baseline(task, dims, kind)}
+
+
+def p_text(p: float) -> str:
+    if np.isnan(p):
+        return "n/a"
+    return f"{p:.2g}" if p < 1e-3 else f"{p:.3f}"
