@@ -137,10 +137,18 @@ def test_immediate_success_is_uninformative_when_a_state_free_composite_does_as_
     runs = [_run("full", 2, [148] * 10, 148, k) for k in range(30)]
     same = composites_immediately(_data(runs, _constant("ca-gs", 2, 148)))
     assert same.verdict == UNINFORMATIVE and same.uninformative == ("ca-gs 2D full",)
-    assert "uninformative" in same.measured
+    assert "**uninformative in ca-gs 2D full**" in same.measured
     beaten = composites_immediately(_data(runs, _constant("ca-gs", 2, -20)))
     assert beaten.verdict == SUPPORTED and beaten.uninformative == ()
     assert "cannot be told" in composites_immediately(_data(runs)).rule
+
+
+def test_a_level_that_does_not_beat_the_constant_baseline_is_set_aside_alone():
+    better = [_run("full", 2, [148] * 10, 148, k) for k in range(30)]
+    constant_like = [_run("small", 2, [148] * 10, 100, k) for k in range(30)]
+    claim = composites_immediately(_data(better + constant_like, _constant("ca-gs", 2, 100)))
+    assert claim.verdict == SUPPORTED  # decided by full, the level that beats it
+    assert claim.uninformative == ("ca-gs 2D small",)
 
 
 # ------------------------------------------------------------------ 3: against monolithic
@@ -177,7 +185,11 @@ def test_the_initial_population_rule_counts_the_best_of_generation_zero():
     runs = [_gen0("full", 3, k < 9, k) for k in range(10)]  # 90%
     claim = initial_population_3d(_data(runs))
     assert claim.verdict == SUPPORTED
-    assert "(b) was not applied" in claim.measured  # no base rate, no 2D
+    assert "no 2D runs of this level, (b) does not apply" in claim.measured
+    with_2d = _data(runs + [_gen0("full", 2, True, k) for k in range(10)])
+    claim = initial_population_3d(with_2d)
+    assert claim.verdict == SUPPORTED  # the base rate is not in the data: (a) alone
+    assert "(b) was not applied" in claim.measured
     fewer = [_gen0("full", 3, k < 8, k) for k in range(10)]  # 80%
     assert initial_population_3d(_data(fewer)).verdict == NOT_SUPPORTED
 
@@ -289,6 +301,7 @@ def test_folds_the_example_hierarchy_fails_are_set_apart():
     assert claim.verdict == PARTLY  # significant over all runs, not on the folds it passes
     assert "fails the testing fold of 10 of 20 seeds" in claim.measured
     assert "ca-gs-ra 2D 0 of 10" in claim.measured
+    assert "nan" not in claim.measured  # 3D: no failed fold, no empty group's mean
 
 
 # ------------------------------------------------------------------ 7: GOALSEEK

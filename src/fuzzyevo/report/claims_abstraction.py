@@ -27,6 +27,7 @@ from fuzzyevo.report.claims_common import (
     mean_curve,
     p_text,
     paired,
+    set_aside_first,
     verdict,
 )
 from fuzzyevo.report.data import ReportData, Run, stacked, surveyed
@@ -87,7 +88,7 @@ def composites_immediately(data: ReportData) -> Claim:
         "median over runs of the BoG validation fitness reaches it within them too. The "
         "mean curve (Figure 5's) is shown beside them, not used: a few collisions at -150 "
         "pull the mean of near three-valued runs below the level." + informative_note(data, worlds),
-        bullets(lines),
+        bullets(set_aside_first(lines, set_aside, len(holds))),
         verdict(holds, len(set_aside)),
         tuple(set_aside),
     )
@@ -128,6 +129,10 @@ def initial_population_3d(data: ReportData) -> Claim:
                 )
             elif rates is not None:
                 text += f"; random rulesets effective: {np.mean(rates):.1%} of generation 0"
+            if not two:
+                text += "; no 2D runs of this level, (b) does not apply"
+            elif rates is None or rates_2d is None:
+                no_base_rate = True
             if surveyed(runs):  # the best of all 50, chosen on the fold it is scored on
                 best = np.mean([r.effective_from_the_start(EFFECTIVE) for r in runs])
                 text += f"; some ruleset of generation 0 effective (survey) in {best:.0%}"
@@ -139,9 +144,7 @@ def initial_population_3d(data: ReportData) -> Claim:
                 parts.append(f"{text}: {UNINFORMATIVE_NOTE}")
                 continue
             holds.append(at_zero >= CONSISTENTLY)
-            if contrast is None:
-                no_base_rate = True
-            else:
+            if contrast is not None:
                 holds.append(contrast)
             held = at_zero >= CONSISTENTLY and contrast is not False
             parts.append(f"{text} ({'holds' if held else 'does not hold'})")
@@ -171,7 +174,7 @@ def initial_population_3d(data: ReportData) -> Claim:
         f"is larger in 3D (one-sided Mann-Whitney p < {ALPHA:g}; for levels run in both). "
         "Whether any of the 50 is effective (the survey) is shown, not used: the best of 50 "
         "chosen on the fold that scores it is an oracle." + informative_note(data, worlds),
-        bullets(lines),
+        bullets(set_aside_first(lines, set_aside, len(holds))),
         verdict(holds, len(set_aside)),
         tuple(set_aside),
     )
@@ -251,7 +254,7 @@ def no_difference_between_abstractions(data: ReportData) -> Claim:
         "The Kruskal-Wallis p over the levels (the paper's test, p >= "
         f"{ALPHA:g} for no significant difference) tells a difference from an inconclusive "
         "result." + informative_note(data, worlds),
-        bullets(lines),
+        bullets(set_aside_first(lines, set_aside, len(holds))),
         verdict(holds, len(set_aside)),
         tuple(set_aside),
     )

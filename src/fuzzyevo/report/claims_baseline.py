@@ -37,6 +37,7 @@ class AgainstConstant:
     controller: str
     pairs: int
     median_difference: float  # BoR testing fitness less the baseline's, over the seeds
+    mean_difference: float
     p: float  # one-sided Wilcoxon signed-rank, the evolved one better
     p_holm: float  # Holm over the (task, dims)'s evolved configurations
     rank_biserial: float
@@ -57,11 +58,11 @@ def against_constant(data: ReportData, task: str, dims: int) -> list[AgainstCons
     for controller in data.controllers(task, dims):
         x, y = paired(by_seed(data.select(task, dims, controller)), constant)
         if x.size:
-            tests.append((controller, wilcoxon_paired(x, y, "greater")))
-    adjusted: np.ndarray | list[float] = holm([t.p for _, t in tests]) if tests else []
+            tests.append((controller, float(np.mean(x - y)), wilcoxon_paired(x, y, "greater")))
+    adjusted: np.ndarray | list[float] = holm([t.p for _, _, t in tests]) if tests else []
     return [
-        AgainstConstant(c, t.pairs, t.median_difference, t.p, float(q), t.rank_biserial)
-        for (c, t), q in zip(tests, adjusted, strict=True)
+        AgainstConstant(c, t.pairs, t.median_difference, mean, t.p, float(q), t.rank_biserial)
+        for (c, mean, t), q in zip(tests, adjusted, strict=True)
     ]
 
 
@@ -105,7 +106,8 @@ def evolution_beats_constant(data: ReportData) -> Claim:
                 holds.append(t.beats)
             parts.append(
                 f"{t.controller}{'' if t.controller in levels else ' (for comparison)'} "
-                f"median difference {t.median_difference:+.1f} over {t.pairs} seeds, "
+                f"difference over {t.pairs} seeds median {t.median_difference:+.1f}, mean "
+                f"{t.mean_difference:+.1f}, "
                 f"r {t.rank_biserial:+.2f}, p (Holm) {p_text(t.p_holm)}"
                 f"{' beats it' if t.beats else ' does not beat it'}"
             )

@@ -77,6 +77,20 @@ def bullets(lines: Iterable[str]) -> str:
     return "".join(f"\n  - {line}" for line in lines)
 
 
+def set_aside_first(lines: list[str], set_aside: Sequence[str], decided: int) -> list[str]:
+    """The measured lines, led by a plain statement of what was set aside as
+    uninformative, so the verdict is read as resting on the rest only."""
+    if not set_aside:
+        return lines
+    statement = (
+        f"**uninformative in {', '.join(set_aside)}**: there the evolved composites do no "
+        "better than the best state-free composite (claim 8), so the rule says nothing "
+        "about abstraction; "
+        + ("the verdict rests on the other entries" if decided else "nothing is left to decide")
+    )
+    return [statement, *lines]
+
+
 def mean_curve(data: ReportData, task: str, dims: int, controller: str) -> np.ndarray:
     return stacked(data.select(task, dims, controller)).mean(axis=0)
 

@@ -70,9 +70,11 @@ def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
             apart = [r for r in chosen if r.seed in failing]
             text += (
                 f"; the example hierarchy fails the testing fold of {len(failing)} of "
-                f"{len(example)} seeds: runs on those folds {_lost(apart)[0]} of "
-                f"{len(apart)} lost, gap {_gap(apart):+.1f}"
+                f"{len(example)} seeds"
             )
+            if apart:
+                text += f": runs on those folds {_lost(apart)[0]} of {len(apart)} lost, gap "
+                text += f"{_gap(apart):+.1f}"
         lines.append(text)
     if TARGET not in runs or len(runs) < 2:
         return Claim(
