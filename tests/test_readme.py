@@ -434,7 +434,7 @@ def test_reproduce_options(line, tmp_path, capsys, monkeypatch, request):
     from fuzzyevo.experiment.grid import parse_experiment
 
     small = parse_experiment(TINY_TOML, "readme.toml")
-    monkeypatch.setattr(reproduce_module, "load_preset", lambda name: small)
+    monkeypatch.setattr(reproduce_module, "load_preset", lambda name, world=None: small)
     address = request.getfixturevalue("scheduler") if "{scheduler}" in line else None
     assert main(_fill(line, tmp_path, None, address)) == 0
     out = capsys.readouterr().out

@@ -285,7 +285,7 @@ def test_reproduce_runs_the_grid_then_writes_the_report(tmp_path, monkeypatch, c
 
     tiny = parse_experiment(SMALL.replace("seeds = 3", "seeds = 1"), "small.toml")
     tiny = dataclasses.replace(tiny, specs=tiny.specs[:3])
-    monkeypatch.setattr(reproduce_module, "load_preset", lambda name: tiny)
+    monkeypatch.setattr(reproduce_module, "load_preset", lambda name, world=None: tiny)
     out = tmp_path / "out"
     assert main(["reproduce", "--quick", "--out", str(out), "--workers", "1", "--quiet"]) == 0
     assert (out / "results.db").exists() and (out / "report.md").exists()

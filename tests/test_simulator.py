@@ -11,6 +11,7 @@ from fuzzyevo.behaviors.grammars import decode
 from fuzzyevo.behaviors.tasks import get_task, primitive_ruleset, task_environments
 from fuzzyevo.world.environments import Environment, EnvironmentBatch
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import world_preset
 from fuzzyevo.world.reference import Node, hierarchy, run_episode
 from fuzzyevo.world.simulator import OUTCOMES
 
@@ -87,11 +88,16 @@ def test_kernel_equals_the_reference(task, dims, level):
                 assert np.all(np.isnan(result.trajectories[a, expected.steps + 1 :]))
 
 
-def test_the_example_hierarchy_matches_the_reference_over_whole_episodes():
+@pytest.mark.parametrize(("preset", "tolerance"), [("compact", 1e-6), ("paper", 1e-3)])
+def test_the_example_hierarchy_matches_the_reference_over_whole_episodes(preset, tolerance):
+    """Whole episodes, kernel against the plain-Python reference. In ``paper`` (about
+    800 steps) one of these episodes passes close by an obstacle's edge, where the ray
+    test amplifies rounding (1e-14 grows to 1e-11 in four steps, 2e-4 by step 500),
+    so the paths agree to 1e-9 for the first 100 steps and the fitness to 1e-3."""
     task = get_task("ca-gs-ra")
     from fuzzyevo.behaviors.tasks import example_composite
 
-    params = WorldParams()
+    params = world_preset(preset)
     environments = task_environments(task, 2, params)[:3]
     composite = example_composite(task, 2)
     result = Controller(task, 2, "hierarchy").run(
@@ -100,7 +106,11 @@ def test_the_example_hierarchy_matches_the_reference_over_whole_episodes():
     for j, env in enumerate(environments):
         expected = reference_episode(Controller(task, 2, "hierarchy"), composite, env, params)
         assert OUTCOMES[result.outcome[j]] == expected.outcome
-        assert result.fitness[j] == pytest.approx(expected.fitness, abs=1e-6)
+        assert result.steps[j] == expected.steps
+        assert result.fitness[j] == pytest.approx(expected.fitness, abs=tolerance)
+        first = min(101, expected.steps + 1)
+        path = result.trajectories[j, :first]
+        assert np.allclose(path, np.array(expected.positions)[:first], atol=1e-9)
 
 
 def lone_environment(
@@ -136,9 +146,11 @@ def test_holding_course_reaches_a_goal_straight_ahead_and_scores_by_the_formula(
     result = run_single("IF goal-dir IS BACK_LEFT THEN steer-dir IS LEFT", env, params)
     assert OUTCOMES[result.outcome[0]] == "goal"
     steps = result.steps[0]
-    # speed 0.5 per step; the goal radius is 2: reached after the first step within 18
-    assert steps == math.ceil(18 / 0.5) + 1
-    distances = [20 - 0.5 * k for k in range(steps)]
+    # at the initial speed v; the goal radius is 2: reached after the first step at a
+    # distance below 2, the first beyond 18 units of travel
+    v = params.initial_speed
+    assert steps == math.floor(18 / v) + 1
+    distances = [20 - v * k for k in range(steps)]
     expected = params.goal_reward - params.distance_weight * sum(
         d / params.distance_cap for d in distances
     )
