@@ -95,12 +95,11 @@ def composites_immediately(data: ReportData) -> Claim:
 
 
 def _base_rate(runs: list[Run]) -> list[float] | None:
+    """The runs' shares of effective rulesets in generation 0; None unless all have one."""
     rates = [initial_effective_share(r) for r in runs]
-    return (
-        None
-        if not rates or any(v is None for v in rates)
-        else [float(v) for v in rates if v is not None]
-    )
+    if not rates or None in rates:
+        return None
+    return [v for v in rates if v is not None]
 
 
 def initial_population_3d(data: ReportData) -> Claim:
