@@ -25,7 +25,10 @@ its seed:
   candidate with the highest mean fitness over the 8 environments of its training
   and validation folds is chosen (the first in that order on ties; the mean is
   ``math.fsum / 8``, exactly rounded, so no summation order can split a tie) and
-  scored on the testing fold: the strongest controller that needs no state.
+  scored on the testing fold: the strongest controller that needs no state. (A DOA
+  term's value is its centroid: ZERO is about 0.019, not 0. As the motor commands
+  are the Center of Sums of the weighted primitives' sets, a primitive held at a
+  small DOA still steers alone wherever the other primitives' rules do not fire.)
 * ``example``: the shipped example hierarchy (``behaviors/data/examples``).
 * ``collision-avoidance``, ``goal-seek``, ``runaway``: each of the task's shipped
   primitives alone, giving the motor commands itself.

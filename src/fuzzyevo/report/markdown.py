@@ -242,12 +242,15 @@ def baselines_section(data: ReportData, task: str, dims: int) -> str:
         chosen: dict[str, int] = {}
         for b in data.baseline(task, dims, kind):
             chosen[b.description] = chosen.get(b.description, 0) + 1
-        listed = "; ".join(f"{d} ({n} seeds)" for d, n in chosen.items())
+        listed = "; ".join(f"{d} ({n} seed{'' if n == 1 else 's'})" for d, n in chosen.items())
         out += [
             "",
             "The constant composite holds one DOA term per primitive whatever the state; per "
             "seed the one best on its training and validation folds is chosen. Chosen (DOA "
-            f"terms in the order of the task's primitives): {listed}.",
+            f"terms in the order of the task's primitives): {listed}. A DOA is its term's "
+            "centroid, so ZERO is about 0.02, not 0; and since the motor commands are the "
+            "Center of Sums of the weighted primitives' sets, a primitive at a small DOA still "
+            "steers alone wherever the others' rules do not fire.",
         ]
     out += [
         "",
