@@ -326,7 +326,7 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
     ("grammar ca-gs --dims 3 --controller medium", None, 0, _check_any),
     (
         "simulate ca-gs --dims 2 --controller hierarchy --rules {composite} --envs 0-3 "
-        "--world max_steps=800 --plot {tmp}/paths.png",
+        "--world-preset compact --world max_steps=800 --plot {tmp}/paths.png",
         None,
         0,
         _check_table,
@@ -337,7 +337,7 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
     (
         "evolve ca-gs --dims 2 --controller large --seed 4 --generations 2 --population 6 "
-        "--world max_steps=900 --db {tmp}/evolve.db --out {tmp}/best.rules",
+        "--world-preset compact --world max_steps=900 --db {tmp}/evolve.db --out {tmp}/best.rules",
         None,
         0,
         _check_evolve,
@@ -350,7 +350,7 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
 
 #: reproduce's options with a small preset in place of the quick grid (the quick grid
 #: itself runs as the main job above).
-REPRODUCE = "reproduce --quick --out {tmp}/out --workers 1 --quiet"
+REPRODUCE = "reproduce --quick --world-preset compact --out {tmp}/out --workers 1 --quiet"
 REPRODUCE_DASK = "reproduce --quick --out {tmp}/out --scheduler {scheduler}"
 
 
@@ -433,13 +433,17 @@ def test_reproduce_options(line, tmp_path, capsys, monkeypatch, request):
     import fuzzyevo.reproduce as reproduce_module
     from fuzzyevo.experiment.grid import parse_experiment
 
-    small = parse_experiment(TINY_TOML, "readme.toml")
-    monkeypatch.setattr(reproduce_module, "load_preset", lambda name, world=None: small)
+    monkeypatch.setattr(
+        reproduce_module,
+        "load_preset",
+        lambda name, world=None: parse_experiment(TINY_TOML, "readme.toml", world),
+    )
     address = request.getfixturevalue("scheduler") if "{scheduler}" in line else None
     assert main(_fill(line, tmp_path, None, address)) == 0
     out = capsys.readouterr().out
     assert "readme: 2 of 2 runs finished" in out
-    assert (tmp_path / "out" / "report.md").exists()
+    world = "compact" if "--world-preset compact" in line else "paper"
+    assert f"World: the `{world}` preset" in (tmp_path / "out" / "report.md").read_text()
     assert (tmp_path / "out" / "results.digest").read_text().count("\n") == 8
 
 

@@ -277,12 +277,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     experiment = choose_experiment(args.db, args.experiment)  # before anything is written
     if args.replay:
+        from fuzzyevo.experiment.baselines import compute_baselines
         from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
         from fuzzyevo.experiment.store import Store
 
         with Store(args.db, create=False) as store:
             replay_best(store, experiment)
             survey_initial_populations(store, experiment)
+            compute_baselines(store, experiment)
     print(f"report: {write_report(args.db, args.out, experiment)}")
     return 0
 
@@ -359,12 +361,17 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
 
 
 def _world_note(world) -> str:
-    """The world parameters that differ from the defaults, as ``--world`` arguments."""
-    from fuzzyevo.world.params import WorldParams
+    """The world as command-line arguments: the nearest preset and the fields that differ."""
+    from fuzzyevo.world.presets import DEFAULT_PRESET, PRESETS
 
-    default = WorldParams().as_dict()
-    changed = [f"{k}={v}" for k, v in world.as_dict().items() if default[k] != v]
-    return " ".join(f"--world {c}" for c in changed) if changed else "the default"
+    def changed(name: str) -> list[str]:
+        preset = PRESETS[name].as_dict()
+        return [f"{k}={v}" for k, v in world.as_dict().items() if preset[k] != v]
+
+    name = min(PRESETS, key=lambda n: (len(changed(n)), n != DEFAULT_PRESET))
+    words = [] if name == DEFAULT_PRESET else [f"--world-preset {name}"]
+    words += [f"--world {c}" for c in changed(name)]
+    return " ".join(words) if words else "the default"
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -531,8 +538,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--replay",
         action="store_true",
-        help="first replay the best rulesets (for the path figures) and survey the initial "
-        "populations (writes to the database)",
+        help="first replay the best rulesets (for the path figures), survey the initial "
+        "populations and score the control baselines, where missing (writes to the database)",
     )
     p.set_defaults(handler=_cmd_report)
 

@@ -122,10 +122,9 @@ def goal_share(runs: Sequence[Run]) -> float:
 
 def initial_effective_share(run: Run) -> float | None:
     """The share of the run's generation-0 rulesets effective on validation, from the
-    survey of generation 0 (``initial_populations``: effective / rulesets) when the
-    report's data carries it; None otherwise."""
-    value = getattr(run, "initial_effective_share", None)
-    return None if value is None else float(value)
+    survey of generation 0 (``initial_populations``: effective / rulesets); None when
+    the run's initial population was not surveyed."""
+    return run.initial_effective_share
 
 
 def by_seed(runs: Iterable[Run], value: str = "bor_test") -> dict[int, float]:

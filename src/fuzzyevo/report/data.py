@@ -51,6 +51,8 @@ class Run:
     simulated_steps: int
     # the best validation fitness in generation 0 (every ruleset validated), if surveyed
     initial_best_validation: float | None = None
+    # the share of generation 0's rulesets that are effective on validation, if surveyed
+    initial_effective_share: float | None = None
 
     def effective_from_the_start(self, level: float) -> bool:
         """Some ruleset of generation 0 has a validation fitness of at least ``level``:
@@ -103,6 +105,7 @@ class Baseline:
     validation: float  # mean fitness on the validation fold
     test: float  # mean fitness on the testing fold
     test_goal_share: float  # share of the testing fold's episodes that reach the goal
+    test_per_environment: tuple[float, ...] = ()  # the testing fold's fitness, in order
 
 
 @dataclass(frozen=True)
@@ -224,9 +227,14 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         tuple(names),
     ):
         curves.setdefault(run_id, []).append((training, validation, steps))
-    surveys = dict(
-        _rows(db, "initial_populations", "SELECT run_id, best_validation FROM initial_populations")
-    )
+    surveys = {
+        run_id: (best, effective / rulesets if rulesets else None)
+        for run_id, best, effective, rulesets in _rows(
+            db,
+            "initial_populations",
+            "SELECT run_id, best_validation, effective, rulesets FROM initial_populations",
+        )
+    }
     runs = []
     world: dict = {}
     ge: dict = {}
@@ -255,7 +263,8 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
                 bog_training=curve[:, 0],
                 bog_validation=curve[:, 1],
                 simulated_steps=int(curve[:, 2].sum()),
-                initial_best_validation=surveys.get(row[0]),
+                initial_best_validation=surveys.get(row[0], (None, None))[0],
+                initial_effective_share=surveys.get(row[0], (None, None))[1],
             )
         )
     done_ids = {r.id for r in runs}
@@ -293,16 +302,16 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
         db,
         "baselines",
         "SELECT task, dims, kind, seed, train_fold, validation_fold, test_fold, description, "
-        "training, validation, test, test_goal_share FROM baselines "
+        "training, validation, test, test_goal_share, test_per_env FROM baselines "
         f"WHERE experiment_id IN ({marks}) ORDER BY task, dims, kind, seed",
         tuple(names),
     ):
-        task, dims, kind, seed, *folds, description, training, validation, test, goal = row
+        task, dims, kind, seed, *folds, description, training, validation, test, goal, per = row
         if kind in BASELINE_KINDS:  # a kind some later version adds is not this report's
             baselines.append(
                 Baseline(
                     task, dims, kind, seed, (folds[0], folds[1], folds[2]), description,
-                    training, validation, test, goal,
+                    training, validation, test, goal, tuple(json.loads(per)),
                 )
             )  # fmt: skip
     return ReportData(

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.report.claims import Claim, against_monolithic
 from fuzzyevo.report.data import (
     ABSTRACTIONS,
@@ -19,6 +20,7 @@ from fuzzyevo.report.data import (
 from fuzzyevo.report.statistics import (
     ALPHA,
     EFFECTIVE,
+    GOAL_LEVEL,
     Summary,
     a12_magnitude,
     first_reaching,
@@ -29,7 +31,7 @@ from fuzzyevo.report.statistics import (
 
 #: Episode fitness only reaching the goal gives (+150 less small penalties), and only
 #: a collision gives (-150 and more penalties).
-GOAL_LEVEL, COLLISION_LEVEL = 100.0, -100.0
+COLLISION_LEVEL = -100.0
 
 #: How the report names each kind of baseline (all of them not evolved).
 BASELINE_LABELS = {
@@ -102,15 +104,41 @@ def provenance(data: ReportData) -> str:
     for name, parameters in data.ge.items():
         listed = ", ".join(f"{k} {v}" for k, v in sorted(parameters.items()))
         out += ["", f"GE parameters of `{name}`: {listed}."]
+    if data.world:
+        out += ["", world_line(data.world)]
     return "\n".join(out)
+
+
+def world_line(world: dict) -> str:
+    """Which world the runs lived in: a preset's name, or how it differs from ``paper``."""
+    from fuzzyevo.world.params import WorldParams
+    from fuzzyevo.world.presets import DEFAULT_PRESET, preset_name, world_preset
+
+    try:
+        params = WorldParams(**world)
+    except (TypeError, FuzzyevoError):  # a database of another version: say what it holds
+        return "World parameters: " + ", ".join(f"{k} {v}" for k, v in sorted(world.items()))
+    name = preset_name(params)
+    if name is not None:
+        return f'World: the `{name}` preset (README, "World presets").'
+    default = world_preset(DEFAULT_PRESET).as_dict()
+    changed = [f"{k} {v}" for k, v in params.as_dict().items() if default[k] != v]
+    return f"World: the `{DEFAULT_PRESET}` preset with " + ", ".join(changed) + "."
 
 
 def claims_section(claims: Sequence[Claim]) -> str:
     out = [
         table(
-            ("#", "the paper's claim", "verdict"),
-            [(k, c.title, f"**{c.verdict}**") for k, c in enumerate(claims, start=1)],
-        )
+            ("#", "the paper's claim", "verdict", "set aside as uninformative"),
+            [
+                (k, c.title, f"**{c.verdict}**", ", ".join(c.uninformative) or "-")
+                for k, c in enumerate(claims, start=1)
+            ],
+        ),
+        "",
+        "A verdict rests on the entries (task, dims, level) left after those set aside: "
+        "where no evolved composite beats the best state-free composite (claim 8), what "
+        "the claim says about abstraction cannot be told in that world.",
     ]
     for k, claim in enumerate(claims, start=1):
         out += [
