@@ -204,7 +204,7 @@ def fuzzyevo() -> str:
 
 
 def _long_reproduce(tmp_path: Path) -> None:
-    """The whole paper takes about 10 minutes: it must start, work, stop cleanly on
+    """The whole paper takes about 18 minutes: it must start, work, stop cleanly on
     Ctrl-C and say how to resume."""
     code, _, err = _interrupted_after([fuzzyevo(), "reproduce", "--quiet"], 40, tmp_path)
     assert code == 130, err[-2000:]
@@ -485,7 +485,7 @@ def test_the_baselines_command():
 
 
 def test_the_paper_grid_starts_on_two_workers(tmp_path):
-    """The paper's grid takes about 10 minutes: on 2 workers it must start, store
+    """The paper's grid takes about 18 minutes: on 2 workers it must start, store
     results and stop cleanly on Ctrl-C."""
     command = [fuzzyevo(), "reproduce", "--workers", "2", "--out", "paper", "--quiet"]
     code, _, err = _interrupted_after(command, 35, tmp_path)
