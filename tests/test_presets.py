@@ -65,7 +65,7 @@ def test_the_compact_world_is_nearly_three_valued(task, dims):
 
 
 @pytest.mark.parametrize("preset", list(PRESETS))
-def test_presets_share_the_geometry_so_the_standard_environments(preset):
+def test_presets_share_the_geometry_and_so_the_standard_environments(preset):
     params = world_preset(preset)
     for name in GENERATOR_FIELDS:
         assert getattr(params, name) == getattr(PAPER, name)
@@ -150,3 +150,12 @@ def test_the_commands_take_a_world_preset():
         .splitlines()[-1]
         .startswith("fuzzyevo simulate: error: argument --world-preset")
     )
+
+
+def test_a_report_names_the_world_or_how_it_differs_from_the_default():
+    from fuzzyevo.report.markdown import world_line
+
+    assert world_line(world_preset("compact").as_dict()).startswith("World: the `compact` preset")
+    changed = WorldParams(max_steps=100).as_dict()
+    assert world_line(changed) == "World: the `paper` preset with max_steps 100."
+    assert world_line({"unknown": 1}) == "World parameters: unknown 1"

@@ -203,14 +203,15 @@ def fuzzyevo() -> str:
     return str(script)
 
 
-def _long_reproduce(tmp_path: Path) -> None:
-    """The whole paper takes about 18 minutes: it must start, work, stop cleanly on
-    Ctrl-C and say how to resume."""
-    code, _, err = _interrupted_after([fuzzyevo(), "reproduce", "--quiet"], 40, tmp_path)
+def _long_reproduce(tmp_path: Path, *options: str, out: str = "results/paper") -> None:
+    """The whole paper takes about 18 minutes: it must start, store results, stop
+    cleanly on Ctrl-C and say how to resume."""
+    command = [fuzzyevo(), "reproduce", *options, "--quiet"]
+    code, _, err = _interrupted_after(command, 40, tmp_path)
     assert code == 130, err[-2000:]
     assert "Traceback" not in err
     assert "run the same command again to resume" in err
-    with sqlite3.connect(tmp_path / "results" / "paper" / "results.db") as connection:
+    with sqlite3.connect(tmp_path / out / "results.db") as connection:
         runs = connection.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
         generations = connection.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
     assert runs == 570 and generations > 0
@@ -485,13 +486,4 @@ def test_the_baselines_command():
 
 
 def test_the_paper_grid_starts_on_two_workers(tmp_path):
-    """The paper's grid takes about 18 minutes: on 2 workers it must start, store
-    results and stop cleanly on Ctrl-C."""
-    command = [fuzzyevo(), "reproduce", "--workers", "2", "--out", "paper", "--quiet"]
-    code, _, err = _interrupted_after(command, 35, tmp_path)
-    assert code == 130, err[-2000:]
-    assert "Traceback" not in err and "run the same command again to resume" in err
-    with sqlite3.connect(tmp_path / "paper" / "results.db") as connection:
-        runs = connection.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        generations = connection.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
-    assert runs == 570 and generations > 0
+    _long_reproduce(tmp_path, "--workers", "2", "--out", "paper", out="paper")

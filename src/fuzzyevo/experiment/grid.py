@@ -71,9 +71,7 @@ def _params(
     if not isinstance(table, dict):
         raise _fail(source, where, "must be a table")
     allowed = {f.name for f in fields(cls)}
-    for key in table:
-        if key not in allowed:
-            _check_keys(source, where, {key: None}, allowed | also)
+    _check_keys(source, where, table, allowed | also)
     for key, value in table.items():
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise _fail(source, f"{where}.{key}", f"must be a number, not {value!r}")

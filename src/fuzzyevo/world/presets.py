@@ -21,9 +21,12 @@ the sensors' horizons (in steps) / 0.19, so a trajectory keeps its shape and tak
 shipped example hierarchy of each task and dimension, and the shipped GOALSEEK alone
 in the goalseek task, score a mean of 140 +- 4 in their standard environments, and
 the example hierarchy reaches the goal without collision in at least 90%): the turn
-rate x 1.5 more and a sensing margin of 2 (the example hierarchies collided in 1 of
-40 environments of CA-GS 2D and CA-GS-RA 2D), the minimum speed x 3 (CA-GS-RA 2D
-crept among hazards for 1500 steps in one environment), then rounded. The means
+rate x 1.5 more, the collision horizon x 2 more and a sensing margin of 2 (the
+example hierarchies collided in 1 of 40 environments of CA-GS 2D and CA-GS-RA 2D),
+the minimum speed x 3 (CA-GS-RA 2D crept among hazards for 1500 steps in one
+environment), then rounded. The search tried 39 settings (time factors 0.125 to 1,
+turn x 1 to 2, horizon x 1 to 3, margin 1 or 2, minimum speed x 1 to 3), judged by
+the criterion alone. The means
 (``tests/test_presets.py`` holds them): CA-GS 141.6 and 142.5 (2D, 3D), CA-GS-RA
 137.3 and 139.4, GOALSEEK 143.4 and 143.8; every one reaches the goal in 40 of 40.
 """
