@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from grids import ACROSS
 
+from fuzzyevo.behaviors.shipped_tasks import environment_entries
 from fuzzyevo.experiment.store import comparable_results
 from fuzzyevo.fuzzy.integrals import gauss_legendre, quadrature_tables
 from fuzzyevo.world import standard
@@ -41,12 +42,11 @@ import numpy as np
 sys.path.insert(0, {tests!r})
 from test_determinism import environment_bytes
 from fuzzyevo.fuzzy.integrals import quadrature_tables
-from fuzzyevo.world import standard
+from fuzzyevo.behaviors.shipped_tasks import environment_entries
 from fuzzyevo.world.environments import generate_standard
 digest = hashlib.sha256()
-for task, dims, hazards, obstacles in standard.SHIPPED:
-    digest.update(environment_bytes(
-        generate_standard(task, dims, standard.shipped_params(obstacles), hazards)))
+for task, dims, params, hazards in environment_entries():
+    digest.update(environment_bytes(generate_standard(task, dims, params, hazards)))
 nodes, weights = quadrature_tables()
 digest.update(nodes.tobytes() + weights.tobytes())
 print(digest.hexdigest())
@@ -71,13 +71,12 @@ def test_generated_environments_and_quadrature_are_the_same_under_every_coretype
     assert len(set(digests.values())) == 1, digests
 
 
-@pytest.mark.parametrize(("task", "dims", "hazards", "obstacles"), standard.SHIPPED)
-def test_the_shipped_environments_are_what_the_generator_makes(task, dims, hazards, obstacles):
-    params = standard.shipped_params(obstacles)
+@pytest.mark.parametrize(("task", "dims", "params", "hazards"), environment_entries())
+def test_the_shipped_environments_are_what_the_generator_makes(task, dims, params, hazards):
     generated = generate_standard(task, dims, params, hazards)
     shipped = standard.standard_environments(task, dims, params, hazards)
     assert environment_bytes(shipped) == environment_bytes(generated), (
-        "the generator changed: if on purpose, run python -m fuzzyevo.world.standard"
+        "the generator changed: if on purpose, run python -m fuzzyevo.behaviors.shipped_tasks"
     )
     assert all(e.dims == dims for e in shipped) and len(shipped) == 40
 

@@ -19,91 +19,108 @@ from fuzzyevo.behaviors.tasks import (
     composite_inputs,
     controller_variables,
     get_task,
-    motor_part,
-    primitive_ruleset,
-    priority_part,
     schema,
 )
+from fuzzyevo.behaviors.tree import Hierarchy, Layout
+from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.fuzzy.compiled import compile_rulesets
+from fuzzyevo.fuzzy.compiled import Schema, compile_rulesets
 from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import TreeArrays
-from fuzzyevo.world.features import PRIORITIES, features
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import SimulationResult, simulate
 
 
 @dataclass(frozen=True)
 class Controller:
-    """``kind`` is ``hierarchy`` (the rulesets are composites over ``task``'s shipped
-    primitives) or ``single`` (each ruleset gives the motor commands itself)."""
+    """``kind`` is ``hierarchy`` (the rulesets are the evolved composite of
+    ``hierarchy``, by default the task's) or ``single`` (each ruleset gives the motor
+    commands itself)."""
 
     task: Task
     dims: int
     kind: str
+    hierarchy: Hierarchy | None = None
 
     @classmethod
-    def for_evolution(cls, task: str | Task, dims: int, controller: str) -> Controller:
+    def for_evolution(
+        cls, task: str | Task, dims: int, controller: str, hierarchy: Hierarchy | None = None
+    ) -> Controller:
         task = get_task(task) if isinstance(task, str) else task
-        controller_variables(task, dims, controller)  # validates the combination
-        kind = "single" if controller in ("monolithic", "primitive") else "hierarchy"
-        return cls(task, dims, kind)
+        controller_variables(task, dims, controller, hierarchy)  # validates the combination
+        kind = "hierarchy" if controller in ("full", "large", "medium", "small") else "single"
+        return cls(task, dims, kind, hierarchy if kind == "hierarchy" else None)
+
+    @property
+    def tree_spec(self) -> Hierarchy:
+        """The behavior hierarchy (``hierarchy`` kind)."""
+        if self.hierarchy is not None:
+            return self.hierarchy
+        return self.task.default_hierarchy()
 
     @property
     def primitives(self) -> tuple[Ruleset, ...]:
         if self.kind == "single":
             return ()
-        return tuple(primitive_ruleset(b, self.dims) for b in self.task.primitives)
+        return tuple(p.ruleset(self.dims) for p in self.tree_spec.primitives())
 
     @property
     def motor_parts(self) -> tuple[Ruleset, ...]:
         if self.kind == "single":
             return ()
-        return tuple(motor_part(b, self.dims) for b in self.task.primitives)
+        return tuple(p.motor_part(self.dims) for p in self.tree_spec.primitives())
 
-    @property
-    def priority_parts(self) -> tuple[Ruleset, ...]:
-        if self.kind == "single":
-            return ()
-        return tuple(priority_part(b, self.dims) for b in self.task.primitives)
+    def layout(self, needs_priorities: bool) -> Layout:
+        layout = self.tree_spec.layout(self.dims, needs_priorities)
+        motor = self.motor_parts
+        if layout.fixed[: len(motor)] == motor:
+            return layout
+        # the motor parts were replaced (a test compares whole primitives with them)
+        return Layout(motor + layout.fixed[len(motor) :], layout.tree, layout.schema)
 
     def fixed_rulesets(self, needs_priorities: bool) -> tuple[Ruleset, ...]:
-        """The pack's first rulesets: each primitive's motor rules, and its priority
-        rules when some composite reads priorities (the tree's indices are into these)."""
-        return self.motor_parts + (self.priority_parts if needs_priorities else ())
+        """The pack's first rulesets: each primitive's motor rules, fixed composites,
+        and the priority rules when some composite reads priorities (the tree's
+        indices are into these)."""
+        if self.kind == "single":
+            return ()
+        return self.layout(needs_priorities).fixed
 
     def tree(self, needs_priorities: bool) -> TreeArrays:
-        ints = lambda values: np.array(values, np.int64)  # noqa: E731
         if self.kind == "single":
-            none = ints([-1])
-            return TreeArrays(none, ints([0]), none, none, none, none, none)
-        out = schema(self.dims).output_names
-        feature_names = features(self.dims)
-        behaviors = self.task.primitives
-        count = len(behaviors)
-        return TreeArrays(
-            node_ruleset=ints([-1, *range(count)]),
-            node_composite=ints([1] + [0] * count),
-            node_parent=ints([-1] + [0] * count),
-            node_doa_output=ints([-1] + [out.index(f"{b}-doa") for b in behaviors]),
-            node_priority_ruleset=ints(
-                [-1, *(range(count, 2 * count) if needs_priorities else [-1] * count)]
-            ),
-            node_priority_output=ints([-1] + [out.index(f"{b}-priority") for b in behaviors]),
-            node_priority_column=ints(
-                [-1] + [feature_names.index(f"{b}-priority") for b in behaviors]
-            ),
-        )
+            none = np.array([-1], np.int64)
+            return TreeArrays(none, np.array([0], np.int64), none, none, none, none, none)
+        return self.layout(needs_priorities).tree
+
+    def needs_priorities(self, rulesets: Sequence[Ruleset]) -> bool:
+        """Whether some composite (evolved or fixed) reads a primitive's priority."""
+        if self.kind == "single":
+            return False
+        tree = self.tree_spec
+        names = {p.priority for p in tree.primitives() if p.priority}
+        fixed = self.layout(False).fixed[len(tree.primitives()) :]
+        return any(name in names for r in (*rulesets, *fixed) for name in used_inputs(r))
+
+    def schema(self, rulesets: Sequence[Ruleset] = ()) -> Schema:
+        if self.kind == "hierarchy":
+            return self.tree_spec.schema(self.dims)
+        joint = schema(self.dims)
+        extra = {v.name: v for r in rulesets for v in r.outputs if v not in joint.outputs}
+        if not extra:
+            return joint
+        return Schema(joint.inputs, (*joint.outputs, *variables(tuple(extra))))
 
     def allowed_variables(self) -> tuple[tuple, tuple]:
         """The inputs and outputs a ruleset of this controller may use."""
         if self.kind == "single":
-            return controller_variables(
-                self.task, self.dims, "primitive" if self.task.name == "goalseek" else "monolithic"
-            )
-        return composite_inputs(self.task, self.dims), controller_variables(
-            self.task, self.dims, "full"
+            controller = "monolithic" if self.task.has_hierarchy else "primitive"
+            return controller_variables(self.task, self.dims, controller)
+        evolved = self.tree_spec.evolved()
+        if evolved is None:
+            raise FuzzyevoError(f"{self.tree_spec.source}: no composite takes --rules")
+        return composite_inputs(self.task, self.dims, self.tree_spec), controller_variables(
+            self.task, self.dims, "full", self.tree_spec
         )[1]
 
     def run(
@@ -120,11 +137,10 @@ class Controller:
             raise FuzzyevoError(
                 f"the environments are {environments.dims}D, the controller {self.dims}D"
             )
-        needs = self.kind == "hierarchy" and any(
-            name in PRIORITIES for r in rulesets for name in used_inputs(r)
-        )
+        params = self.task.scored(params)
+        needs = self.needs_priorities(rulesets)
         fixed = self.fixed_rulesets(needs)
-        pack = compile_rulesets([*fixed, *rulesets], schema(self.dims))
+        pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
         n_env = len(environments)
         agent_ruleset = np.repeat(np.arange(len(rulesets)) + len(fixed), n_env)
         agent_env = np.tile(np.arange(n_env), len(rulesets))

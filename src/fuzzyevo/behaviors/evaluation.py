@@ -10,15 +10,17 @@ from typing import Any
 import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.primitives import DefinitionError, load_primitive, replaced
 from fuzzyevo.behaviors.tasks import (
     check_dims,
     example_composite,
     get_task,
-    primitive_ruleset,
     task_environments,
 )
+from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.fuzzy.language import parse_ruleset
+from fuzzyevo.fuzzy.language import format_ruleset, parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
@@ -120,15 +122,17 @@ def load_controller_ruleset(path: str | None, controller: Controller, kind: str)
     variables, or the shipped one when ``path`` is None."""
     if path is None:
         if kind == "hierarchy":
-            return example_composite(controller.task, controller.dims)
+            return example_composite(controller.task, controller.dims, controller.hierarchy)
         if kind == "primitive":
-            return primitive_ruleset("goal-seek", controller.dims)
+            return controller.task.evolved_primitive().ruleset(controller.dims)
         raise FuzzyevoError("--rules is required for the monolithic controller")
     inputs, outputs = controller.allowed_variables()
     if controller.kind == "single":  # a primitive's file may also set its priority
-        from fuzzyevo.fuzzy.catalog import catalog
-
-        outputs = (*outputs, *(catalog()[p] for p in PRIORITIES))
+        names = dict.fromkeys(PRIORITIES)
+        if not controller.task.has_hierarchy and controller.task.evolved_primitive().priority:
+            names[str(controller.task.evolved_primitive().priority)] = None
+        known = {v.name for v in outputs}
+        outputs = (*outputs, *variables(tuple(n for n in names if n not in known)))
     text = read_text(path)
     if str(path).endswith(".json"):
         import json
@@ -152,6 +156,70 @@ def load_controller_ruleset(path: str | None, controller: Controller, kind: str)
     return ruleset
 
 
+def swap_primitives(
+    hierarchy: Hierarchy, swaps: list[str] | None, dims: int, argument: str = "--primitive"
+) -> Hierarchy:
+    """``["goal-seek=mine.rules", "runaway=flee.toml"]``: each named node's primitive
+    replaced by a definition file (``.toml``) or by a ruleset file (``.rules`` or
+    ``.json``: its rules, with the node's state and priority)."""
+    for item in swaps or []:
+        name, _, reference = item.partition("=")
+        name = name.strip()
+        if not name or not reference:
+            raise FuzzyevoError(f"{argument}: {item!r} is not NODE=FILE")
+        try:
+            node = hierarchy.node(name)
+        except DefinitionError:
+            names = ", ".join(n.name for n in hierarchy.primitives())
+            raise FuzzyevoError(
+                f"{argument}: the hierarchy has no primitive {name!r} (it has: {names})"
+            ) from None
+        if node.primitive is None:
+            raise FuzzyevoError(f"{argument}: {name!r} is a composite, not a primitive")
+        if reference.endswith(".toml"):
+            primitive = load_primitive(reference, None, argument)
+        else:
+            original = node.primitive
+            if reference.endswith(".json"):
+                import json
+
+                text = read_text(reference)
+                try:
+                    data = json.loads(text)
+                except json.JSONDecodeError as error:
+                    raise FuzzyevoError(
+                        f"{reference}:{error.lineno}:{error.colno}: {error.msg}"
+                    ) from None
+                text = format_ruleset(ruleset_from_json(data, reference))
+            else:
+                text = read_text(reference)
+            primitive = replaced(original, text, dims, reference)
+        hierarchy = hierarchy.with_primitive(name, primitive)
+        hierarchy = replace(hierarchy, name=f"{hierarchy.name}, {name} from {Path(reference).name}")
+    return hierarchy
+
+
+def run_hierarchy(
+    task_name: str,
+    dims: int,
+    reference: str | Path | None,
+    swaps: list[str] | None,
+    argument: str = "--primitive",
+) -> Hierarchy | None:
+    """The hierarchy a run uses: None for the task's own (nothing given), else the
+    file's (or the task's) with ``swaps`` applied."""
+    if reference is None and not swaps:
+        return None
+    task = get_task(task_name)
+    if reference is not None:
+        tree = resolve_hierarchy(reference)
+    elif task.has_hierarchy:
+        tree = task.default_hierarchy()
+    else:
+        raise FuzzyevoError(f"{argument}: the {task.name} task has no hierarchy to change")
+    return swap_primitives(tree, swaps, dims, argument)
+
+
 def run_simulation(
     task_name: str,
     dims: int,
@@ -160,15 +228,42 @@ def run_simulation(
     indices: list[int],
     params: WorldParams,
     record: bool = False,
+    hierarchy: Hierarchy | str | Path | None = None,
+    primitives: list[str] | None = None,
 ) -> SimulationReport:
+    """Run a controller in a task's standard environments. For ``hierarchy``, the
+    task's hierarchy (or ``hierarchy``: a shipped name, a file, or one already read)
+    with ``primitives`` swapped (:func:`swap_primitives`)."""
     task = get_task(task_name)
     check_dims(dims)
     if kind not in SIMULATE_CONTROLLERS:
         raise FuzzyevoError(f"--controller must be one of {', '.join(SIMULATE_CONTROLLERS)}")
-    if kind == "hierarchy" and task.name == "goalseek":
-        raise FuzzyevoError("the goalseek task has no hierarchy: use --controller primitive")
-    controller = Controller(task, dims, "hierarchy" if kind == "hierarchy" else "single")
-    ruleset = load_controller_ruleset(None if rules is None else str(rules), controller, kind)
+    tree: Hierarchy | None = None
+    if kind == "hierarchy":
+        if hierarchy is None and not task.has_hierarchy:
+            raise FuzzyevoError(
+                f"the {task.name} task has no hierarchy: use --controller primitive, "
+                "or give --hierarchy FILE"
+            )
+        if isinstance(hierarchy, Hierarchy):
+            tree = hierarchy
+        elif hierarchy is not None:
+            tree = resolve_hierarchy(hierarchy)
+        else:
+            tree = task.default_hierarchy()
+        tree = swap_primitives(tree, primitives, dims)
+    elif primitives or hierarchy is not None:
+        raise FuzzyevoError("--hierarchy and --primitive need --controller hierarchy")
+    controller = Controller(task, dims, "hierarchy" if kind == "hierarchy" else "single", tree)
+    if tree is not None and tree.evolved() is None:
+        if rules is not None:
+            raise FuzzyevoError(
+                f"--rules: every composite of {tree.source} has its rules; nothing takes a file"
+            )
+        # No node reads an agent's own ruleset; the kernel still wants one per agent.
+        ruleset = controller.fixed_rulesets(False)[0]
+    else:
+        ruleset = load_controller_ruleset(None if rules is None else str(rules), controller, kind)
     everything = task_environments(task, dims, params)
     chosen = [everything[i] for i in indices]
     result = controller.run(

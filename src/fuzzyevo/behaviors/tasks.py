@@ -1,67 +1,194 @@
-"""The paper's tasks, their variables, and the state each controller sees.
+"""Tasks: a registry of what an agent must do, and the state each controller sees.
 
-* ``ca-gs``: COLLISIONAVOIDANCE + GOALSEEK, obstacles, no hazards.
-* ``ca-gs-ra``: adds RUNAWAY and hazards.
-* ``goalseek``: the GOALSEEK primitive evolved alone (the paper's Figure 7), in
-  environments without obstacles or hazards.
+A :class:`Task` names its worlds (obstacles, hazards, the environment generator), its
+behavior hierarchy (for the composite controllers) or the primitive it evolves, and
+its controllers. Tasks are registered by name with :func:`register_task`; another
+package adds its own through the entry-point group ``fuzzyevo.tasks`` (an entry point
+is a callable that returns its tasks), and the shipped tasks are registered exactly
+that way (:mod:`fuzzyevo.behaviors.shipped_tasks`). Nothing in the package branches
+on a task's name.
 
-Controllers: ``monolithic`` (one ruleset over the joint state, giving motor
-commands), the composite levels ``full``, ``large``, ``medium``, ``small`` (a
-ruleset giving each primitive's DOA, over an abstraction of the state; paper,
-section 6), and ``primitive`` (the goalseek task's ruleset).
+Controllers: ``monolithic`` (one ruleset over every primitive's state, giving motor
+commands), the composite levels ``full``, ``large``, ``medium``, ``small`` (the
+hierarchy's evolved composite over an abstraction of its children's state; paper,
+section 6), ``primitive`` (a primitive task's ruleset: motor commands) and
+``primitive-priority`` (the same, and rules for its dynamic priority, so that it can
+serve a Small composite when reused).
+
+Fitness is the world's (Table 2's terms, :class:`~fuzzyevo.world.params.WorldParams`)
+for every task; a task's worlds decide which terms can apply (no hazards: no runaway
+term). ``Task.fitness`` says which, for the documentation.
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
-from importlib import resources
+from importlib.metadata import entry_points
 
+from fuzzyevo.behaviors.abstractions import LEVELS
+from fuzzyevo.behaviors.primitives import Primitive, shipped_primitive
+from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.fuzzy.catalog import catalog
 from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
-from fuzzyevo.fuzzy.rules import Rule, Ruleset
+from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.variables import Variable
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.standard import standard_environments
 
-LEVELS = ("full", "large", "medium", "small")
-CONTROLLERS = ("monolithic", *LEVELS, "primitive")
-BEHAVIOR_PREFIX = {"collision-avoidance": "collision", "goal-seek": "goal", "runaway": "runaway"}
+PRIMITIVE_CONTROLLERS = ("primitive", "primitive-priority")
+CONTROLLERS = ("monolithic", *LEVELS, *PRIMITIVE_CONTROLLERS)
+#: The paper's behaviors, for the joint schema of its tasks.
+PAPER_BEHAVIORS = ("collision-avoidance", "goal-seek", "runaway")
+
+__all__ = ["CONTROLLERS", "LEVELS", "Task", "get_task", "register_task", "task_names"]
+
+
+class TaskError(FuzzyevoError):
+    """An unknown task, a task registered twice, or a bad task definition."""
 
 
 @dataclass(frozen=True)
 class Task:
+    """What an agent must do.
+
+    name: the registry key (and the seed of its standard environments).
+    controllers: which of :data:`CONTROLLERS` it offers.
+    obstacles, hazards: whether its worlds have them.
+    hierarchy: for composite (and monolithic) controllers, a shipped hierarchy's name
+        or a hierarchy file; its primitives are the task's.
+    evolves: for a primitive task, the shipped primitive (or a definition) it evolves.
+    generator: the environment generator's name (``standard``).
+    fitness: the Table 2 terms that apply (documentation: the world computes them).
+    """
+
     name: str
-    primitives: tuple[str, ...]
+    controllers: tuple[str, ...]
     obstacles: bool
     hazards: bool
-    controllers: tuple[str, ...]
+    hierarchy: str | None = None
+    evolves: str | Primitive | None = None
+    description: str = ""
+    generator: str = "standard"
+    fitness: tuple[str, ...] = ("distance", "collision", "goal")
+    #: Generator settings of the task's worlds, over the world's (e.g. the primitive
+    #: tasks start every agent heading at the goal, so their obstacles or hazards,
+    #: placed along the start-goal segment, lie ahead of it).
+    generator_settings: tuple[tuple[str, float], ...] = ()
+    #: Fitness weights of the task, over the world's (Table 2's terms; e.g. the runaway
+    #: task scores only the hazards' push). Applied wherever the task's controllers run.
+    fitness_settings: tuple[tuple[str, float], ...] = ()
+
+    def scored(self, params: WorldParams) -> WorldParams:
+        """The world as the task scores it."""
+        if not self.fitness_settings:
+            return params
+        return replace(params, **dict(self.fitness_settings))  # type: ignore[arg-type]
+
+    def __post_init__(self) -> None:
+        for controller in self.controllers:
+            if controller not in CONTROLLERS:
+                raise TaskError(
+                    f"task {self.name}: unknown controller {controller!r} "
+                    f"(controllers: {', '.join(CONTROLLERS)})"
+                )
+        composite = any(c not in PRIMITIVE_CONTROLLERS for c in self.controllers)
+        if composite and self.hierarchy is None:
+            raise TaskError(f"task {self.name}: its controllers need a hierarchy")
+        if any(c in PRIMITIVE_CONTROLLERS for c in self.controllers) and self.evolves is None:
+            raise TaskError(f"task {self.name}: a primitive controller needs evolves = PRIMITIVE")
+
+    def default_hierarchy(self) -> Hierarchy:
+        if self.hierarchy is None:
+            raise TaskError(f"task {self.name} has no hierarchy (its controllers: primitive)")
+        return resolve_hierarchy(self.hierarchy)
+
+    def evolved_primitive(self) -> Primitive:
+        if self.evolves is None:
+            raise TaskError(f"task {self.name} evolves no primitive")
+        if isinstance(self.evolves, Primitive):
+            return self.evolves
+        return shipped_primitive(self.evolves)
+
+    @property
+    def primitives(self) -> tuple[str, ...]:
+        """The names of the task's primitives (its hierarchy's leaves, or the evolved one)."""
+        if self.hierarchy is not None:
+            return tuple(p.name for p in self.default_hierarchy().primitives())
+        return (self.evolved_primitive().name,)
+
+    @property
+    def has_hierarchy(self) -> bool:
+        return self.hierarchy is not None
 
 
-TASKS = {
-    "ca-gs": Task(
-        "ca-gs", ("collision-avoidance", "goal-seek"), True, False, ("monolithic", *LEVELS)
-    ),
-    "ca-gs-ra": Task(
-        "ca-gs-ra",
-        ("collision-avoidance", "goal-seek", "runaway"),
-        True,
-        True,
-        ("monolithic", *LEVELS),
-    ),
-    "goalseek": Task("goalseek", ("goal-seek",), False, False, ("primitive",)),
-}
+# ------------------------------------------------------------------ the registry
+
+_registry: dict[str, Task] = {}
+_origin: dict[str, str] = {}
+_loaded = False
+SHIPPED_ENTRY = "fuzzyevo.behaviors.shipped_tasks:tasks"
+
+
+def register_task(task: Task, origin: str = "register_task") -> Task:
+    """Add a task; a name registered twice is an error."""
+    _load()
+    return _add(task, origin)
+
+
+def _add(task: Task, origin: str) -> Task:
+    if not isinstance(task, Task):
+        raise TaskError(f"{origin}: {task!r} is not a fuzzyevo Task")
+    if task.name in _registry:
+        raise TaskError(
+            f"task {task.name!r} is registered twice (by {_origin[task.name]} and by {origin})"
+        )
+    _registry[task.name] = task
+    _origin[task.name] = origin
+    return task
+
+
+def _load() -> None:
+    """The entry points of group ``fuzzyevo.tasks``, once; the shipped tasks come the
+    same way (directly when the package's metadata is not installed)."""
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    found = list(entry_points(group="fuzzyevo.tasks"))
+    if not any(ep.value == SHIPPED_ENTRY for ep in found):
+        from fuzzyevo.behaviors.shipped_tasks import tasks
+
+        _register_all(tasks, SHIPPED_ENTRY)
+    for ep in found:
+        try:
+            provider = ep.load()
+        except Exception as error:  # a broken plug-in names itself, and stops nothing else
+            raise TaskError(f"entry point {ep.value} (fuzzyevo.tasks): {error}") from None
+        _register_all(provider, ep.value)
+
+
+def _register_all(provider: Callable[[], Iterable[Task]], origin: str) -> None:
+    for task in provider():
+        _add(task, origin)
+
+
+def task_names() -> tuple[str, ...]:
+    _load()
+    return tuple(_registry)
 
 
 def get_task(name: str) -> Task:
+    _load()
     try:
-        return TASKS[name]
+        return _registry[name]
     except KeyError:
-        raise FuzzyevoError(f"unknown task {name!r} (tasks: {', '.join(TASKS)})") from None
+        raise TaskError(f"unknown task {name!r} (tasks: {', '.join(_registry)})") from None
 
 
 def check_dims(dims: int) -> int:
@@ -70,127 +197,92 @@ def check_dims(dims: int) -> int:
     return dims
 
 
+# ------------------------------------------------------------------ variables
+
+
 def _variables(names: tuple[str, ...] | list[str]) -> tuple[Variable, ...]:
-    table = catalog()
-    return tuple(table[n] for n in names)
+    return variables(tuple(names))
 
 
 def schema(dims: int) -> Schema:
-    """The joint schema of every ruleset in a task: the simulator's features as inputs;
-    motor commands, priorities and DOAs as outputs."""
-    outputs = (*motors(dims), *PRIORITIES, *(f"{b}-doa" for b in BEHAVIOR_PREFIX))
+    """The joint schema of single-ruleset controllers: the sensed features as inputs;
+    motor commands, the paper's priorities and DOAs as outputs."""
+    outputs = (*motors(dims), *PRIORITIES, *(f"{b}-doa" for b in PAPER_BEHAVIORS))
     return Schema(_variables(features(dims)), _variables(outputs))
 
 
 def primitive_state(behavior: str, dims: int) -> tuple[str, ...]:
-    """The unabstracted state of one primitive task."""
-    prefix = BEHAVIOR_PREFIX[behavior]
-    directions = (f"{prefix}-dir",) if dims == 2 else (f"{prefix}-dir-theta", f"{prefix}-dir-phi")
-    other = {
-        "collision-avoidance": "time-till-collision",
-        "goal-seek": "goal-arrival-time",
-        "runaway": "runaway-strength",
-    }[behavior]
-    return (*directions, other)
+    """The unabstracted state of a shipped primitive."""
+    return shipped_primitive(behavior).state(check_dims(dims))
 
 
-def abstracted_state(behavior: str, dims: int, level: str) -> tuple[str, ...]:
-    """A primitive's state as a composite at ``level`` sees it (paper, section 6)."""
-    prefix = BEHAVIOR_PREFIX[behavior]
-    if level == "full":
-        return primitive_state(behavior, dims)
-    if level == "small":
-        return (f"{behavior}-priority",)
-    other = primitive_state(behavior, dims)[-1]
-    if dims == 2:  # Medium is Large in 2D
-        return (f"{prefix}-dir-abs", other)
-    if level == "large":
-        return (f"{prefix}-dir-theta-abs", f"{prefix}-dir-phi-abs", other)
-    if level == "medium":
-        return (f"{prefix}-dir-max-abs", other)
-    raise FuzzyevoError(f"unknown abstraction level {level!r}")
+def _hierarchy(task: Task, hierarchy: Hierarchy | None) -> Hierarchy:
+    return hierarchy if hierarchy is not None else task.default_hierarchy()
 
 
 def controller_variables(
-    task: Task, dims: int, controller: str
+    task: Task, dims: int, controller: str, hierarchy: Hierarchy | None = None
 ) -> tuple[tuple[Variable, ...], tuple[Variable, ...]]:
-    """(inputs, outputs) of the ruleset that a controller evolves."""
+    """(inputs, outputs) of the ruleset that a controller evolves (``hierarchy``: the
+    run's, if not the task's)."""
     check_dims(dims)
     if controller not in task.controllers:
-        raise FuzzyevoError(
+        raise TaskError(
             f"task {task.name} has no controller {controller!r} "
             f"(it has: {', '.join(task.controllers)})"
         )
-    if controller in ("monolithic", "primitive"):
-        names = [n for b in task.primitives for n in primitive_state(b, dims)]
-        return _variables(names), _variables(motors(dims))
-    names = [n for b in task.primitives for n in abstracted_state(b, dims, controller)]
-    return _variables(names), _variables([f"{b}-doa" for b in task.primitives])
+    if controller in PRIMITIVE_CONTROLLERS:
+        primitive = task.evolved_primitive()
+        outputs = list(motors(dims))
+        if controller == "primitive-priority":
+            if primitive.priority is None:
+                raise TaskError(f"primitive {primitive.name} has no priority to evolve")
+            outputs.append(primitive.priority)
+        return _variables(primitive.state(dims)), _variables(outputs)
+    tree = _hierarchy(task, hierarchy)
+    if controller == "monolithic":
+        return _variables(tree.monolithic_state(dims)), _variables(motors(dims))
+    evolved = tree.evolved()
+    if evolved is None:
+        raise TaskError(f"{tree.source}: every composite has rules: nothing to evolve")
+    return tree.composite_variables(evolved.name, dims, controller)
 
 
-def composite_inputs(task: Task, dims: int) -> tuple[Variable, ...]:
+def composite_inputs(task: Task, dims: int, hierarchy: Hierarchy | None = None) -> tuple:
     """Every input any composite level of the task may read."""
-    names: dict[str, None] = {}
-    for level in LEVELS:
-        for b in task.primitives:
-            names.update(dict.fromkeys(abstracted_state(b, dims, level)))
-    return _variables(list(names))
+    tree = _hierarchy(task, hierarchy)
+    evolved = tree.evolved() or tree.root
+    return tree.any_level_inputs(evolved.name, dims)
 
 
-def _data(*parts: str) -> str:
-    return resources.files("fuzzyevo.behaviors").joinpath("data", *parts).read_text("utf-8")
-
-
-@functools.cache
 def primitive_ruleset(behavior: str, dims: int) -> Ruleset:
-    """The shipped hand-designed primitive (motor commands and its priority)."""
-    check_dims(dims)
-    inputs = _variables(primitive_state(behavior, dims))
-    outputs = _variables([*motors(dims), f"{behavior}-priority"])
-    name = f"{behavior}-{dims}d.rules"
-    return parse_ruleset(
-        _data("primitives", name), f"primitives/{name}", inputs=inputs, outputs=outputs
-    )
+    """A shipped hand-designed primitive (motor commands and its priority)."""
+    return shipped_primitive(behavior).ruleset(check_dims(dims))
 
 
-@functools.cache
 def motor_part(behavior: str, dims: int) -> Ruleset:
-    """The primitive without what only sets its priority: each rule keeps its motor
-    consequents, and rules left with none go. When no composite reads priorities this
-    is all a hierarchy needs, and it gives the same motor sums to the last bit (the
-    same rules add the same terms to each motor output, in the same order)."""
-    whole = primitive_ruleset(behavior, dims)
-    names = set(motors(dims))
-    rules = []
-    for rule in whole.rules:
-        kept = tuple(c for c in rule.consequents if c.variable in names)
-        if kept:
-            rules.append(Rule(rule.antecedent, kept))
-    return Ruleset(whole.inputs, whole.outputs, tuple(rules), whole.implication)
+    return shipped_primitive(behavior).motor_part(check_dims(dims))
+
+
+def priority_part(behavior: str, dims: int) -> Ruleset:
+    return shipped_primitive(behavior).priority_part(check_dims(dims))
+
+
+def example_composite(task: Task, dims: int, hierarchy: Hierarchy | None = None) -> Ruleset:
+    """The hierarchy's example composite (its evolved node's ``example`` file)."""
+    tree = _hierarchy(task, hierarchy)
+    node = tree.evolved()
+    text = dict(node.example).get(dims) if node is not None else None
+    if node is None or text is None:
+        raise TaskError(f"{tree.source}: no {dims}D example composite (give --rules)")
+    return _example(tree, node.name, dims, text)
 
 
 @functools.cache
-def priority_part(behavior: str, dims: int) -> Ruleset:
-    """The primitive's rules that set its dynamic priority, with only that consequent:
-    what a Small composite needs before it runs. With :func:`motor_part` it gives the
-    primitive's priority and motor sums to the last bit."""
-    whole = primitive_ruleset(behavior, dims)
-    name = f"{behavior}-priority"
-    rules = []
-    for rule in whole.rules:
-        kept = tuple(c for c in rule.consequents if c.variable == name)
-        if kept:
-            rules.append(Rule(rule.antecedent, kept))
-    return Ruleset(whole.inputs, whole.outputs, tuple(rules), whole.implication)
-
-
-def example_composite(task: Task, dims: int) -> Ruleset:
-    """The shipped hand-written composite ruleset (Full state) of a task."""
-    inputs, outputs = controller_variables(task, dims, "full")
-    name = f"{task.name}-{dims}d.rules"
-    return parse_ruleset(
-        _data("examples", name), f"examples/{name}", inputs=inputs, outputs=outputs
-    )
+def _example(tree: Hierarchy, name: str, dims: int, text: str) -> Ruleset:
+    inputs, outputs = tree.composite_variables(name, dims, "full")
+    source = f"examples/{tree.name}-{dims}d.rules"
+    return parse_ruleset(text, source, inputs=inputs, outputs=outputs)
 
 
 def task_environments(
@@ -198,6 +290,8 @@ def task_environments(
 ) -> list[Environment]:
     """The task's 40 standard environments."""
     params = params or WorldParams()
+    if task.generator_settings:
+        params = replace(params, **dict(task.generator_settings))  # type: ignore[arg-type]
     if not task.obstacles:
         params = replace(params, obstacles_min=0, obstacles_max=0)
     return standard_environments(task.name, check_dims(dims), params, task.hazards)

@@ -100,11 +100,14 @@ def simulate(
     """Run one episode per agent: agent ``a`` in environment ``agent_env[a]`` with its
     own ruleset ``agent_ruleset[a]`` (a pack index) wherever the tree says -1."""
     dims = environments.dims
-    if pack.schema.input_names != features(dims):
+    sensed = features(dims)
+    if pack.schema.input_names[: len(sensed)] != sensed:
         raise FuzzyevoError(
-            "the pack's inputs are not the simulator's features for "
+            "the pack's first inputs are not the simulator's features for "
             f"{dims}D; build rulesets over the task's schema"
         )
+    # inputs after the sensed ones are priorities that the tree fills (no angles)
+    angles = (*angle_bits(dims), *(0,) * (len(pack.schema.input_names) - len(sensed)))
     n_motor = len(motors(dims))
     if pack.schema.output_names[:n_motor] != motors(dims):
         raise FuzzyevoError(f"the pack's first outputs must be {motors(dims)}")
@@ -126,7 +129,7 @@ def simulate(
     args = (
         pack.arrays,
         tree,
-        np.array(angle_bits(dims), np.int64),
+        np.array(angles, np.int64),
         dims == 3,
         n_motor,
         _env_arrays(environments),

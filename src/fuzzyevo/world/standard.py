@@ -9,15 +9,13 @@ platforms; so the environments of the default generator settings ship as JSON fi
 are read from there. Other generator settings (``--world`` overrides of the
 generator's fields) are generated on the fly. A test holds the shipped files equal to
 the generator's output, bit for bit; after a deliberate change to the generator,
-write them again with ``python -m fuzzyevo.world.standard``.
+write them again with ``python -m fuzzyevo.behaviors.shipped_tasks``.
 """
 
 from __future__ import annotations
 
 import functools
 import json
-import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +30,10 @@ from fuzzyevo.world.params import WorldParams
 
 DATA = Path(__file__).resolve().parent / "data" / "environments"
 
-#: The (task, dims, hazards, obstacles) whose standard environments ship as data.
-SHIPPED = tuple(
-    (task, dims, hazards, obstacles)
-    for task, hazards, obstacles in (
-        ("ca-gs", False, True),
-        ("ca-gs-ra", True, True),
-        ("goalseek", False, False),
-    )
-    for dims in (2, 3)
-)
+#: What ships as data: (task, dims, generator parameters, hazards), one file each. The
+#: list of tasks is the task registry's (``fuzzyevo.behaviors.shipped_tasks``, whose
+#: ``python -m`` writes the files); this layer only reads and writes them.
+ShippedEntry = tuple[str, int, WorldParams, bool]
 
 
 def generator_settings(params: WorldParams, hazards: bool) -> dict[str, float | int | bool]:
@@ -109,21 +101,11 @@ def _as_json(environment: Environment) -> dict:
     }
 
 
-def shipped_params(obstacles: bool) -> WorldParams:
-    """The world parameters the shipped files are made with (a task without obstacles
-    generates with none)."""
-    params = WorldParams()
-    if obstacles:
-        return params
-    return replace(params, obstacles_min=0, obstacles_max=0)
-
-
-def write_shipped(directory: Path = DATA) -> list[Path]:
-    """Generate every shipped (task, dims) and write its file."""
+def write_shipped(entries: list[ShippedEntry], directory: Path = DATA) -> list[Path]:
+    """Generate each entry's environments and write its file."""
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for task, dims, hazards, obstacles in SHIPPED:
-        params = shipped_params(obstacles)
+    for task, dims, params, hazards in entries:
         environments = generate_standard(task, dims, params, hazards)
         assert len(environments) == STANDARD_COUNT
         text = json.dumps(
@@ -141,8 +123,3 @@ def write_shipped(directory: Path = DATA) -> list[Path]:
         written.append(path)
     _shipped.cache_clear()
     return written
-
-
-if __name__ == "__main__":
-    for written_path in write_shipped():
-        print(written_path, file=sys.stderr)

@@ -1,0 +1,98 @@
+"""The tasks shipped with fuzzyevo, registered through the ``fuzzyevo.tasks`` entry
+point like any other package's (see :mod:`fuzzyevo.behaviors.tasks`).
+
+* ``ca-gs``: COLLISIONAVOIDANCE + GOALSEEK, obstacles, no hazards (the paper).
+* ``ca-gs-ra``: adds RUNAWAY and hazards (the paper).
+* ``goalseek``: the GOALSEEK primitive evolved alone (the paper's Figure 7), in worlds
+  without obstacles or hazards.
+* ``collisionavoidance``: COLLISIONAVOIDANCE alone (ours, for the paper's first
+  future-work item): obstacles, no hazards; every agent starts heading at the goal,
+  so the obstacles, which the generator places along the start-goal segment, are
+  ahead of it. The primitive cannot see the goal: the fitness (Table 2's) rewards
+  getting closer to it without colliding, i.e. dodging with little deviation.
+* ``runaway``: RUNAWAY alone: hazards, no obstacles, heading at the goal (so the
+  hazards lie ahead); the fitness is only the runaway term, the hazards' push summed
+  over the episode (no distance term, no goal reward: the primitive cannot see the
+  goal, and with them going straight through the hazards would score best).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+
+from fuzzyevo.behaviors.abstractions import LEVELS
+from fuzzyevo.behaviors.tasks import Task
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.standard import write_shipped
+
+#: The primitive tasks' worlds: no heading spread, so the agent faces the goal.
+HEADING_AT_GOAL = (("heading_spread", 0.0),)
+
+
+def tasks() -> list[Task]:
+    return [
+        Task(
+            "ca-gs",
+            ("monolithic", *LEVELS),
+            obstacles=True,
+            hazards=False,
+            hierarchy="ca-gs",
+            description="reach the goal past obstacles (COLLISIONAVOIDANCE, GOALSEEK)",
+        ),
+        Task(
+            "ca-gs-ra",
+            ("monolithic", *LEVELS),
+            obstacles=True,
+            hazards=True,
+            hierarchy="ca-gs-ra",
+            description="reach the goal past obstacles and hazards (adds RUNAWAY)",
+            fitness=("distance", "runaway", "collision", "goal"),
+        ),
+        Task(
+            "goalseek",
+            ("primitive", "primitive-priority"),
+            obstacles=False,
+            hazards=False,
+            evolves="goal-seek",
+            description="the GOALSEEK primitive alone, in open worlds (the paper's Figure 7)",
+            fitness=("distance", "goal"),
+        ),
+        Task(
+            "collisionavoidance",
+            ("primitive", "primitive-priority"),
+            obstacles=True,
+            hazards=False,
+            evolves="collision-avoidance",
+            description="the COLLISIONAVOIDANCE primitive alone: obstacles ahead, goal beyond",
+            generator_settings=HEADING_AT_GOAL,
+        ),
+        Task(
+            "runaway",
+            ("primitive", "primitive-priority"),
+            obstacles=False,
+            hazards=True,
+            evolves="runaway",
+            description="the RUNAWAY primitive alone: hazards ahead, goal beyond",
+            fitness=("runaway",),
+            generator_settings=HEADING_AT_GOAL,
+            fitness_settings=(("distance_weight", 0.0), ("goal_reward", 0.0)),
+        ),
+    ]
+
+
+def environment_entries() -> list[tuple[str, int, WorldParams, bool]]:
+    """The standard environments that ship as data: every shipped task, 2D and 3D, with
+    the generator settings of its worlds in the default world."""
+    entries = []
+    for task in tasks():
+        params = replace(WorldParams(), **dict(task.generator_settings))  # type: ignore[arg-type]
+        if not task.obstacles:
+            params = replace(params, obstacles_min=0, obstacles_max=0)
+        entries += [(task.name, dims, params, task.hazards) for dims in (2, 3)]
+    return entries
+
+
+if __name__ == "__main__":  # after a deliberate change to the generator
+    for path in write_shipped(environment_entries()):
+        print(path, file=sys.stderr)
