@@ -156,6 +156,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         indices,
         params,
         record=args.plot is not None,
+        hierarchy=args.hierarchy,
+        primitives=args.primitive,
     )
     if args.plot:
         from fuzzyevo.world.plotting import plot_trajectories
@@ -290,7 +292,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_evolve(args: argparse.Namespace) -> int:
-    from fuzzyevo.behaviors.evaluation import parse_world_overrides
+    from fuzzyevo.behaviors.evaluation import parse_world_overrides, run_hierarchy
     from fuzzyevo.experiment.evolution import evolve, phenotype_ruleset
     from fuzzyevo.experiment.parameters import GEParams, RunSpec
     from fuzzyevo.fuzzy.language import format_ruleset
@@ -305,7 +307,8 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
-    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world)
+    hierarchy = run_hierarchy(args.task, args.dims, args.hierarchy, args.primitive)
+    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world, hierarchy)
     if args.out:
         _check_writable(Path(args.out))  # before a run of minutes, not after it
     print(
@@ -384,7 +387,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive"]
+CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive", "primitive-priority"]
 
 
 def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None:
@@ -404,6 +407,22 @@ def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None
             metavar="NAME=VALUE",
             help="override a world parameter of the preset (repeatable)",
         )
+
+
+def _hierarchy_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--hierarchy",
+        metavar="FILE",
+        help="a behavior hierarchy (TOML, or a shipped name: ca-gs, ca-gs-ra) instead "
+        "of the task's",
+    )
+    p.add_argument(
+        "--primitive",
+        action="append",
+        metavar="NODE=FILE",
+        help="swap one primitive of the hierarchy: a definition (.toml) or its rules "
+        "(.rules, .json) with the node's state and priority (repeatable)",
+    )
 
 
 def _task_arguments(p: argparse.ArgumentParser) -> None:
@@ -499,9 +518,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--rules",
-        help="ruleset file (default: the shipped example composite, or "
-        "GOALSEEK for --controller primitive)",
+        help="ruleset file (default: the hierarchy's example composite, or the task's "
+        "primitive for --controller primitive)",
     )
+    _hierarchy_arguments(p)
     p.add_argument("--envs", default="0-39", help="standard environments, e.g. 0-39 or 0,5,8-11")
     _world_arguments(p)
     p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
@@ -548,6 +568,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)
+    _hierarchy_arguments(p)
     p.add_argument("--db", help="also store the run in this results database (resumable)")
     p.add_argument(
         "--out",

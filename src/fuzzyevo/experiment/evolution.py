@@ -27,6 +27,7 @@ import numpy as np
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.grammars import controller_grammar
 from fuzzyevo.behaviors.tasks import controller_variables, get_task, task_environments
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import format_ruleset, parse_phenotype
 from fuzzyevo.fuzzy.phenotype_parser import PhenotypeParser
@@ -132,15 +133,16 @@ def _context(
     folds: tuple[int, int, int],
     max_expansions: int,
     max_rules: int,
+    hierarchy: Hierarchy | None = None,
 ) -> _Context:
     environments = task_environments(get_task(task), dims, world)
     train, validation, test = (
         EnvironmentBatch.of([environments[i] for i in fold_indices(f)]) for f in folds
     )
-    inputs, outputs = controller_variables(get_task(task), dims, controller)
+    inputs, outputs = controller_variables(get_task(task), dims, controller, hierarchy)
     return _Context(
-        Controller.for_evolution(task, dims, controller),
-        compile_grammar(controller_grammar(task, dims, controller)),
+        Controller.for_evolution(task, dims, controller, hierarchy),
+        compile_grammar(controller_grammar(task, dims, controller, hierarchy)),
         inputs,
         outputs,
         world,
@@ -161,6 +163,7 @@ def context(spec: RunSpec) -> _Context:
         spec.folds,
         spec.ge.max_expansions,
         spec.ge.max_rules,
+        spec.hierarchy,
     )
 
 
@@ -282,7 +285,9 @@ def advance(
 
 def phenotype_ruleset(spec: RunSpec, phenotype: str) -> Ruleset:
     """The ruleset a phenotype of this run's grammar stands for (over its variables)."""
-    inputs, outputs = controller_variables(get_task(spec.task), spec.dims, spec.controller)
+    inputs, outputs = controller_variables(
+        get_task(spec.task), spec.dims, spec.controller, spec.hierarchy
+    )
     return parse_phenotype(phenotype, inputs, outputs)
 
 

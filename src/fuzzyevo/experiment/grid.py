@@ -16,20 +16,40 @@ Layout::
     controllers = ["monolithic", "full", "large", "medium", "small"]
     seeds = 30                         # 0 .. 29; or a list, e.g. [0, 5, 9]
     skip = [{ dims = 2, controller = "medium" }]   # optional: combinations left out
+    name = "hand-made"                 # optional: names the block (for dependencies)
+    hierarchy = "my-tree.toml"         # optional: a behavior hierarchy file (relative to
+                                       # this file) or a shipped name, instead of the task's
     [block.ge]                         # optional overrides for this block
     [block.world]                      # likewise (preset = "compact", fields)
+    [block.primitives]                 # optional: swap primitives of the hierarchy
+    goal-seek = "my-goal-seek-{dims}d.rules"      # a ruleset (or definition .toml) file
+    collision-avoidance = { block = "evolve-ca" }  # the Best-of-Run of block evolve-ca's
+                                       # run with the same dims and seed
 
-Unknown keys and bad values are errors naming the file and the key.
+A block that uses another block's Best-of-Run runs once that run has finished: the
+grid runs the blocks in dependency order, and resuming resolves the same runs again
+from the stored results. Unknown keys and bad values are errors naming the file and
+the key.
 """
 
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from fuzzyevo.behaviors.tasks import TASKS, controller_variables, get_task
+from fuzzyevo.behaviors.evaluation import swap_primitives
+from fuzzyevo.behaviors.primitives import replaced
+from fuzzyevo.behaviors.tasks import (
+    CONTROLLERS,
+    PRIMITIVE_CONTROLLERS,
+    controller_variables,
+    get_task,
+    task_names,
+)
+from fuzzyevo.behaviors.tree import SHIPPED as SHIPPED_HIERARCHIES
+from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.world.params import WorldParams
@@ -42,13 +62,72 @@ class ExperimentError(FuzzyevoError):
 
 
 @dataclass(frozen=True)
+class Planned:
+    """A run that needs other runs' Best-of-Run rulesets as primitives: ``needs`` maps
+    a node of ``spec.hierarchy`` to the block whose run with the same dims and seed
+    evolved it."""
+
+    spec: RunSpec  # with the hierarchy before those swaps
+    needs: tuple[tuple[str, str], ...]  # (node, block name)
+
+
+@dataclass(frozen=True)
 class Experiment:
     name: str
     description: str
     source: str
     config: dict
-    specs: tuple[RunSpec, ...]
+    specs: tuple[RunSpec, ...]  # runs that need nothing else
     skipped: tuple[str, ...]  # combinations left out, for the report
+    planned: tuple[Planned, ...] = ()
+    block_runs: tuple[tuple[str, tuple[RunSpec, ...]], ...] = ()  # named blocks' own runs
+
+    @property
+    def run_count(self) -> int:
+        return len(self.specs) + len(self.planned)
+
+    def resolve(self, finished: dict[str, str]) -> list[RunSpec]:
+        """Every run that can be specified now: those that need nothing, and those whose
+        primitives' runs are in ``finished`` (spec key -> Best-of-Run ruleset text)."""
+        resolved = list(self.specs)
+        runs: dict[tuple[str, int, int], RunSpec] = {}
+        for block, specs in self.block_runs:
+            for spec in specs:
+                runs[(block, spec.dims, spec.seed)] = spec
+        pending = list(self.planned)
+        progress = True
+        while pending and progress:
+            progress = False
+            for planned in list(pending):
+                made = _resolved(planned, runs, finished)
+                if made is None:
+                    continue
+                pending.remove(planned)
+                progress = True
+                resolved.append(made)
+                for block, specs in self.block_runs:
+                    if planned.spec in specs:
+                        runs[(block, made.dims, made.seed)] = made
+        return resolved
+
+
+def _resolved(
+    planned: Planned, runs: dict[tuple[str, int, int], RunSpec], finished: dict[str, str]
+) -> RunSpec | None:
+    spec = planned.spec
+    tree = spec.hierarchy
+    assert tree is not None
+    for node, block in planned.needs:
+        source = runs.get((block, spec.dims, spec.seed))
+        if source is None or source.key() not in finished:
+            return None
+        evolved = get_task(source.task).evolved_primitive()
+        primitive = replaced(
+            evolved, finished[source.key()], spec.dims, f"Best-of-Run of {source.label}"
+        )
+        tree = tree.with_primitive(node, replace(primitive, name=node))
+        tree = replace(tree, name=f"{tree.name}, {node} from {block}")
+    return replace(spec, hierarchy=tree)
 
 
 def _fail(source: str, where: str, message: str) -> ExperimentError:
@@ -127,11 +206,87 @@ def _seeds(source: str, where: str, value: Any) -> list[int]:
     raise _fail(source, where, "must be a count (e.g. 30) or a list of whole numbers >= 0")
 
 
+def _block_hierarchy(
+    source: str,
+    where: str,
+    block: dict,
+    task: str,
+    dims: int,
+    directory: Path | None,
+    names: dict[str, int],
+) -> tuple[Hierarchy | None, tuple[tuple[str, str], ...]]:
+    """The block's hierarchy for (task, dims) with its file swaps applied, and the
+    swaps that wait for another block's runs."""
+    reference = block.get("hierarchy")
+    swaps = block.get("primitives", {})
+    if reference is None and not swaps:
+        return None, ()
+    if not get_task(task).has_hierarchy and reference is None:
+        raise _fail(source, f"{where}.primitives", f"the {task} task has no hierarchy")
+    if reference is not None and not isinstance(reference, str):
+        raise _fail(source, f"{where}.hierarchy", "must be a file name or a shipped name")
+    if not isinstance(swaps, dict):
+        raise _fail(source, f"{where}.primitives", "must be a table NODE = FILE")
+    base = directory or Path(".")
+    try:
+        if reference is None:
+            tree = get_task(task).default_hierarchy()
+        elif reference in SHIPPED_HIERARCHIES:
+            tree = resolve_hierarchy(reference)
+        else:
+            tree = resolve_hierarchy(base / reference)
+        files: list[str] = []
+        needs: list[tuple[str, str]] = []
+        for node, value in swaps.items():
+            key = f"{where}.primitives.{node}"
+            if isinstance(value, str):
+                path = value.replace("{dims}", str(dims))
+                files.append(f"{node}={path if Path(path).is_absolute() else base / path}")
+            elif isinstance(value, dict) and set(value) == {"block"}:
+                target = value["block"]
+                if target not in names:
+                    raise _fail(source, key, f"no block named {target!r}")
+                if target == block.get("name"):
+                    raise _fail(source, key, "a block cannot use its own runs")
+                tree.node(node)  # the node must exist
+                needs.append((node, target))
+            else:
+                raise _fail(source, key, 'must be a FILE or { block = "NAME" }')
+        tree = swap_primitives(tree, files, dims, f"{source}: {where}.primitives")
+    except ExperimentError:
+        raise
+    except FuzzyevoError as error:
+        raise _fail(source, f"{where}.hierarchy", str(error)) from None
+    return tree, tuple(needs)
+
+
+def _check_cycles(source: str, depends: dict[str, set[str]]) -> None:
+    state: dict[str, int] = {}
+
+    def visit(name: str, path: tuple[str, ...]) -> None:
+        if state.get(name) == 1:
+            return
+        if name in path:
+            raise _fail(
+                source, "block", f"blocks depend on each other: {' -> '.join((*path, name))}"
+            )
+        for other in depends.get(name, ()):
+            visit(other, (*path, name))
+        state[name] = 1
+
+    for name in depends:
+        visit(name, ())
+
+
 def parse_experiment(
-    text: str, source: str = "<experiment>", world: WorldParams | None = None
+    text: str,
+    source: str = "<experiment>",
+    world: WorldParams | None = None,
+    directory: Path | None = None,
 ) -> Experiment:
     """The experiment in ``text``; ``world`` replaces the default world (the ``paper``
-    preset) that the file's ``[world]`` tables start from."""
+    preset) that the file's ``[world]`` tables start from; files it names are relative
+    to ``directory``."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -149,25 +304,42 @@ def parse_experiment(
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
     specs: list[RunSpec] = []
+    planned: list[Planned] = []
     skipped: list[str] = []
     seen: set[str] = set()
+    names: dict[str, int] = {}
+    for b, block in enumerate(blocks):
+        if isinstance(block, dict) and "name" in block:
+            label = block["name"]
+            if not isinstance(label, str) or not label:
+                raise _fail(source, f"block[{b}].name", "must be a non-empty string")
+            if label in names:
+                raise _fail(source, f"block[{b}].name", f"two blocks are named {label!r}")
+            names[label] = b
+    block_runs: dict[str, list[RunSpec]] = {}
+    depends: dict[str, set[str]] = {}
     for b, block in enumerate(blocks):
         where = f"block[{b}]"
         if not isinstance(block, dict):
             raise _fail(source, where, "must be a table")
         _check_keys(
-            source, where, block, {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world"}
+            source,
+            where,
+            block,
+            {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
+            | {"hierarchy", "primitives"},
         )
+        block_name = block.get("name", where)
         for key in ("tasks", "dims", "controllers", "seeds"):
             if key not in block:
                 raise _fail(source, where, f"missing key {key!r}")
-        tasks = _string_list(source, f"{where}.tasks", block["tasks"], tuple(TASKS))
+        tasks = _string_list(source, f"{where}.tasks", block["tasks"], task_names())
         dims = _string_list(source, f"{where}.dims", block["dims"], (2, 3))
         controllers = _string_list(
             source,
             f"{where}.controllers",
             block["controllers"],
-            ("monolithic", "full", "large", "medium", "small", "primitive"),
+            CONTROLLERS,
         )
         seeds = _seeds(source, f"{where}.seeds", block["seeds"])
         block_ge = _params(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
@@ -184,17 +356,61 @@ def parse_experiment(
                     if any(all(combination[k] == v for k, v in s.items()) for s in skips):
                         skipped.append(f"{task} {d}D {controller}")
                         continue
+                    if controller in PRIMITIVE_CONTROLLERS and (
+                        "hierarchy" in block or "primitives" in block
+                    ):
+                        raise _fail(
+                            source, where, "hierarchy and primitives need composite controllers"
+                        )
+                    tree, needs = _block_hierarchy(source, where, block, task, d, directory, names)
                     try:
-                        controller_variables(get_task(task), d, controller)
+                        controller_variables(get_task(task), d, controller, tree)
                     except FuzzyevoError as error:
                         raise _fail(source, where, str(error)) from None
+                    for _target_node, target in needs:
+                        depends.setdefault(block_name, set()).add(target)
                     for seed in seeds:
-                        spec = RunSpec(task, d, controller, seed, block_ge, block_world)
-                        if spec.key() in seen:
+                        spec = RunSpec(task, d, controller, seed, block_ge, block_world, tree)
+                        if needs:
+                            planned.append(Planned(spec, needs))
+                        elif spec.key() in seen:
                             raise _fail(source, where, f"run {spec.label} appears twice")
-                        seen.add(spec.key())
-                        specs.append(spec)
-    return Experiment(name, description, source, data, tuple(specs), tuple(skipped))
+                        else:
+                            seen.add(spec.key())
+                            specs.append(spec)
+                        block_runs.setdefault(block_name, []).append(spec)
+    _check_cycles(source, depends)
+    for target in {t for targets in depends.values() for t in targets}:
+        runs = block_runs.get(target, [])
+        per_run = {(s.dims, s.seed) for s in runs}
+        if len(per_run) != len(runs) or not all(
+            s.controller in PRIMITIVE_CONTROLLERS for s in runs
+        ):
+            raise _fail(
+                source,
+                f"block[{names[target]}]",
+                "a block whose Best-of-Run serves as a primitive must evolve one primitive "
+                "(one task, a primitive controller) per dims and seed",
+            )
+    for p in planned:
+        for _node, target in p.needs:
+            if (p.spec.dims, p.spec.seed) not in {(s.dims, s.seed) for s in block_runs[target]}:
+                raise _fail(
+                    source,
+                    "block",
+                    f"{p.spec.label} needs block {target}'s run with dims {p.spec.dims} and "
+                    f"seed {p.spec.seed}, which it does not have",
+                )
+    return Experiment(
+        name,
+        description,
+        source,
+        data,
+        tuple(specs),
+        tuple(skipped),
+        tuple(planned),
+        tuple((k, tuple(v)) for k, v in block_runs.items()),
+    )
 
 
 def load_experiment(path: str | Path) -> Experiment:
@@ -207,7 +423,7 @@ def load_experiment(path: str | Path) -> Experiment:
         raise ExperimentError(f"{path}: cannot read ({error.strerror})") from None
     except UnicodeDecodeError:
         raise ExperimentError(f"{path}: not UTF-8 text") from None
-    return parse_experiment(text, str(path))
+    return parse_experiment(text, str(path), directory=path.parent)
 
 
 #: Experiments shipped with the package (``experiments/`` in the repository holds

@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass, field, fields
 import numpy as np
 
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
@@ -110,9 +111,13 @@ class RunSpec:
     seed: int
     ge: GEParams = field(default_factory=GEParams)
     world: WorldParams = field(default_factory=WorldParams)
+    #: The behavior hierarchy, when not the task's own (a file's, or with primitives
+    #: swapped); its rulesets travel inside the spec, so a run stays a pure function
+    #: of its spec on any machine. None keeps the keys of runs from before it existed.
+    hierarchy: Hierarchy | None = None
 
     def __post_init__(self) -> None:
-        controller_variables(get_task(self.task), self.dims, self.controller)
+        controller_variables(get_task(self.task), self.dims, self.controller, self.hierarchy)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"seed must be a whole number >= 0, not {self.seed!r}")
 
@@ -122,7 +127,8 @@ class RunSpec:
 
     @property
     def label(self) -> str:
-        return f"{self.task}/{self.dims}d/{self.controller}/seed{self.seed}"
+        over = f"[{self.hierarchy.name}]" if self.hierarchy is not None else ""
+        return f"{self.task}/{self.dims}d/{self.controller}{over}/seed{self.seed}"
 
     def rng(self) -> np.random.Generator:
         digest = hashlib.sha256(f"{self.task}/{self.dims}/{self.controller}".encode()).digest()
@@ -131,7 +137,7 @@ class RunSpec:
         )
 
     def as_dict(self) -> dict:
-        return {
+        data = {
             "task": self.task,
             "dims": self.dims,
             "controller": self.controller,
@@ -139,6 +145,9 @@ class RunSpec:
             "ge": self.ge.as_dict(),
             "world": self.world.as_dict(),
         }
+        if self.hierarchy is not None:
+            data["hierarchy"] = self.hierarchy.as_dict()
+        return data
 
     def key(self) -> str:
         """A stable identity: the same spec always has the same key."""
@@ -154,4 +163,5 @@ class RunSpec:
             data["seed"],
             GEParams(**data["ge"]),
             WorldParams(**data["world"]),
+            Hierarchy.from_dict(data["hierarchy"]) if data.get("hierarchy") else None,
         )

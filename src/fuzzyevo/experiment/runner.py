@@ -59,23 +59,47 @@ def run_experiment(
     started = time.time()
     executor = make_executor(workers, scheduler)  # bad arguments fail before the database
     try:
-        return _run(experiment, db_path, executor, on_progress, started)
+        if not experiment.planned:
+            return _run(experiment, list(experiment.specs), db_path, executor, on_progress, started)
+        # Blocks that reuse other blocks' Best-of-Run rulesets: run what can be specified,
+        # then what that made possible, until nothing more can be.
+        finished_now = 0
+        specs: list = []
+        with Store(db_path) as store:
+            done_before = len(store.finished_rulesets(experiment.name))
+        while True:
+            with Store(db_path) as store:
+                specs = experiment.resolve(store.finished_rulesets(experiment.name))
+            summary = _run(experiment, specs, db_path, executor, on_progress, started)
+            finished_now += summary.finished_now
+            if summary.interrupted or summary.failures or len(specs) == experiment.run_count:
+                break
+            with Store(db_path) as store:
+                if len(experiment.resolve(store.finished_rulesets(experiment.name))) == len(specs):
+                    break  # what is left waits for runs that did not finish
+        return GridSummary(
+            experiment.run_count,
+            finished_now,
+            done_before,
+            time.time() - started,
+            summary.interrupted,
+            summary.restarts,
+            summary.failures,
+        )
     finally:
         executor.shutdown()
 
 
 def _run(
-    experiment: Experiment, db_path: str, executor, on_progress, started: float
+    experiment: Experiment, specs: list, db_path: str, executor, on_progress, started: float
 ) -> GridSummary:
     with Store(db_path) as store:
-        store.register(
-            experiment.name, experiment.source, experiment.config, list(experiment.specs)
-        )
+        store.register(experiment.name, experiment.source, experiment.config, specs)
         pending = store.pending(experiment.name)
-        total = len(experiment.specs)
+        total = len(specs)
         already = total - len(pending)
-        generations_total = sum(s.ge.generations for s in experiment.specs)
-        generations_done = sum(s.ge.generations for s in experiment.specs) - sum(
+        generations_total = sum(s.ge.generations for s in specs)
+        generations_done = sum(s.ge.generations for s in specs) - sum(
             spec.ge.generations - (state.generation if state else 0) for _, spec, state in pending
         )
         progress = Progress(
@@ -84,7 +108,7 @@ def _run(
         if not pending:
             return GridSummary(total, 0, already, 0.0, False, 0, ())
         session = store.open_session(experiment.name, executor.description, machine())
-        specs = {run_id: spec for run_id, spec, _ in pending}
+        by_run = {run_id: spec for run_id, spec, _ in pending}
         finished = 0
         interrupted = False
         queue = list(pending)
@@ -111,7 +135,7 @@ def _run(
                     progress.running -= 1
                     launch()
                     continue
-                spec = specs[outcome.run_id]
+                spec = by_run[outcome.run_id]
                 store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
                 states[outcome.run_id] = outcome.state
                 progress.generations_done += len(outcome.records)

@@ -291,6 +291,16 @@ class Store:
                 ],
             )
 
+    def finished_rulesets(self, name: str) -> dict[str, str]:
+        """Spec key -> Best-of-Run ruleset text of the experiment's finished runs (what
+        a block that reuses another block's primitives is resolved from)."""
+        rows = self.connection.execute(
+            "SELECT r.spec_key, r.bor_ruleset FROM runs r JOIN experiments e "
+            "ON r.experiment_id = e.id WHERE e.name = ? AND r.status = 'done'",
+            (name,),
+        ).fetchall()
+        return {key: text for key, text in rows}
+
     def pending(self, name: str) -> list[tuple[int, RunSpec, RunState | None]]:
         """Runs of the experiment not finished yet, with their checkpoints."""
         rows = self.connection.execute(
