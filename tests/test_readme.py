@@ -251,6 +251,7 @@ def _options(text: str) -> set[str]:
 GRAMMAR = str(DATA / "grammars" / "ca-gs-2d-monolithic.bnf")
 PRIMITIVE = str(DATA / "primitives" / "goal-seek-2d.rules")
 COMPOSITE = str(DATA / "examples" / "ca-gs-2d.rules")
+HIERARCHY = str(DATA / "hierarchies" / "ca-gs-ra.toml")
 TINY_TOML = """
 name = "readme"
 [ge]
@@ -333,12 +334,26 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_table,
     ),
     ("simulate goalseek --controller primitive --envs 5 --json", None, 0, _check_any),
+    (
+        "simulate ca-gs-ra --dims 2 --hierarchy {hierarchy} --primitive goal-seek={primitive} "
+        "--envs 0-1",
+        None,
+        0,
+        _check_table,
+    ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
     (
         "evolve ca-gs --dims 2 --controller large --seed 4 --generations 2 --population 6 "
         "--world-preset compact --world max_steps=900 --db {tmp}/evolve.db --out {tmp}/best.rules",
+        None,
+        0,
+        _check_evolve,
+    ),
+    (
+        "evolve ca-gs-ra --controller small --generations 2 --population 6 --hierarchy "
+        "{hierarchy} --primitive goal-seek={primitive} --world max_steps=300 --out {tmp}/b.rules",
         None,
         0,
         _check_evolve,
@@ -391,6 +406,7 @@ def _fill(line: str, tmp: Path, db: Path | None, address: str | None) -> list[st
         grammar=GRAMMAR,
         primitive=PRIMITIVE,
         composite=COMPOSITE,
+        hierarchy=HIERARCHY,
         tmp=tmp,
         db=db,
         scheduler=address,

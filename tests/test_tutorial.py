@@ -1,0 +1,72 @@
+"""docs/tutorial.md, run as a reader would: every file block saved under its name,
+every command and Python block run in order, in one fresh directory."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from fuzzyevo.behaviors import tasks as registry
+from fuzzyevo.cli import main
+
+TUTORIAL = Path(__file__).resolve().parent.parent / "docs" / "tutorial.md"
+BLOCK = re.compile(r"^```(\w+)\n(.*?)^```", re.MULTILINE | re.DOTALL)
+FILE = re.compile(r"^# file: (\S+)\n")
+
+
+def steps() -> list[tuple[str, str]]:
+    return BLOCK.findall(TUTORIAL.read_text(encoding="utf-8"))
+
+
+def test_every_block_is_a_file_a_command_or_python():
+    found = steps()
+    assert len(found) >= 10
+    for language, body in found:
+        assert language in ("sh", "python") or FILE.match(body), body[:60]
+
+
+@pytest.fixture
+def clean_registry():
+    before = dict(registry._registry), dict(registry._origin)
+    yield
+    registry._registry.clear()
+    registry._registry.update(before[0])
+    registry._origin.clear()
+    registry._origin.update(before[1])
+
+
+def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_registry):
+    monkeypatch.chdir(tmp_path)
+    outputs: list[str] = []
+    for language, body in steps():
+        named = FILE.match(body)
+        if named:
+            (tmp_path / named.group(1)).write_text(body, encoding="utf-8")
+        elif language == "sh":
+            for line in body.strip().splitlines():
+                words = shlex.split(line)
+                assert words[0] == "fuzzyevo", line
+                out = io.StringIO()
+                with contextlib.redirect_stdout(out):
+                    status = main(words[1:])
+                assert status == 0, line
+                outputs.append(out.getvalue())
+        else:
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out):
+                exec(compile(body, str(TUTORIAL), "exec"), {})
+            outputs.append(out.getvalue())
+    shipped, bold, tree, _, _, grid, report, python = outputs
+    assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
+    assert "mean fitness" in tree
+    assert (tmp_path / "best-top.rules").stat().st_size > 0
+    assert "6 of 6 runs finished" in grid
+    assert (tmp_path / "two-worlds-report" / "report.md").exists()
+    assert "crowded 2D, hierarchy controller" in python
+    assert os.listdir(tmp_path)
