@@ -63,6 +63,7 @@ def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_regist
                 exec(compile(body, str(TUTORIAL), "exec"), {})
             outputs.append(out.getvalue())
     shipped, bold, tree, _, _, grid, report, python = outputs
+    assert report.startswith("report: ")
     assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
     assert "mean fitness" in tree
     assert (tmp_path / "best-top.rules").stat().st_size > 0
