@@ -327,6 +327,13 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
     ("export {primitive} --format text", None, 0, _check_any),
     ("grammar ca-gs --dims 3 --controller medium", None, 0, _check_any),
     (
+        "grammar ca-gs-ra --controller small --hierarchy {hierarchy} --primitive "
+        "goal-seek={primitive}",
+        None,
+        0,
+        _check_any,
+    ),
+    (
         "simulate ca-gs --dims 2 --controller hierarchy --rules {composite} --envs 0-3 "
         "--world-preset compact --world max_steps=800 --plot {tmp}/paths.png",
         None,

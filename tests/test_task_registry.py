@@ -26,6 +26,7 @@ SHORT = WorldParams(max_steps=250)
 
 @pytest.fixture
 def clean_registry():
+    registry.task_names()  # loaded before the copy, so that restoring it keeps the tasks
     before = dict(registry._registry), dict(registry._origin)
     yield
     registry._registry.clear()

@@ -33,6 +33,7 @@ def test_every_block_is_a_file_a_command_or_python():
 
 @pytest.fixture
 def clean_registry():
+    registry.task_names()  # loaded before the copy, so that restoring it keeps the tasks
     before = dict(registry._registry), dict(registry._origin)
     yield
     registry._registry.clear()
@@ -62,7 +63,8 @@ def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_regist
             with contextlib.redirect_stdout(out):
                 exec(compile(body, str(TUTORIAL), "exec"), {})
             outputs.append(out.getvalue())
-    shipped, bold, tree, _, _, grid, report, python = outputs
+    shipped, bold, tree, grammar, _, _, grid, report, python = outputs
+    assert "navigate-doa" in grammar and "runaway-doa" in grammar
     assert report.startswith("report: ")
     assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
     assert "mean fitness" in tree

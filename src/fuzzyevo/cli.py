@@ -131,9 +131,11 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_grammar(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.evaluation import run_hierarchy
     from fuzzyevo.behaviors.grammars import grammar_text
 
-    sys.stdout.write(grammar_text(args.task, args.dims, args.controller))
+    hierarchy = run_hierarchy(args.task, args.dims, args.hierarchy, args.primitive)
+    sys.stdout.write(grammar_text(args.task, args.dims, args.controller, hierarchy))
     return 0
 
 
@@ -505,6 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("grammar", help="print the grammar of a task's controller")
     _task_arguments(p)
+    _hierarchy_arguments(p)
     p.set_defaults(handler=_cmd_grammar)
 
     p = commands.add_parser("simulate", help="run a ruleset in a task's standard environments")
