@@ -5,8 +5,9 @@ and tests on, so their bytes must not depend on the processor, the BLAS library 
 the platform's libm. The generator (:func:`~fuzzyevo.world.environments.generate`)
 is written to be exact, but libm's ``cos`` and ``sin`` may still differ across
 platforms; so the environments of the default generator settings ship as JSON files
-(``world/data/environments/<task>-<dims>d.json``; JSON keeps every float exactly) and
-are read from there. Other generator settings (``--world`` overrides of the
+(``world/data/environments/<task>-<dims>d.json``, in the format of
+:mod:`fuzzyevo.world.environment_files`, which keeps every float exactly) and are read
+from there. Other generator settings (``--world`` overrides of the
 generator's fields) are generated on the fly. A test holds the shipped files equal to
 the generator's output, bit for bit; after a deliberate change to the generator,
 write them again with ``python -m fuzzyevo.world.standard``.
@@ -15,13 +16,16 @@ write them again with ``python -m fuzzyevo.world.standard``.
 from __future__ import annotations
 
 import functools
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
+from fuzzyevo.world.environment_files import (
+    EnvironmentFile,
+    environment_set,
+    format_environment_file,
+    read_environment_file,
+)
 from fuzzyevo.world.environments import (
     GENERATOR_FIELDS,
     STANDARD_COUNT,
@@ -67,46 +71,13 @@ def _path(task: str, dims: int) -> Path:
 
 
 @functools.cache
-def _shipped(task: str, dims: int) -> tuple[dict, tuple[Environment, ...]] | None:
+def _shipped(task: str, dims: int) -> tuple[dict | None, tuple[Environment, ...]] | None:
     path = _path(task, dims)
     if not path.exists():
         return None
-    data = json.loads(path.read_text(encoding="utf-8"))
-    return data["generator"], tuple(_environment(dims, e) for e in data["environments"])
-
-
-def _environment(dims: int, data: dict) -> Environment:
-    def points(rows: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
-        array = np.array(rows, float).reshape(-1, 4)
-        return np.ascontiguousarray(array[:, :3]), np.ascontiguousarray(array[:, 3])
-
-    obstacle_centers, obstacle_radii = points(data["obstacles"])
-    hazard_centers, hazard_radii = points(data["hazards"])
-    return Environment(
-        dims,
-        np.array(data["start"], float),
-        float(data["yaw"]),
-        float(data["pitch"]),
-        np.array(data["goal"], float),
-        obstacle_centers,
-        obstacle_radii,
-        hazard_centers,
-        hazard_radii,
-    )
-
-
-def _as_json(environment: Environment) -> dict:
-    def rows(centers: np.ndarray, radii: np.ndarray) -> list[list[float]]:
-        return [[*map(float, c), float(r)] for c, r in zip(centers, radii, strict=True)]
-
-    return {
-        "start": [float(x) for x in environment.start],
-        "yaw": float(environment.yaw),
-        "pitch": float(environment.pitch),
-        "goal": [float(x) for x in environment.goal],
-        "obstacles": rows(environment.obstacle_centers, environment.obstacle_radii),
-        "hazards": rows(environment.hazard_centers, environment.hazard_radii),
-    }
+    file = read_environment_file(path)
+    settings = (file.generator or {}).get("settings")
+    return settings, tuple(file.environments.environments())
 
 
 def shipped_params(obstacles: bool) -> WorldParams:
@@ -126,18 +97,13 @@ def write_shipped(directory: Path = DATA) -> list[Path]:
         params = shipped_params(obstacles)
         environments = generate_standard(task, dims, params, hazards)
         assert len(environments) == STANDARD_COUNT
-        text = json.dumps(
-            {
-                "format": "fuzzyevo-standard-environments",
-                "task": task,
-                "dims": dims,
-                "generator": generator_settings(params, hazards),
-                "environments": [_as_json(e) for e in environments],
-            },
-            indent=1,
+        file = EnvironmentFile(
+            environment_set(environments, f"{task} {dims}D"),
+            task,
+            {"name": "standard", "seed": 0, "settings": generator_settings(params, hazards)},
         )
         path = directory / f"{task}-{dims}d.json"
-        path.write_text(text + "\n", encoding="utf-8")
+        path.write_text(format_environment_file(file), encoding="utf-8")
         written.append(path)
     _shipped.cache_clear()
     return written
