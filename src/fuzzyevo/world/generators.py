@@ -1,0 +1,176 @@
+"""Environment generators: named functions that make a task's environment set.
+
+A generator is a function ``generator(task, dims, world, rng) -> list[Environment]``:
+
+* ``task`` is the task (``task.name``, and ``task.obstacles`` / ``task.hazards``:
+  whether it senses obstacles and hazards; a set may only hold what its task senses);
+* ``dims`` is 2 or 3 (an environment's points are 3-vectors; in 2D the third is 0);
+* ``world`` the :class:`~fuzzyevo.world.params.WorldParams` of the runs (its generator
+  fields, ``goal_distance_min`` and so on, are there to read; ``agent_radius`` must fit);
+* ``rng`` a :class:`numpy.random.Generator` to draw every random number from, seeded
+  from the generator's name, the task, dims and a seed (:func:`generator_rng`), so the
+  same request gives the same set on every machine.
+
+It returns the environments in fold order (10 folds: a multiple of 10 of them), which
+are checked like a file's (:func:`~fuzzyevo.world.environment_files.environment_set`).
+
+Shipped: ``standard`` (the task's standard environments: the paper's generator from
+the task's fixed seed; ``rng`` is not used) and ``resampled`` (40 new environments from
+the same generator and world settings, drawn from ``rng``: a fresh set per seed, e.g.
+to test on environments no one tuned anything on). Register others with
+:func:`register_environment_generator`, or from another package through the entry
+point group ``fuzzyevo.environments`` (``name = "package.module:function"``), which is
+read the first time a generator is looked up, and each entry point loaded when its
+name is first used. A name is registered once: a second registration is an error.
+
+Experiment files (``generator = "NAME"``) and ``fuzzyevo environments --generator
+NAME`` call a generator once, in the main process; the runs carry the set it made, so
+workers need neither the generator nor its package.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from importlib.metadata import EntryPoint, entry_points
+
+import numpy as np
+
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environment_files import EnvironmentSet, TaskLike, environment_set
+from fuzzyevo.world.environments import STANDARD_COUNT, Environment, generate
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.standard import standard_environments
+
+GROUP = "fuzzyevo.environments"
+#: Mixed into every generator's seed (as ``STANDARD_SEED`` is into the standard sets').
+GENERATOR_SEED = 20_260_100
+
+Generator = Callable[[TaskLike, int, WorldParams, np.random.Generator], Sequence[Environment]]
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+class GeneratorError(FuzzyevoError):
+    """An unknown, misnamed or twice-registered generator, or one that cannot load."""
+
+
+_registry: dict[str, Generator] = {}
+_entry_points: dict[str, EntryPoint] | None = None  # discovered on first lookup
+
+
+def _discovered() -> dict[str, EntryPoint]:
+    global _entry_points
+    if _entry_points is None:
+        found: dict[str, EntryPoint] = {}
+        for point in entry_points(group=GROUP):
+            if point.name in found or point.name in _BUILTIN:
+                raise GeneratorError(
+                    f"the environment generator {point.name!r} is registered twice (entry "
+                    f"point {point.value} of group {GROUP})"
+                )
+            found[point.name] = point
+        _entry_points = found
+    return _entry_points
+
+
+def register_environment_generator(name: str, function: Generator) -> None:
+    """Make ``function`` the generator called ``name`` (an error if the name is taken)."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise GeneratorError(
+            f"a generator's name is letters, digits, '.', '_' and '-', not {name!r}"
+        )
+    if not callable(function):
+        raise GeneratorError(f"the generator {name!r} is not callable: {function!r}")
+    if name in _registry or name in _discovered():
+        raise GeneratorError(f"the environment generator {name!r} is registered already")
+    _registry[name] = function
+
+
+def unregister_environment_generator(name: str) -> None:
+    """Forget a registered generator (not a shipped one), e.g. to register it again
+    after editing it in a notebook."""
+    if name in _BUILTIN:
+        raise GeneratorError(f"the shipped environment generator {name!r} cannot be removed")
+    if _registry.pop(name, None) is None:
+        raise GeneratorError(f"no environment generator {name!r} is registered")
+
+
+def generator_names() -> list[str]:
+    """Every generator's name: registered and entry points (not loaded)."""
+    return sorted({*_registry, *_discovered()})
+
+
+def environment_generator(name: str) -> Generator:
+    """The generator called ``name`` (an entry point is loaded on first use)."""
+    if name in _registry:
+        return _registry[name]
+    point = _discovered().get(name)
+    if point is None:
+        raise GeneratorError(
+            f"unknown environment generator {name!r} (there are: {', '.join(generator_names())})"
+        )
+    try:
+        function = point.load()
+    except Exception as error:  # any failure of a third-party import: say which
+        raise GeneratorError(
+            f"the environment generator {name!r} ({point.value}) cannot be loaded: "
+            f"{type(error).__name__}: {error}"
+        ) from None
+    if not callable(function):
+        raise GeneratorError(f"the environment generator {name!r} ({point.value}) is not callable")
+    _registry[name] = function
+    return function
+
+
+def generator_rng(name: str, task: str, dims: int, seed: int) -> np.random.Generator:
+    """The random generator a generator draws from for (task, dims, seed)."""
+    digest = hashlib.sha256(f"{name}/{task}/{dims}".encode()).digest()
+    return np.random.default_rng(
+        np.random.SeedSequence([GENERATOR_SEED, int.from_bytes(digest[:8], "little"), seed])
+    )
+
+
+def generate_environments(
+    name: str, task: TaskLike, dims: int, world: WorldParams, seed: int = 0
+) -> EnvironmentSet:
+    """Call the generator ``name`` and check what it made."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise GeneratorError(f"a generator's seed is a whole number >= 0, not {seed!r}")
+    function = environment_generator(name)
+    made = function(task, dims, world, generator_rng(name, task.name, dims, seed))
+    origin = f"generator {name}" + (f" (seed {seed})" if seed else "")
+    if not isinstance(made, Sequence):
+        raise GeneratorError(f"{origin}: returned {type(made).__name__}, not a list")
+    return environment_set(list(made), origin)
+
+
+# ------------------------------------------------------------ the shipped generators
+
+
+def task_world(task: TaskLike, world: WorldParams) -> WorldParams:
+    """The world a task's environments are generated in: a task that does not sense
+    obstacles gets none (``tasks.task_environments`` does the same)."""
+    if task.obstacles:
+        return world
+    return replace(world, obstacles_min=0, obstacles_max=0)
+
+
+def standard(
+    task: TaskLike, dims: int, world: WorldParams, rng: np.random.Generator
+) -> list[Environment]:
+    """The task's 40 standard environments (from their fixed seed: ``rng`` is unused)."""
+    return standard_environments(task.name, dims, task_world(task, world), task.hazards)
+
+
+def resampled(
+    task: TaskLike, dims: int, world: WorldParams, rng: np.random.Generator
+) -> list[Environment]:
+    """40 new environments from the standard sets' generator, drawn from ``rng``."""
+    params = task_world(task, world)
+    return [generate(rng, dims, params, task.hazards) for _ in range(STANDARD_COUNT)]
+
+
+_BUILTIN: dict[str, Generator] = {"standard": standard, "resampled": resampled}
+_registry.update(_BUILTIN)
