@@ -1,4 +1,5 @@
-"""Running a ruleset in a task's standard environments (the ``simulate`` command)."""
+"""Running a ruleset in a task's standard environments, or in a set from a file (the
+``simulate`` command)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
+from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
 from fuzzyevo.world.features import PRIORITIES
 from fuzzyevo.world.params import WorldParameterError, WorldParams
@@ -30,8 +32,9 @@ from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
 SIMULATE_CONTROLLERS = ("hierarchy", "monolithic", "primitive")
 
 
-def parse_env_range(text: str) -> list[int]:
-    """``"0-39"``, ``"5"``, ``"0,4,8-11"`` -> indices of standard environments."""
+def parse_env_range(text: str, count: int = STANDARD_COUNT) -> list[int]:
+    """``"0-39"``, ``"5"``, ``"0,4,8-11"`` -> indices into a set of ``count``
+    environments (the standard ones by default)."""
     indices: list[int] = []
     for part in text.split(","):
         match = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
@@ -39,8 +42,8 @@ def parse_env_range(text: str) -> list[int]:
             raise FuzzyevoError(f"--envs: {part.strip()!r} is not an index or a range like 0-39")
         low = int(match.group(1))
         high = int(match.group(2)) if match.group(2) else low
-        if low > high or high >= STANDARD_COUNT:
-            raise FuzzyevoError(f"--envs: {part.strip()} is outside 0-{STANDARD_COUNT - 1}")
+        if low > high or high >= count:
+            raise FuzzyevoError(f"--envs: {part.strip()} is outside 0-{count - 1}")
         indices.extend(range(low, high + 1))
     return indices
 
@@ -160,7 +163,10 @@ def run_simulation(
     indices: list[int],
     params: WorldParams,
     record: bool = False,
+    environments: EnvironmentSet | None = None,
 ) -> SimulationReport:
+    """Run the ruleset in the environments ``indices`` of the task's standard set, or
+    of ``environments``."""
     task = get_task(task_name)
     check_dims(dims)
     if kind not in SIMULATE_CONTROLLERS:
@@ -169,7 +175,9 @@ def run_simulation(
         raise FuzzyevoError("the goalseek task has no hierarchy: use --controller primitive")
     controller = Controller(task, dims, "hierarchy" if kind == "hierarchy" else "single")
     ruleset = load_controller_ruleset(None if rules is None else str(rules), controller, kind)
-    everything = task_environments(task, dims, params)
+    everything = task_environments(task, dims, params, environments)
+    if indices and max(indices) >= len(everything):
+        raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{len(everything) - 1}")
     chosen = [everything[i] for i in indices]
     result = controller.run(
         [ruleset], EnvironmentBatch.of(chosen), params, record=record, parallel=len(chosen) > 1

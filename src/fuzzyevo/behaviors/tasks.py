@@ -23,6 +23,7 @@ from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Rule, Ruleset
 from fuzzyevo.fuzzy.variables import Variable
+from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
 from fuzzyevo.world.params import WorldParams
@@ -194,10 +195,17 @@ def example_composite(task: Task, dims: int) -> Ruleset:
 
 
 def task_environments(
-    task: Task, dims: int, params: WorldParams | None = None
+    task: Task,
+    dims: int,
+    params: WorldParams | None = None,
+    environments: EnvironmentSet | None = None,
 ) -> list[Environment]:
-    """The task's 40 standard environments."""
+    """The task's 40 standard environments, or ``environments`` (a set from a file or
+    a generator, checked to fit the task: :mod:`fuzzyevo.world.environment_files`)."""
     params = params or WorldParams()
+    if environments is not None:
+        check_fits(environments, task, check_dims(dims), params)
+        return environments.environments()
     if not task.obstacles:
         params = replace(params, obstacles_min=0, obstacles_max=0)
     return standard_environments(task.name, check_dims(dims), params, task.hazards)

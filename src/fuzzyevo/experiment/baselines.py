@@ -39,7 +39,9 @@ the shipped ``goal-seek`` primitive.
 An episode's fitness does not depend on the seed, nor on the other agents of a
 simulator call, so every candidate is simulated once in all 40 standard
 environments of the (task, dims) (one simulator call for all candidates) and each
-seed's choice and scores are read from that table.
+seed's choice and scores are read from that table. Runs whose spec names an
+environment set (a file or a generator: ``RunSpec.environments``) get their
+baselines in that set, with its folds of N/10.
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ from fuzzyevo.experiment.store import Store
 from fuzzyevo.fuzzy.catalog import catalog
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import FOLDS, EnvironmentBatch, fold_indices
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import OUTCOMES
@@ -162,10 +165,12 @@ def simulate_table(
     descriptions: Sequence[str],
     world: WorldParams,
     parallel: bool = False,
+    environment_set: EnvironmentSet | None = None,
 ) -> Table:
-    """Every ruleset in every standard environment, one simulator call; ``kind`` is
-    the :class:`Controller` kind (``hierarchy`` or ``single``)."""
-    environments = EnvironmentBatch.of(task_environments(task, dims, world))
+    """Every ruleset in every standard environment (or of ``environment_set``), one
+    simulator call; ``kind`` is the :class:`Controller` kind (``hierarchy`` or
+    ``single``)."""
+    environments = EnvironmentBatch.of(task_environments(task, dims, world, environment_set))
     result = Controller(task, dims, kind).run(rulesets, environments, world, parallel=parallel)
     shape = (len(rulesets), len(environments))
     return Table(
@@ -173,11 +178,18 @@ def simulate_table(
     )
 
 
-def constant_table(task: Task, dims: int, world: WorldParams, parallel: bool = False) -> Table:
+def constant_table(
+    task: Task,
+    dims: int,
+    world: WorldParams,
+    parallel: bool = False,
+    environment_set: EnvironmentSet | None = None,
+) -> Table:
     candidates = constant_terms(task)
     rulesets = [constant_ruleset(task, dims, terms) for terms in candidates]
+    descriptions = [", ".join(t) for t in candidates]
     return simulate_table(
-        task, dims, "hierarchy", rulesets, [", ".join(t) for t in candidates], world, parallel
+        task, dims, "hierarchy", rulesets, descriptions, world, parallel, environment_set
     )
 
 
@@ -190,7 +202,8 @@ def choose(table: Table, seed: int) -> int:
     """The candidate with the highest mean fitness over the seed's training and
     validation environments; the first on ties."""
     training, validation, _ = seed_folds(seed)
-    chosen = fold_indices(training) + fold_indices(validation)
+    count = table.fitness.shape[1]
+    chosen = fold_indices(training, count) + fold_indices(validation, count)
     scores = [selection_score(row, chosen) for row in table.fitness]
     return int(np.argmax(scores))  # argmax: the first of equal maxima
 
@@ -201,9 +214,12 @@ def score(
     """One candidate of the table scored with the seed's folds."""
     folds = seed_folds(seed)
     fitness = table.fitness[candidate]
+    count = len(fitness)
     # a mean over a fold as a run's BoR test is computed (evolution.finish): np.mean
-    training, validation, test_mean = (float(np.mean(fitness[fold_indices(f)])) for f in folds)
-    test = fold_indices(folds[2])
+    training, validation, test_mean = (
+        float(np.mean(fitness[fold_indices(f, count)])) for f in folds
+    )
+    test = fold_indices(folds[2], count)
     return BaselineResult(
         task,
         dims,
@@ -220,13 +236,19 @@ def score(
 
 
 def baselines_for(
-    task_name: str, dims: int, world: WorldParams, seeds: Sequence[int], parallel: bool = False
+    task_name: str,
+    dims: int,
+    world: WorldParams,
+    seeds: Sequence[int],
+    parallel: bool = False,
+    environment_set: EnvironmentSet | None = None,
 ) -> list[BaselineResult]:
-    """Every baseline of (task, dims) in ``world``, for each seed."""
+    """Every baseline of (task, dims) in ``world`` (and ``environment_set``, if not
+    the standard one), for each seed."""
     task = get_task(task_name)
     rows: list[BaselineResult] = []
     if composite(task):
-        constant = constant_table(task, dims, world, parallel)
+        constant = constant_table(task, dims, world, parallel, environment_set)
         rows += [
             score(constant, choose(constant, s), task.name, dims, "constant", s) for s in seeds
         ]
@@ -238,6 +260,7 @@ def baselines_for(
             [f"the shipped example hierarchy (examples/{task.name}-{dims}d.rules)"],
             world,
             parallel,
+            environment_set,
         )
         rows += [score(example, 0, task.name, dims, "example", s) for s in seeds]
     alone = simulate_table(
@@ -248,6 +271,7 @@ def baselines_for(
         [f"{b} alone (primitives/{b}-{dims}d.rules)" for b in task.primitives],
         world,
         parallel,
+        environment_set,
     )
     for k, behavior in enumerate(task.primitives):
         if behavior in baseline_kinds(task):
@@ -265,13 +289,14 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
     whose baselines are all stored already is skipped (they are a pure function of
     the seeds and the world), so running it again writes nothing and duplicates
     nothing; otherwise its baselines are all made again and replace what it had. A
-    (task, dims) whose runs live in more than one world gets none (and loses any it
-    had): a baseline pairs with runs only in their world.
+    (task, dims) whose runs live in more than one world, or more than one environment
+    set, gets none (and loses any it had): a baseline pairs with runs only in their
+    world and their environments.
     """
     written = 0
     stored = store.baseline_keys(experiment)
     for (task, dims), specs in sorted(store.specs_by_configuration(experiment).items()):
-        worlds = {spec.world for spec in specs}
+        worlds = {(spec.world, spec.environments) for spec in specs}
         if len(worlds) != 1:
             if any(key[:2] == (task, dims) for key in stored):
                 store.replace_baselines(experiment, task, dims, [])
@@ -280,7 +305,8 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
         kinds = baseline_kinds(get_task(task))
         if all((task, dims, kind, seed) in stored for kind in kinds for seed in seeds):
             continue
-        rows = baselines_for(task, dims, worlds.pop(), seeds, parallel)
+        world, environment_set = worlds.pop()
+        rows = baselines_for(task, dims, world, seeds, parallel, environment_set)
         store.replace_baselines(experiment, task, dims, rows)
         written += len(rows)
     return written

@@ -10,7 +10,8 @@ resumed after a crash, equals the same run done in one go, bit for bit.
 Per generation: every genome is mapped (limits on, so every genome is a valid
 ruleset); identical phenotypes are evaluated once, all in one simulator call, on
 the four training environments; the Best-of-Generation (highest mean training
-fitness, the first on ties) is evaluated on the four validation environments.
+fitness, the first on ties) is evaluated on the four validation environments (a set
+from a file or generator, ``spec.environments``, has folds of N/10).
 Best of Run is the BoG with the highest validation fitness (the earliest on ties).
 """
 
@@ -34,6 +35,7 @@ from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.ge.compiled import CompiledGrammar, MappedPopulation, compile_grammar, map_population
 from fuzzyevo.ge.mapping import MappingLimits
 from fuzzyevo.ge.operators import breed, random_population
+from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import EnvironmentBatch, fold_indices
 from fuzzyevo.world.params import WorldParams
 
@@ -132,10 +134,12 @@ def _context(
     folds: tuple[int, int, int],
     max_expansions: int,
     max_rules: int,
+    environment_set: EnvironmentSet | None = None,
 ) -> _Context:
-    environments = task_environments(get_task(task), dims, world)
+    environments = task_environments(get_task(task), dims, world, environment_set)
     train, validation, test = (
-        EnvironmentBatch.of([environments[i] for i in fold_indices(f)]) for f in folds
+        EnvironmentBatch.of([environments[i] for i in fold_indices(f, len(environments))])
+        for f in folds
     )
     inputs, outputs = controller_variables(get_task(task), dims, controller)
     return _Context(
@@ -161,6 +165,7 @@ def context(spec: RunSpec) -> _Context:
         spec.folds,
         spec.ge.max_expansions,
         spec.ge.max_rules,
+        spec.environments,
     )
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
 
@@ -102,6 +103,12 @@ class RunSpec:
     three times in each role. Its random numbers come from a generator seeded with
     the seed and the configuration's name, so two configurations with the same seed
     do not share streams.
+
+    ``environments``: a set from a file or a generator in place of the standard one
+    (None), which the spec carries whole (``as_dict`` stores it with its SHA-256), so
+    a worker or another machine needs nothing else; its N environments form the same
+    10 folds, of N/10 each. None leaves ``as_dict``, the key and the streams as they
+    were.
     """
 
     task: str
@@ -110,9 +117,12 @@ class RunSpec:
     seed: int
     ge: GEParams = field(default_factory=GEParams)
     world: WorldParams = field(default_factory=WorldParams)
+    environments: EnvironmentSet | None = None
 
     def __post_init__(self) -> None:
         controller_variables(get_task(self.task), self.dims, self.controller)
+        if self.environments is not None:
+            check_fits(self.environments, get_task(self.task), self.dims, self.world)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"seed must be a whole number >= 0, not {self.seed!r}")
 
@@ -131,7 +141,7 @@ class RunSpec:
         )
 
     def as_dict(self) -> dict:
-        return {
+        data = {
             "task": self.task,
             "dims": self.dims,
             "controller": self.controller,
@@ -139,6 +149,9 @@ class RunSpec:
             "ge": self.ge.as_dict(),
             "world": self.world.as_dict(),
         }
+        if self.environments is not None:
+            data["environments"] = self.environments.as_dict()
+        return data
 
     def key(self) -> str:
         """A stable identity: the same spec always has the same key."""
@@ -154,4 +167,5 @@ class RunSpec:
             data["seed"],
             GEParams(**data["ge"]),
             WorldParams(**data["world"]),
+            None if "environments" not in data else EnvironmentSet.from_dict(data["environments"]),
         )

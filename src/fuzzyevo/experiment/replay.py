@@ -64,8 +64,8 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
     (phenotype,) = store.rows("SELECT bor_phenotype FROM runs WHERE id = ?", (run_id,))[0]
     ctx = context(spec)
     ruleset = parse_phenotype(phenotype, ctx.inputs, ctx.outputs)
-    indices = fold_indices(spec.folds[2])
-    everything = task_environments(get_task(spec.task), spec.dims, spec.world)
+    everything = task_environments(get_task(spec.task), spec.dims, spec.world, spec.environments)
+    indices = fold_indices(spec.folds[2], len(everything))
     environments = [everything[i] for i in indices]
     result = ctx.controller.run(
         [ruleset], EnvironmentBatch.of(environments), spec.world, record=True

@@ -239,10 +239,15 @@ def generate_standard(
     return [generate(rng, dims, params, hazards) for _ in range(STANDARD_COUNT)]
 
 
-def fold_indices(fold: int) -> list[int]:
+def fold_indices(fold: int, count: int = STANDARD_COUNT) -> list[int]:
+    """The environments of ``fold`` in a set of ``count`` (10 folds of ``count / 10``,
+    in order; the standard sets': 4 each)."""
     if not 0 <= fold < FOLDS:
         raise FuzzyevoError(f"fold must be in 0..{FOLDS - 1}, not {fold}")
-    return list(range(fold * FOLD_SIZE, (fold + 1) * FOLD_SIZE))
+    if count < FOLDS or count % FOLDS:
+        raise FuzzyevoError(f"{count} environments do not make {FOLDS} equal folds")
+    size = count // FOLDS
+    return list(range(fold * size, (fold + 1) * size))
 
 
 def blocked(environment: Environment, params: WorldParams) -> bool:
