@@ -4,6 +4,10 @@ Layout::
 
     name = "paper"                     # names the experiment in the database
     description = "..."                # optional
+    environments = "walls.json"        # optional: an environment file (relative to this
+                                       # file), or generator = "NAME" (both: see
+                                       # experiment/environment_choice.py); a block's own
+                                       # replaces it
     [ge]                               # optional: GE parameters for every block
     population = 50
     [world]                            # optional: world parameters for every block
@@ -16,6 +20,7 @@ Layout::
     controllers = ["monolithic", "full", "large", "medium", "small"]
     seeds = 30                         # 0 .. 29; or a list, e.g. [0, 5, 9]
     skip = [{ dims = 2, controller = "medium" }]   # optional: combinations left out
+    generator = { name = "resampled", seed = 1 }   # optional: as at the top level
     [block.ge]                         # optional overrides for this block
     [block.world]                      # likewise (preset = "compact", fields)
 
@@ -31,6 +36,8 @@ from typing import Any
 
 from fuzzyevo.behaviors.tasks import TASKS, controller_variables, get_task
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
+from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
@@ -128,15 +135,21 @@ def _seeds(source: str, where: str, value: Any) -> list[int]:
 
 
 def parse_experiment(
-    text: str, source: str = "<experiment>", world: WorldParams | None = None
+    text: str,
+    source: str = "<experiment>",
+    world: WorldParams | None = None,
+    directory: Path | None = None,
 ) -> Experiment:
     """The experiment in ``text``; ``world`` replaces the default world (the ``paper``
-    preset) that the file's ``[world]`` tables start from."""
+    preset) that the file's ``[world]`` tables start from; ``directory`` is where the
+    file's relative environment paths start (default: the working directory)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
-    _check_keys(source, "top level", data, {"name", "description", "ge", "world", "block"})
+    _check_keys(
+        source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
+    )
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise _fail(source, "name", "a non-empty string is required")
@@ -145,6 +158,12 @@ def parse_experiment(
         raise _fail(source, "description", "must be a string")
     ge = _params(source, "ge", data.get("ge", {}), GEParams, GEParams())
     world = _world(source, "world", data.get("world", {}), world or WorldParams())
+
+    def fail(where: str, message: str) -> ExperimentError:
+        return _fail(source, where, message)
+
+    choice = parse_choice(data, "", directory, None, fail)
+    resolver = EnvironmentResolver(fail)
     blocks = data.get("block")
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
@@ -156,8 +175,12 @@ def parse_experiment(
         if not isinstance(block, dict):
             raise _fail(source, where, "must be a table")
         _check_keys(
-            source, where, block, {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world"}
+            source,
+            where,
+            block,
+            {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", *CHOICE_KEYS},
         )
+        block_choice = parse_choice(block, where, directory, choice, fail)
         for key in ("tasks", "dims", "controllers", "seeds"):
             if key not in block:
                 raise _fail(source, where, f"missing key {key!r}")
@@ -188,8 +211,9 @@ def parse_experiment(
                         controller_variables(get_task(task), d, controller)
                     except FuzzyevoError as error:
                         raise _fail(source, where, str(error)) from None
+                    sets = resolver.resolve(block_choice, get_task(task), d, block_world)
                     for seed in seeds:
-                        spec = RunSpec(task, d, controller, seed, block_ge, block_world)
+                        spec = RunSpec(task, d, controller, seed, block_ge, block_world, sets)
                         if spec.key() in seen:
                             raise _fail(source, where, f"run {spec.label} appears twice")
                         seen.add(spec.key())
@@ -207,7 +231,7 @@ def load_experiment(path: str | Path) -> Experiment:
         raise ExperimentError(f"{path}: cannot read ({error.strerror})") from None
     except UnicodeDecodeError:
         raise ExperimentError(f"{path}: not UTF-8 text") from None
-    return parse_experiment(text, str(path))
+    return parse_experiment(text, str(path), directory=path.parent)
 
 
 #: Experiments shipped with the package (``experiments/`` in the repository holds
