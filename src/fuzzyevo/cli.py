@@ -145,9 +145,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         parse_world_overrides,
         run_simulation,
     )
+    from fuzzyevo.world.environments import STANDARD_COUNT
 
-    indices = parse_env_range(args.envs)
     params = parse_world_overrides(args.world, args.world_preset)
+    environments = _environment_file(args.environments)
+    count = environments.count if environments else STANDARD_COUNT
+    indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
     report = run_simulation(
         args.task,
         args.dims,
@@ -156,6 +159,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         indices,
         params,
         record=args.plot is not None,
+        environments=environments,
     )
     if args.plot:
         from fuzzyevo.world.plotting import plot_trajectories
@@ -175,6 +179,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             )
         except OSError as error:
             raise FuzzyevoError(f"{args.plot}: cannot write ({error.strerror})") from None
+    if environments and not args.json:
+        print(f"environments {environments.describe()}")
     print(json.dumps(report.as_json(), indent=2) if args.json else report.table())
     return 0
 
@@ -305,13 +311,16 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
-    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world)
+    environments = _environment_file(args.environments)
+    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world, environments)
     if args.out:
         _check_writable(Path(args.out))  # before a run of minutes, not after it
     print(
         f"{spec.label}: folds train {spec.folds[0]}, validation {spec.folds[1]}, "
         f"test {spec.folds[2]}"
     )
+    if environments:
+        print(f"environments {environments.describe()}")
     print(
         f"{'gen':>4} {'best':>8} {'mean':>8} {'median':>8} {'distinct':>8} {'BoG valid':>9} "
         f"{'rules':>5}"
@@ -330,6 +339,8 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         from fuzzyevo.experiment.store import Store
 
         name = f"evolve {spec.label}"
+        if environments:  # another set: another experiment, whatever the file's name
+            name += f" environments {environments.sha256[:12]}"
         experiment = Experiment(name, "", "command line", {"spec": spec.as_dict()}, (spec,), ())
         summary = run_experiment(experiment, args.db, workers=1)
         with Store(args.db) as store:
@@ -352,11 +363,55 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         header = (
             f"# Best of Run of fuzzyevo evolve {spec.label} (generation "
             f"{outcome.bor_generation}, validation {outcome.bor_validation:.2f}, testing "
-            f"{outcome.bor_test:.2f}); world: {_world_note(world)}\n"
+            f"{outcome.bor_test:.2f}); world: {_world_note(world)}"
+            + (f"; environments: {environments.describe()}" if environments else "")
+            + "\n"
         )
         ruleset = phenotype_ruleset(spec, outcome.bor_phenotype)
         _write_atomically(Path(args.out), header + format_ruleset(ruleset, declarations=True))
         print(f"written: {args.out}")
+    return 0
+
+
+def _environment_file(path: str | None):
+    """The set of an ``--environments`` file, or None (the standard environments)."""
+    if path is None:
+        return None
+    from fuzzyevo.world.environment_files import read_environment_file
+
+    return read_environment_file(path).environments
+
+
+def _cmd_environments(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.evaluation import parse_world_overrides
+    from fuzzyevo.behaviors.tasks import check_dims, get_task
+    from fuzzyevo.world.environment_files import EnvironmentFile, format_environment_file
+    from fuzzyevo.world.generators import generate_environments, task_world
+    from fuzzyevo.world.standard import generator_settings
+
+    task = get_task(args.task)
+    check_dims(args.dims)
+    if args.generator == "standard" and args.seed:
+        raise UsageError(
+            "fuzzyevo environments",
+            "--seed: the standard environments have no seed (--generator resampled draws new ones)",
+        )
+    world = parse_world_overrides(args.world, args.world_preset)
+    if args.out:
+        _check_writable(Path(args.out))
+    environments = generate_environments(args.generator, task, args.dims, world, args.seed)
+    settings = generator_settings(task_world(task, world), task.hazards)
+    file = EnvironmentFile(
+        environments,
+        task.name,
+        {"name": args.generator, "seed": args.seed, "settings": settings},
+    )
+    text = format_environment_file(file)
+    if args.out:
+        _write_atomically(Path(args.out), text)
+        print(f"written: {args.out} ({environments.summary()})")
+    else:
+        sys.stdout.write(text)
     return 0
 
 
@@ -404,6 +459,15 @@ def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None
             metavar="NAME=VALUE",
             help="override a world parameter of the preset (repeatable)",
         )
+
+
+def _environments_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--environments",
+        metavar="FILE",
+        help="an environment file (see fuzzyevo environments) in place of the task's "
+        "standard environments",
+    )
 
 
 def _task_arguments(p: argparse.ArgumentParser) -> None:
@@ -502,7 +566,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="ruleset file (default: the shipped example composite, or "
         "GOALSEEK for --controller primitive)",
     )
-    p.add_argument("--envs", default="0-39", help="standard environments, e.g. 0-39 or 0,5,8-11")
+    p.add_argument(
+        "--envs",
+        help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
+        "--environments)",
+    )
+    _environments_argument(p)
     _world_arguments(p)
     p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -555,8 +624,26 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the Best-of-Run ruleset to FILE, a standalone ruleset file that "
         "simulate --rules and export read",
     )
+    _environments_argument(p)
     _world_arguments(p)
     p.set_defaults(handler=_cmd_evolve)
+
+    p = commands.add_parser(
+        "environments",
+        help="write a task's environment set as a file (to edit, or to use with --environments)",
+    )
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--generator",
+        default="standard",
+        help="the generator (default standard: the task's standard environments; "
+        "resampled: new ones from the same generator; or a registered one)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
+    _world_arguments(p)
+    p.add_argument("--out", metavar="FILE", help="write to FILE (default: standard output)")
+    p.set_defaults(handler=_cmd_environments)
 
     p = commands.add_parser("bench", help="measure the kernels' throughput (medians)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -1,0 +1,317 @@
+"""Environment generators and sets in runs: the registry (a name once, entry points
+loaded lazily and once), experiment files naming a file or a generator, and runs from
+a set that equal the standard runs bit for bit."""
+
+import json
+import math
+import sqlite3
+import sys
+from importlib.metadata import EntryPoint
+
+import numpy as np
+import pytest
+from test_determinism import environment_bytes
+
+from fuzzyevo.behaviors.tasks import get_task, task_environments
+from fuzzyevo.cli import main
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment import evolution
+from fuzzyevo.experiment.baselines import baselines_for
+from fuzzyevo.experiment.grid import load_experiment, parse_experiment
+from fuzzyevo.experiment.parameters import GEParams, RunSpec
+from fuzzyevo.world import generators
+from fuzzyevo.world.environment_files import (
+    EnvironmentFile,
+    environment_set,
+    format_environment_file,
+)
+from fuzzyevo.world.environments import Environment, fold_indices
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.standard import SHIPPED
+
+SMALL = GEParams(population=6, generations=3)
+
+
+@pytest.fixture
+def registry(monkeypatch):
+    """A private copy of the registry, and no entry points but those a test gives."""
+    monkeypatch.setattr(generators, "_registry", dict(generators._registry))
+    monkeypatch.setattr(generators, "_entry_points", None)
+    monkeypatch.setattr(generators, "entry_points", lambda group: [])
+    return generators
+
+
+def ring(task, dims, world, rng):
+    """Ten goals around the start, each behind one obstacle (2D)."""
+    environments = []
+    for k in range(10):
+        angle = 2 * math.pi * k / 10 + rng.uniform(-0.1, 0.1)
+        direction = np.array([math.cos(angle), math.sin(angle), 0.0])
+        environments.append(
+            Environment(
+                dims,
+                np.zeros(3),
+                angle,
+                0.0,
+                direction * 60.0,
+                (direction * 30.0).reshape(1, 3),
+                np.array([3.0]),
+                np.zeros((0, 3)),
+                np.zeros(0),
+            )
+        )
+    return environments
+
+
+# ------------------------------------------------------------ the registry
+
+
+def test_a_name_is_registered_once(registry):
+    registry.register_environment_generator("ring", ring)
+    assert registry.environment_generator("ring") is ring
+    with pytest.raises(FuzzyevoError, match="'ring' is registered already"):
+        registry.register_environment_generator("ring", ring)
+    with pytest.raises(FuzzyevoError, match="'standard' is registered already"):
+        registry.register_environment_generator("standard", ring)
+    with pytest.raises(FuzzyevoError, match="a generator's name is"):
+        registry.register_environment_generator("two words", ring)
+    with pytest.raises(FuzzyevoError, match="not callable"):
+        registry.register_environment_generator("thing", 3)
+    registry.unregister_environment_generator("ring")
+    registry.register_environment_generator("ring", ring)  # after removal: allowed
+    with pytest.raises(FuzzyevoError, match="cannot be removed"):
+        registry.unregister_environment_generator("standard")
+    assert registry.generator_names() == ["resampled", "ring", "standard"]
+
+
+def test_entry_points_are_read_once_and_loaded_on_first_use(registry, monkeypatch, tmp_path):
+    (tmp_path / "plugin_rings.py").write_text(
+        "import test_environment_generators as t\nLOADED = []\n"
+        "def make(task, dims, world, rng):\n    LOADED.append(1)\n    return t.ring(task, dims, "
+        "world, rng)\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    queried = []
+
+    def fake(group):
+        queried.append(group)
+        return [EntryPoint("rings", "plugin_rings:make", group)]
+
+    monkeypatch.setattr(registry, "entry_points", fake)
+    monkeypatch.delitem(sys.modules, "plugin_rings", raising=False)
+    assert "rings" in registry.generator_names()
+    assert "plugin_rings" not in sys.modules  # listed, not loaded
+    made = registry.generate_environments("rings", get_task("ca-gs"), 2, WorldParams())
+    assert made.count == 10 and made.origin == "generator rings"
+    again = registry.generate_environments("rings", get_task("ca-gs"), 2, WorldParams())
+    assert again == made and sys.modules["plugin_rings"].LOADED == [1, 1]
+    assert queried == ["fuzzyevo.environments"]  # read once
+    with pytest.raises(FuzzyevoError, match="'rings' is registered already"):
+        registry.register_environment_generator("rings", ring)
+
+
+def test_an_entry_point_cannot_take_a_shipped_name_or_fail_silently(registry, monkeypatch):
+    points = [EntryPoint("standard", "x:y", "fuzzyevo.environments")]
+    monkeypatch.setattr(registry, "entry_points", lambda group: points)
+    with pytest.raises(FuzzyevoError, match="'standard' is registered twice"):
+        registry.generator_names()
+    monkeypatch.setattr(registry, "_entry_points", None)
+    points[:] = [EntryPoint("broken", "no_such_module_here:make", "fuzzyevo.environments")]
+    with pytest.raises(FuzzyevoError, match=r"'broken' .* cannot be loaded: ModuleNotFoundError"):
+        registry.environment_generator("broken")
+
+
+def test_what_a_generator_makes_is_checked(registry):
+    def bad(task, dims, world, rng):
+        made = ring(task, dims, world, rng)
+        return [*made[:9], "not an environment"]
+
+    def short(task, dims, world, rng):
+        return ring(task, dims, world, rng)[:7]
+
+    def negative(task, dims, world, rng):
+        made = ring(task, dims, world, rng)
+        made[4] = Environment(2, *[getattr(made[4], f) for f in ("start", "yaw", "pitch", "goal")],
+                              made[4].obstacle_centers, np.array([-1.0]), np.zeros((0, 3)),
+                              np.zeros(0))  # fmt: skip
+        return made
+
+    for name, function, message in [
+        ("bad", bad, "generator bad: environments[9]: not an Environment: str"),
+        ("short", short, "generator short: environments: 7 environments do not make 10"),
+        ("negative", negative, "environments[4].obstacles[0].radius: must be > 0"),
+    ]:
+        registry.register_environment_generator(name, function)
+        with pytest.raises(FuzzyevoError, match=message.replace("[", r"\[").replace("]", r"\]")):
+            registry.generate_environments(name, get_task("ca-gs"), 2, WorldParams())
+
+
+@pytest.mark.parametrize(("task", "dims"), [s[:2] for s in SHIPPED])
+def test_the_standard_generator_gives_the_standard_environments(task, dims):
+    made = generators.generate_environments("standard", get_task(task), dims, WorldParams())
+    expected = task_environments(get_task(task), dims, WorldParams())
+    assert environment_bytes(made.environments()) == environment_bytes(expected)
+
+
+def test_resampled_sets_are_new_draws_of_the_same_generator():
+    task, world = get_task("goalseek"), WorldParams()
+    one = generators.generate_environments("resampled", task, 3, world, seed=1)
+    assert one == generators.generate_environments("resampled", task, 3, world, seed=1)
+    two = generators.generate_environments("resampled", task, 3, world, seed=2)
+    standard = generators.generate_environments("standard", task, 3, world)
+    assert len({one.sha256, two.sha256, standard.sha256}) == 3
+    assert one.count == 40 and all(len(e.obstacle_radii) == 0 for e in one.environments())
+    hazards = generators.generate_environments("resampled", get_task("ca-gs-ra"), 2, world)
+    assert all(len(e.hazard_radii) >= 2 for e in hazards.environments())
+
+
+# ------------------------------------------------------------ runs from a set
+
+
+def test_a_run_from_a_file_equals_the_standard_run_bit_for_bit():
+    environments = task_environments(get_task("ca-gs-ra"), 2, WorldParams())
+    from_file = environment_set(environments, "copy.json")
+    for seed in (0, 7):
+        standard = RunSpec("ca-gs-ra", 2, "small", seed, SMALL)
+        copied = RunSpec("ca-gs-ra", 2, "small", seed, SMALL, environments=from_file)
+        assert copied.key() != standard.key()
+        assert evolution.evolve(copied) == evolution.evolve(standard)
+
+
+def test_the_evolve_command_from_a_file_prints_the_standard_run(tmp_path, capsys):
+    path = tmp_path / "envs.json"
+    assert main(["environments", "ca-gs", "--out", str(path)]) == 0
+    args = ["evolve", "ca-gs", "--controller", "full", "--seed", "3", "--generations", "2"]
+    args += ["--population", "5"]
+    capsys.readouterr()
+    assert main(args) == 0
+    standard = capsys.readouterr().out.splitlines()
+    assert main([*args, "--environments", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert (
+        lines[1]
+        == f"environments {path}: 40 2D environments, 10 folds of 4, sha256 "
+        + (lines[1].split()[-1])
+    )
+    assert lines[:1] + lines[2:] == standard
+
+
+def test_a_set_of_twenty_has_folds_of_two():
+    environments = task_environments(get_task("ca-gs"), 2, WorldParams())[::2]
+    twenty = environment_set(environments, "twenty.json")
+    spec = RunSpec("ca-gs", 2, "full", 13, SMALL, environments=twenty)
+    ctx = evolution.context(spec)
+    for batch, fold in zip((ctx.train, ctx.validation, ctx.test), (3, 4, 5), strict=True):
+        expected = [environments[i] for i in fold_indices(fold, 20)]
+        assert len(batch) == 2 and np.array_equal(batch.goal, [e.goal for e in expected])
+    _, result = evolution.evolve(spec)
+    assert len(result.bor_test_per_environment) == 2
+    rows = baselines_for("ca-gs", 2, WorldParams(), [13], environment_set=twenty)
+    assert {len(r.test_per_environment) for r in rows} == {2}
+    assert {r.folds for r in rows} == {(3, 4, 5)}
+
+
+# ------------------------------------------------------------ experiment files
+
+EXPERIMENT = """
+name = "own worlds"
+generator = "ring"
+[ge]
+population = 4
+generations = 2
+[[block]]
+tasks = ["ca-gs-ra"]
+dims = [2]
+controllers = ["full", "small"]
+seeds = [0, 1]
+[[block]]
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["small"]
+seeds = 1
+environments = "sets/walls.json"
+[[block]]
+tasks = ["ca-gs"]
+dims = [3]
+controllers = ["large"]
+seeds = 1
+generator = "standard"
+"""
+
+
+def _write_walls(directory) -> None:
+    environments = task_environments(get_task("ca-gs"), 2, WorldParams())[:20]
+    (directory / "sets").mkdir(parents=True)
+    text = format_environment_file(EnvironmentFile(environment_set(environments, "walls")))
+    (directory / "sets" / "walls.json").write_text(text)
+
+
+def test_an_experiment_uses_a_registered_generator_and_a_file(registry, tmp_path, monkeypatch):
+    registry.register_environment_generator("ring", ring)
+    (tmp_path / "experiment").mkdir()
+    _write_walls(tmp_path / "experiment")
+    path = tmp_path / "experiment" / "own.toml"
+    path.write_text(EXPERIMENT)
+    monkeypatch.chdir(tmp_path)  # the file's path is relative to the experiment file
+    experiment = load_experiment(path)
+    ringed, walled, standard = experiment.specs[:4], experiment.specs[4], experiment.specs[5]
+    made = registry.generate_environments("ring", get_task("ca-gs-ra"), 2, WorldParams())
+    assert [s.environments for s in ringed] == [made] * 4
+    assert walled.environments is not None and walled.environments.count == 20
+    assert standard.environments is None
+    assert standard == RunSpec("ca-gs", 3, "large", 0, GEParams(population=4, generations=2))
+
+    # The worker processes (spawned: no generator registered there) run the sets the
+    # specs carry; the replays and baselines read them from the database.
+    db = tmp_path / "own.db"
+    assert main(["run", str(path), "--db", str(db), "--workers", "2", "--quiet"]) == 0
+    registry.unregister_environment_generator("ring")
+    assert main(["report", str(db), "--out", str(tmp_path / "report"), "--replay"]) == 0
+    with sqlite3.connect(db) as connection:
+        specs = [json.loads(s) for (s,) in connection.execute("SELECT spec FROM runs ORDER BY id")]
+        baselines = dict(
+            connection.execute("SELECT DISTINCT task || dims, test_per_env FROM baselines")
+        )
+        replays = connection.execute("SELECT run_id, COUNT(*) FROM replays GROUP BY run_id")
+        replayed = sorted(n for _, n in replays)
+    assert [s.get("environments", {}).get("sha256") for s in specs] == [made.sha256] * 4 + [
+        walled.environments.sha256,
+        None,
+    ]
+    # folds of 1 (ring), 2 (walls) and 4 (standard) environments
+    assert {k: len(json.loads(v)) for k, v in baselines.items()} == {
+        "ca-gs-ra2": 1, "ca-gs2": 2, "ca-gs3": 4
+    }  # fmt: skip
+    assert replayed == [1, 1, 2, 4]  # the best run of each configuration, its test fold
+
+    # Without the generator the file cannot be read again, and says so in one line.
+    assert main(["run", str(path), "--db", str(db), "--quiet"]) == 2
+
+
+@pytest.mark.parametrize(
+    ("top", "block", "message"),
+    [
+        ('environments = "a.json"\ngenerator = "resampled"\n', "",
+         "e.toml: top level: give environments or generator, not both"),
+        ("", 'environments = "missing.json"\n', "e.toml: block[0].environments: "),
+        ("", "environments = 3\n", "e.toml: block[0].environments: must be the path of an"),
+        ('generator = "nope"\n', "", "e.toml: generator: unknown environment generator 'nope'"),
+        ('generator = { name = "standard", seed = 2 }\n', "",
+         "e.toml: generator: the standard environments have no seed"),
+        ('generator = { name = "resampled", seed = -1 }\n', "",
+         "e.toml: generator.seed: must be a whole number >= 0, not -1"),
+        ('generator = { name = "resampled", size = 3 }\n', "",
+         "e.toml: generator: a table needs name and may have seed, nothing else"),
+        ("", 'environments = "walls.json"\ndims = [3]\n',
+         "e.toml: block[0].environments: {dir}/walls.json: dims: the environments are 2D, not 3D"),
+    ],
+)  # fmt: skip
+def test_experiment_files_say_what_is_wrong_with_their_environments(tmp_path, top, block, message):
+    environments = task_environments(get_task("ca-gs"), 2, WorldParams())[:10]
+    text = format_environment_file(EnvironmentFile(environment_set(environments, "walls")))
+    (tmp_path / "walls.json").write_text(text)
+    lines = ['name = "x"', top, "[[block]]", 'tasks = ["ca-gs"]', 'controllers = ["full"]']
+    lines += ["seeds = 1", block if "dims" in block else block + "dims = [2]"]
+    with pytest.raises(FuzzyevoError) as error:
+        parse_experiment("\n".join(lines), "e.toml", directory=tmp_path)
+    assert str(error.value).startswith(message.format(dir=tmp_path)), str(error.value)
