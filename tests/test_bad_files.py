@@ -24,6 +24,14 @@ COMMANDS = {
     "run": (["run", "{f}", "--db", "{out}/results.db", "--workers", "1", "--quiet"], "results.db"),
     "report": (["report", "{f}", "--out", "{out}/report"], "report"),
     "export db": (["export", "{f}", "--csv", "{out}/csv"], "csv"),
+    "simulate environments": (
+        ["simulate", "ca-gs", "--environments", "{f}", "--plot", "{out}/p.png"],
+        "p.png",
+    ),
+    "evolve environments": (
+        ["evolve", "ca-gs", "--controller", "full", "--environments", "{f}", "--out", "{out}/b"],
+        "b",
+    ),
 }
 
 

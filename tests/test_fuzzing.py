@@ -13,7 +13,12 @@ from hypothesis import strategies as st
 
 from fuzzyevo.behaviors.evaluation import parse_env_range, parse_world_overrides
 from fuzzyevo.behaviors.grammars import grammar_text
-from fuzzyevo.behaviors.tasks import controller_variables, example_composite, get_task
+from fuzzyevo.behaviors.tasks import (
+    controller_variables,
+    example_composite,
+    get_task,
+    task_environments,
+)
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.grid import parse_experiment
 from fuzzyevo.fuzzy.language import format_phenotype, format_ruleset, parse_phenotype, parse_ruleset
@@ -21,6 +26,12 @@ from fuzzyevo.fuzzy.serialization import dumps, loads
 from fuzzyevo.fuzzy.tabular import read_states
 from fuzzyevo.ge.grammar import parse_grammar
 from fuzzyevo.ge.mapping import parse_codons
+from fuzzyevo.world.environment_files import (
+    EnvironmentFile,
+    environment_set,
+    format_environment_file,
+    parse_environment_file,
+)
 
 EXAMPLES = 1000
 fuzz = settings(
@@ -45,6 +56,9 @@ VALID = {
         ",".join(str(v.low + k * (v.high - v.low) / 4) for v in COMPOSITE.inputs) for k in range(5)
     ),
     "codons": "3,250,17,0,9",
+    "environments": format_environment_file(
+        EnvironmentFile(environment_set(task_environments(TASK, 2)[:10], "standard"), TASK.name)
+    ),
 }
 
 # Characters each format gives meaning to, and some it should never see.
@@ -106,6 +120,7 @@ PARSERS = {
     "experiment": lambda t: parse_experiment(t, "e.toml"),
     "csv": lambda t: read_states(t, COMPOSITE),
     "codons": lambda t: parse_codons(t),
+    "environments": lambda t: parse_environment_file(t, "e.json"),
 }
 
 
