@@ -251,6 +251,7 @@ def _options(text: str) -> set[str]:
 GRAMMAR = str(DATA / "grammars" / "ca-gs-2d-monolithic.bnf")
 PRIMITIVE = str(DATA / "primitives" / "goal-seek-2d.rules")
 COMPOSITE = str(DATA / "examples" / "ca-gs-2d.rules")
+ENVIRONMENTS = str(REPO / "src" / "fuzzyevo" / "world" / "data" / "environments" / "ca-gs-2d.json")
 TINY_TOML = """
 name = "readme"
 [ge]
@@ -294,6 +295,14 @@ def _check_evolve(out: str, err: str) -> None:
     assert "Best of Run: generation" in out and "written: " in out, out + err
 
 
+def _check_written_set(out: str, err: str) -> None:
+    assert out.startswith("written: ") and "40 3D environments, 10 folds of 4" in out, out + err
+
+
+def _check_best(out: str, err: str) -> None:
+    assert out.startswith("ca-gs/2d/full/seed1: folds train 1") and "Best of Run" in out, out
+
+
 def _check_bench(out: str, err: str) -> None:
     import json
 
@@ -308,7 +317,7 @@ def _check_any(out: str, err: str) -> None:
 
 
 #: (command line, stdin, exit status, output check) per command of the table, with
-#: {grammar}, {primitive}, {composite}: shipped files; {tmp}: a fresh directory with
+#: {grammar}, {primitive}, {composite}, {environments}: shipped files; {tmp}: a fresh directory with
 #: readme.toml in it; {db}: a finished database of that experiment; {scheduler}: a
 #: running Dask scheduler.
 EXAMPLES: list[tuple[str, str | None, int, object]] = [
@@ -333,6 +342,7 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_table,
     ),
     ("simulate goalseek --controller primitive --envs 5 --json", None, 0, _check_any),
+    ("simulate ca-gs --environments {environments} --envs 0,9", None, 0, _check_table),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
@@ -343,6 +353,21 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         0,
         _check_evolve,
     ),
+    (
+        "evolve ca-gs --controller full --seed 1 --generations 2 --population 4 "
+        "--environments {environments}",
+        None,
+        0,
+        _check_best,
+    ),
+    (
+        "environments ca-gs-ra --dims 3 --generator resampled --seed 2 --world-preset compact "
+        "--world obstacles_max=4 --out {tmp}/envs.json",
+        None,
+        0,
+        _check_written_set,
+    ),
+    ("environments goalseek --dims 2", None, 0, _check_any),
     ("export {db} --csv {tmp}/csv", None, 0, _check_any),
     ("export {db} --digest", None, 0, _check_any),
     ("bench --json --repeats 1 --evolution", None, 0, _check_bench),
@@ -391,6 +416,7 @@ def _fill(line: str, tmp: Path, db: Path | None, address: str | None) -> list[st
         grammar=GRAMMAR,
         primitive=PRIMITIVE,
         composite=COMPOSITE,
+        environments=ENVIRONMENTS,
         tmp=tmp,
         db=db,
         scheduler=address,
@@ -425,7 +451,7 @@ def test_table_examples(example, tmp_path, capsys, monkeypatch, request):
     if check:
         check(out, err)
     for arg in args:
-        if arg.startswith(str(tmp_path)) and arg.endswith((".fcl", ".png", ".rules")):
+        if arg.startswith(str(tmp_path)) and arg.endswith((".fcl", ".png", ".rules", ".json")):
             assert Path(arg).stat().st_size > 0, arg
 
 
@@ -462,6 +488,7 @@ INLINE = {
     "fuzzyevo bench": "test_table_examples",
     "fuzzyevo reproduce --workers 2": "test_the_paper_grid_starts_on_two_workers",
     "fuzzyevo bench --evolution": "test_table_examples",
+    "fuzzyevo environments TASK --dims 2 --out walls.json": "test_table_examples",
 }
 
 
