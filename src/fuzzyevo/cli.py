@@ -312,7 +312,9 @@ def _cmd_evolve(args: argparse.Namespace) -> int:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
     environments = _environment_file(args.environments)
-    spec = RunSpec(args.task, args.dims, args.controller, args.seed, ge, world, environments)
+    spec = RunSpec(
+        args.task, args.dims, args.controller, args.seed, ge, world, environments=environments
+    )
     if args.out:
         _check_writable(Path(args.out))  # before a run of minutes, not after it
     print(

@@ -213,7 +213,9 @@ def parse_experiment(
                         raise _fail(source, where, str(error)) from None
                     sets = resolver.resolve(block_choice, get_task(task), d, block_world)
                     for seed in seeds:
-                        spec = RunSpec(task, d, controller, seed, block_ge, block_world, sets)
+                        spec = RunSpec(
+                            task, d, controller, seed, block_ge, block_world, environments=sets
+                        )
                         if spec.key() in seen:
                             raise _fail(source, where, f"run {spec.label} appears twice")
                         seen.add(spec.key())

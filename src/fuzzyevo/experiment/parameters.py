@@ -117,7 +117,7 @@ class RunSpec:
     seed: int
     ge: GEParams = field(default_factory=GEParams)
     world: WorldParams = field(default_factory=WorldParams)
-    environments: EnvironmentSet | None = None
+    environments: EnvironmentSet | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         controller_variables(get_task(self.task), self.dims, self.controller)
@@ -167,5 +167,7 @@ class RunSpec:
             data["seed"],
             GEParams(**data["ge"]),
             WorldParams(**data["world"]),
-            None if "environments" not in data else EnvironmentSet.from_dict(data["environments"]),
+            environments=(
+                EnvironmentSet.from_dict(data["environments"]) if "environments" in data else None
+            ),
         )
