@@ -100,7 +100,8 @@ class TaskLike(Protocol):
 class EnvironmentSet:
     """A checked set of environments: ``content`` is the canonical JSON of its
     ``environments`` list; ``origin`` (a file, a generator) names it in messages and
-    is not part of its identity."""
+    is not part of its identity. Made by the reader, :func:`environment_set` or
+    :meth:`from_dict`, which check it; not meant to be built by hand."""
 
     dims: int
     content: str
