@@ -19,10 +19,10 @@ point like any other package's (see :mod:`fuzzyevo.behaviors.tasks`).
 from __future__ import annotations
 
 import sys
-from dataclasses import replace
 
 from fuzzyevo.behaviors.abstractions import LEVELS
 from fuzzyevo.behaviors.tasks import Task
+from fuzzyevo.world.generators import task_world
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.standard import write_shipped
 
@@ -86,9 +86,7 @@ def environment_entries() -> list[tuple[str, int, WorldParams, bool]]:
     the generator settings of its worlds in the default world."""
     entries = []
     for task in tasks():
-        params = replace(WorldParams(), **dict(task.generator_settings))  # type: ignore[arg-type]
-        if not task.obstacles:
-            params = replace(params, obstacles_min=0, obstacles_max=0)
+        params = task_world(task, WorldParams())
         entries += [(task.name, dims, params, task.hazards) for dims in (2, 3)]
     return entries
 

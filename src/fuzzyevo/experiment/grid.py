@@ -4,6 +4,10 @@ Layout::
 
     name = "paper"                     # names the experiment in the database
     description = "..."                # optional
+    environments = "walls.json"        # optional: an environment file (relative to this
+                                       # file), or generator = "NAME" (both: see
+                                       # experiment/environment_choice.py); a block's own
+                                       # replaces it
     [ge]                               # optional: GE parameters for every block
     population = 50
     [world]                            # optional: world parameters for every block
@@ -19,6 +23,7 @@ Layout::
     name = "hand-made"                 # optional: names the block (for dependencies)
     hierarchy = "my-tree.toml"         # optional: a behavior hierarchy file (relative to
                                        # this file) or a shipped name, instead of the task's
+    generator = { name = "resampled", seed = 1 }   # optional: as at the top level
     [block.ge]                         # optional overrides for this block
     [block.world]                      # likewise (preset = "compact", fields)
     [block.primitives]                 # optional: swap primitives of the hierarchy
@@ -51,6 +56,8 @@ from fuzzyevo.behaviors.tasks import (
 from fuzzyevo.behaviors.tree import SHIPPED as SHIPPED_HIERARCHIES
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
+from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
@@ -285,13 +292,16 @@ def parse_experiment(
     directory: Path | None = None,
 ) -> Experiment:
     """The experiment in ``text``; ``world`` replaces the default world (the ``paper``
-    preset) that the file's ``[world]`` tables start from; files it names are relative
-    to ``directory``."""
+    preset) that the file's ``[world]`` tables start from; ``directory`` is where the
+    file's relative paths (environments, hierarchies, primitives) start (default: the
+    working directory)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
-    _check_keys(source, "top level", data, {"name", "description", "ge", "world", "block"})
+    _check_keys(
+        source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
+    )
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         raise _fail(source, "name", "a non-empty string is required")
@@ -300,6 +310,12 @@ def parse_experiment(
         raise _fail(source, "description", "must be a string")
     ge = _params(source, "ge", data.get("ge", {}), GEParams, GEParams())
     world = _world(source, "world", data.get("world", {}), world or WorldParams())
+
+    def fail(where: str, message: str) -> ExperimentError:
+        return _fail(source, where, message)
+
+    choice = parse_choice(data, "", directory, None, fail)
+    resolver = EnvironmentResolver(fail)
     blocks = data.get("block")
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
@@ -327,9 +343,10 @@ def parse_experiment(
             where,
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
-            | {"hierarchy", "primitives"},
+            | {"hierarchy", "primitives", *CHOICE_KEYS},
         )
         block_name = block.get("name", where)
+        block_choice = parse_choice(block, where, directory, choice, fail)
         for key in ("tasks", "dims", "controllers", "seeds"):
             if key not in block:
                 raise _fail(source, where, f"missing key {key!r}")
@@ -369,8 +386,18 @@ def parse_experiment(
                         raise _fail(source, where, str(error)) from None
                     for _target_node, target in needs:
                         depends.setdefault(block_name, set()).add(target)
+                    sets = resolver.resolve(block_choice, get_task(task), d, block_world)
                     for seed in seeds:
-                        spec = RunSpec(task, d, controller, seed, block_ge, block_world, tree)
+                        spec = RunSpec(
+                            task,
+                            d,
+                            controller,
+                            seed,
+                            block_ge,
+                            block_world,
+                            tree,
+                            environments=sets,
+                        )
                         if needs:
                             planned.append(Planned(spec, needs))
                         elif spec.key() in seen:

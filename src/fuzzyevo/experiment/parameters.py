@@ -12,6 +12,7 @@ import numpy as np
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
 from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
 
@@ -103,6 +104,12 @@ class RunSpec:
     three times in each role. Its random numbers come from a generator seeded with
     the seed and the configuration's name, so two configurations with the same seed
     do not share streams.
+
+    ``environments``: a set from a file or a generator in place of the standard one
+    (None), which the spec carries whole (``as_dict`` stores it with its SHA-256), so
+    a worker or another machine needs nothing else; its N environments form the same
+    10 folds, of N/10 each. None leaves ``as_dict``, the key and the streams as they
+    were.
     """
 
     task: str
@@ -115,9 +122,12 @@ class RunSpec:
     #: swapped); its rulesets travel inside the spec, so a run stays a pure function
     #: of its spec on any machine. None keeps the keys of runs from before it existed.
     hierarchy: Hierarchy | None = None
+    environments: EnvironmentSet | None = field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         controller_variables(get_task(self.task), self.dims, self.controller, self.hierarchy)
+        if self.environments is not None:
+            check_fits(self.environments, get_task(self.task), self.dims, self.world)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"seed must be a whole number >= 0, not {self.seed!r}")
 
@@ -147,6 +157,8 @@ class RunSpec:
         }
         if self.hierarchy is not None:
             data["hierarchy"] = self.hierarchy.as_dict()
+        if self.environments is not None:
+            data["environments"] = self.environments.as_dict()
         return data
 
     def key(self) -> str:
@@ -164,4 +176,7 @@ class RunSpec:
             GEParams(**data["ge"]),
             WorldParams(**data["world"]),
             Hierarchy.from_dict(data["hierarchy"]) if data.get("hierarchy") else None,
+            environments=(
+                EnvironmentSet.from_dict(data["environments"]) if "environments" in data else None
+            ),
         )
