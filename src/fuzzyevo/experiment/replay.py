@@ -19,6 +19,7 @@ import json
 
 import numpy as np
 
+from fuzzyevo.experiment import queries
 from fuzzyevo.experiment.evolution import context, start
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
@@ -34,12 +35,7 @@ PATH_POINTS = 300
 
 def best_runs(store: Store, experiment: str) -> list[tuple[int, RunSpec]]:
     """The best finished run of each (task, dims, controller) of the experiment."""
-    rows = store.rows(
-        "SELECT r.id, r.task, r.dims, r.controller, r.spec, r.bor_test FROM runs r "
-        "JOIN experiments e ON r.experiment_id = e.id "
-        "WHERE e.name = ? AND r.status = 'done' ORDER BY r.task, r.dims, r.controller, r.id",
-        (experiment,),
-    )
+    rows = queries.finished_runs(store, experiment)
     best: dict[tuple, tuple[float, int, str]] = {}
     for run_id, task, dims, controller, spec, test in rows:
         key = (task, dims, controller)
@@ -61,7 +57,7 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
     from fuzzyevo.behaviors.tasks import get_task, task_environments
     from fuzzyevo.world.environments import EnvironmentBatch
 
-    (phenotype,) = store.rows("SELECT bor_phenotype FROM runs WHERE id = ?", (run_id,))[0]
+    phenotype = queries.bor_phenotype(store, run_id)
     ctx = context(spec)
     ruleset = parse_phenotype(phenotype, ctx.inputs, ctx.outputs)
     indices = fold_indices(spec.folds[2])
@@ -94,7 +90,7 @@ def replay_best(store: Store, experiment: str) -> int:
     """Replay every configuration's best run that has no replay yet; rows written."""
     best = best_runs(store, experiment)
     store.keep_replays(experiment, {run_id for run_id, _ in best})
-    done = {r[0] for r in store.rows("SELECT DISTINCT run_id FROM replays")}
+    done = queries.replayed_run_ids(store)
     return sum(replay_run(store, run_id, spec) for run_id, spec in best if run_id not in done)
 
 
@@ -122,12 +118,7 @@ def survey_initial_population(spec: RunSpec, parallel: bool = False) -> tuple[in
 
 def survey_initial_populations(store: Store, experiment: str, parallel: bool = True) -> int:
     """Survey every finished run of the experiment not surveyed yet; runs surveyed."""
-    rows = store.rows(
-        "SELECT r.id, r.spec FROM runs r JOIN experiments e ON r.experiment_id = e.id "
-        "LEFT JOIN initial_populations i ON i.run_id = r.id "
-        "WHERE e.name = ? AND r.status = 'done' AND i.run_id IS NULL ORDER BY r.id",
-        (experiment,),
-    )
+    rows = queries.unsurveyed_runs(store, experiment)
     for run_id, spec in rows:
         survey = survey_initial_population(RunSpec.from_dict(json.loads(spec)), parallel)
         store.save_survey(run_id, *survey)

@@ -1,7 +1,8 @@
 """Everything a report shows, read from a results database and nothing else.
 
 The database is opened read-only (SQLite's ``mode=ro``), so making a report never
-changes it. Runs that are not finished are counted but not summarized.
+changes it; every read is one of :mod:`fuzzyevo.experiment.queries`, the schema's
+own. Runs that are not finished are counted but not summarized.
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment import queries
+from fuzzyevo.experiment.store import APPLICATION
+from fuzzyevo.experiment.store import SCHEMA_VERSION as _SCHEMA_VERSION
 
 #: The order in which controllers are listed and drawn.
 CONTROLLER_ORDER = ("monolithic", "full", "large", "medium", "small", "primitive")
@@ -23,8 +27,8 @@ ABSTRACTIONS = ("full", "large", "medium", "small")
 #: The results-database schema this module writes for (``fuzzyevo.experiment.store``);
 #: older ones are read too, their missing tables (sessions, replays, surveys,
 #: baselines) as empty.
-SCHEMA_VERSION = "4"
-READABLE_VERSIONS = ("1", "2", "3", "4")
+SCHEMA_VERSION = str(_SCHEMA_VERSION)
+READABLE_VERSIONS = queries.READABLE_VERSIONS
 
 
 class ReportError(FuzzyevoError):
@@ -143,12 +147,11 @@ def _connect(path: Path) -> sqlite3.Connection:
     if path.is_dir():
         raise ReportError(f"{path}: is a directory, not a database file")
     try:
-        connection = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-        tables = {r[0] for r in connection.execute("SELECT name FROM sqlite_master")}
-        meta = dict(connection.execute("SELECT key, value FROM meta")) if "meta" in tables else {}
+        connection = queries.connect_read_only(path)
+        meta = queries.meta(connection)
     except sqlite3.Error as error:
         raise ReportError(f"{path}: not a fuzzyevo results database ({error})") from None
-    if meta.get("application") != "fuzzyevo":
+    if meta.get("application") != APPLICATION:
         raise ReportError(f"{path}: not a fuzzyevo results database")
     if meta.get("schema_version") not in READABLE_VERSIONS:
         raise ReportError(
@@ -192,7 +195,7 @@ def choose_experiment(database: str | Path, experiment: str | None = None) -> st
     database = Path(database)
     db = _connect(database)
     try:
-        names = [n for (n,) in db.execute("SELECT name FROM experiments ORDER BY id")]
+        names = queries.experiment_names(db)
     except sqlite3.Error as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
@@ -200,81 +203,58 @@ def choose_experiment(database: str | Path, experiment: str | None = None) -> st
     return _choose(database, names, experiment)
 
 
-def _rows(db: sqlite3.Connection, table: str, sql: str, parameters: tuple = ()) -> list[tuple]:
-    """The rows of ``sql``; none when an older database has no ``table``."""
-    if not db.execute("SELECT 1 FROM sqlite_master WHERE name = ?", (table,)).fetchone():
-        return []
-    return db.execute(sql, parameters).fetchall()
-
-
 def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> ReportData:
-    experiments = db.execute("SELECT id, name, config FROM experiments ORDER BY id").fetchall()
-    chosen = _choose(database, [e[1] for e in experiments], experiment)
-    experiments = [e for e in experiments if e[1] == chosen]
-    names = {e[0]: e[1] for e in experiments}
-    marks = ",".join("?" * len(names))
-    rows = db.execute(
-        "SELECT id, experiment_id, task, dims, controller, seed, train_fold, validation_fold, "
-        "test_fold, seconds, bor_generation, bor_validation, bor_test, bor_test_per_env, "
-        f"bor_ruleset, status, spec FROM runs WHERE experiment_id IN ({marks}) ORDER BY id",
-        tuple(names),
-    ).fetchall()
+    experiments = queries.experiments(db)
+    chosen = _choose(database, [e.name for e in experiments], experiment)
+    experiments = [e for e in experiments if e.name == chosen]
+    names = {e.id: e.name for e in experiments}
+    rows = queries.runs(db, tuple(names))
     curves: dict[int, list[tuple[float, float, int]]] = {}
-    for run_id, training, validation, steps in db.execute(
-        "SELECT g.run_id, g.bog_training, g.bog_validation, g.simulated_steps "
-        f"FROM generations g JOIN runs r ON g.run_id = r.id WHERE r.experiment_id IN ({marks}) "
-        "ORDER BY g.run_id, g.generation",
-        tuple(names),
-    ):
+    for run_id, training, validation, steps in queries.curves(db, tuple(names)):
         curves.setdefault(run_id, []).append((training, validation, steps))
     surveys = {
         run_id: (best, effective / rulesets if rulesets else None)
-        for run_id, best, effective, rulesets in _rows(
-            db,
-            "initial_populations",
-            "SELECT run_id, best_validation, effective, rulesets FROM initial_populations",
-        )
+        for run_id, best, effective, rulesets in queries.surveys(db)
     }
     runs = []
     world: dict = {}
     ge: dict = {}
     for row in rows:
-        if row[15] != "done":
+        if row.status != "done":
             continue
-        spec = json.loads(row[16])
+        spec = json.loads(row.spec)
         world = world or spec.get("world", {})
-        ge.setdefault(names[row[1]], spec.get("ge", {}))
-        curve = np.array(curves.get(row[0], []), dtype=float).reshape(-1, 3)
+        ge.setdefault(names[row.experiment_id], spec.get("ge", {}))
+        curve = np.array(curves.get(row.id, []), dtype=float).reshape(-1, 3)
+        # a finished run has its Best of Run: those columns are NULL only until then
+        assert row.bor_generation is not None and row.bor_validation is not None
+        assert row.bor_test is not None and row.bor_test_per_env is not None
+        assert row.bor_ruleset is not None
         runs.append(
             Run(
-                id=row[0],
-                experiment=names[row[1]],
-                task=row[2],
-                dims=row[3],
-                controller=row[4],
-                seed=row[5],
-                folds=(row[6], row[7], row[8]),
-                seconds=row[9],
-                bor_generation=row[10],
-                bor_validation=row[11],
-                bor_test=row[12],
-                bor_test_per_environment=tuple(json.loads(row[13])),
-                bor_ruleset=row[14],
+                id=row.id,
+                experiment=names[row.experiment_id],
+                task=row.task,
+                dims=row.dims,
+                controller=row.controller,
+                seed=row.seed,
+                folds=(row.train_fold, row.validation_fold, row.test_fold),
+                seconds=row.seconds,
+                bor_generation=row.bor_generation,
+                bor_validation=row.bor_validation,
+                bor_test=row.bor_test,
+                bor_test_per_environment=tuple(json.loads(row.bor_test_per_env)),
+                bor_ruleset=row.bor_ruleset,
                 bog_training=curve[:, 0],
                 bog_validation=curve[:, 1],
                 simulated_steps=int(curve[:, 2].sum()),
-                initial_best_validation=surveys.get(row[0], (None, None))[0],
-                initial_effective_share=surveys.get(row[0], (None, None))[1],
+                initial_best_validation=surveys.get(row.id, (None, None))[0],
+                initial_effective_share=surveys.get(row.id, (None, None))[1],
             )
         )
     done_ids = {r.id for r in runs}
     replays: dict[int, list[Replay]] = {}
-    for run_id, env, outcome, steps, fitness, geometry, path in _rows(
-        db,
-        "replays",
-        "SELECT run_id, environment, outcome, steps, fitness, geometry, path FROM replays "
-        "ORDER BY run_id, environment",
-    ):
+    for run_id, env, outcome, steps, fitness, geometry, path in queries.replays(db):
         if run_id in done_ids:
             replays.setdefault(run_id, []).append(
                 Replay(
@@ -289,36 +269,24 @@ def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> Rep
             )
     sessions = tuple(
         Session(e, started, finished, workers, count, bool(interrupted), json.loads(machine))
-        for e, started, finished, workers, count, interrupted, machine in _rows(
-            db,
-            "sessions",
-            "SELECT experiment, started, finished, workers, runs_finished, interrupted, machine "
-            "FROM sessions ORDER BY id",
-        )
+        for e, started, finished, workers, count, interrupted, machine in queries.sessions(db)
         if e in names.values()
     )
     baselines = []
-    for row in _rows(
-        db,
-        "baselines",
-        "SELECT task, dims, kind, seed, train_fold, validation_fold, test_fold, description, "
-        "training, validation, test, test_goal_share, test_per_env FROM baselines "
-        f"WHERE experiment_id IN ({marks}) ORDER BY task, dims, kind, seed",
-        tuple(names),
-    ):
-        task, dims, kind, seed, *folds, description, training, validation, test, goal, per = row
-        if kind in BASELINE_KINDS:  # a kind some later version adds is not this report's
+    for b in queries.baselines(db, tuple(names)):
+        if b.kind in BASELINE_KINDS:  # a kind some later version adds is not this report's
             baselines.append(
                 Baseline(
-                    task, dims, kind, seed, (folds[0], folds[1], folds[2]), description,
-                    training, validation, test, goal, tuple(json.loads(per)),
+                    b.task, b.dims, b.kind, b.seed, (b.train_fold, b.validation_fold, b.test_fold),
+                    b.description, b.training, b.validation, b.test, b.test_goal_share,
+                    tuple(json.loads(b.test_per_env)),
                 )
             )  # fmt: skip
     return ReportData(
         database=database,
         experiments=tuple(
-            (name, json.loads(config).get("description", ""), json.loads(config))
-            for _, name, config in experiments
+            (e.name, json.loads(e.config).get("description", ""), json.loads(e.config))
+            for e in experiments
         ),
         runs=tuple(runs),
         unfinished=len(rows) - len(runs),
