@@ -13,8 +13,9 @@ Two kinds of reader use it:
   ``mode=ro``, so it never changes the file and works on a read-only one. An older
   database may lack the tables added after version 1: the report's reads of those
   tables (:func:`surveys`, :func:`replays`, :func:`sessions`, :func:`baselines`)
-  return no rows for it. These functions raise :class:`sqlite3.Error` as SQLite does,
-  for the caller to explain.
+  return no rows for it. These functions raise :data:`DatabaseError` (SQLite's own
+  error) for the caller to explain; :data:`Connection` is the type of the connection,
+  so that no reader needs :mod:`sqlite3` itself.
 """
 
 from __future__ import annotations
@@ -27,6 +28,12 @@ from fuzzyevo.experiment.store import SCHEMA_VERSION
 
 if TYPE_CHECKING:  # the store imports nothing from here; this is only for the hints
     from fuzzyevo.experiment.store import Store
+
+#: What a read-only connection is, and what its reads raise: SQLite's, named here so a
+#: reader holds and explains them without importing :mod:`sqlite3` (only the store and
+#: this module do: ``tests/test_schema_owner.py``).
+Connection = sqlite3.Connection
+DatabaseError = sqlite3.Error
 
 #: Every schema version a read-only reader understands: the current one and the older
 #: ones, whose missing tables read as empty.

@@ -8,7 +8,6 @@ own. Runs that are not finished are counted but not summarized.
 from __future__ import annotations
 
 import json
-import sqlite3
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -141,7 +140,7 @@ class ReportData:
         return sorted(chosen, key=lambda b: b.seed)
 
 
-def _connect(path: Path) -> sqlite3.Connection:
+def _connect(path: Path) -> queries.Connection:
     if not path.exists():
         raise ReportError(f"{path}: no such database")
     if path.is_dir():
@@ -149,7 +148,7 @@ def _connect(path: Path) -> sqlite3.Connection:
     try:
         connection = queries.connect_read_only(path)
         meta = queries.meta(connection)
-    except sqlite3.Error as error:
+    except queries.DatabaseError as error:
         raise ReportError(f"{path}: not a fuzzyevo results database ({error})") from None
     if meta.get("application") != APPLICATION:
         raise ReportError(f"{path}: not a fuzzyevo results database")
@@ -166,7 +165,7 @@ def load(database: str | Path, experiment: str | None = None) -> ReportData:
     db = _connect(database)
     try:
         return _load(db, database, experiment)
-    except sqlite3.Error as error:
+    except queries.DatabaseError as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
         db.close()
@@ -196,14 +195,14 @@ def choose_experiment(database: str | Path, experiment: str | None = None) -> st
     db = _connect(database)
     try:
         names = queries.experiment_names(db)
-    except sqlite3.Error as error:
+    except queries.DatabaseError as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
         db.close()
     return _choose(database, names, experiment)
 
 
-def _load(db: sqlite3.Connection, database: Path, experiment: str | None) -> ReportData:
+def _load(db: queries.Connection, database: Path, experiment: str | None) -> ReportData:
     experiments = queries.experiments(db)
     chosen = _choose(database, [e.name for e in experiments], experiment)
     experiments = [e for e in experiments if e.name == chosen]
