@@ -123,3 +123,14 @@ def test_one_sided_mann_whitney():
     _, two = S.mann_whitney(high, low)
     assert greater == pytest.approx(two / 2)
     assert S.mann_whitney(low, high, "greater")[1] > 0.9
+
+
+@given(st.lists(st.floats(-200, 200), min_size=1, max_size=20))
+def test_interquartile_range_is_scipys(values):
+    assert S.interquartile_range(values) == pytest.approx(stats.iqr(values), abs=1e-9)
+
+
+def test_interquartile_range_by_hand():
+    # 1, 2, 3, 4: the 25th percentile is 1.75 and the 75th 3.25 (linear interpolation)
+    assert S.interquartile_range([4, 1, 3, 2]) == pytest.approx(1.5)
+    assert math.isnan(S.interquartile_range([]))

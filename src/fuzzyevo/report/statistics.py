@@ -42,6 +42,16 @@ class Summary:
         return cls(int(x.size), float(np.mean(x)), sd, float(np.median(x)))
 
 
+def interquartile_range(values: Values) -> float:
+    """``q75 - q25``, numpy's percentiles (linear interpolation between order
+    statistics); NaN for no values."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return float("nan")
+    low, high = np.percentile(x, [25, 75])
+    return float(high - low)
+
+
 def mean_band(curves: np.ndarray, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
     """Mean over runs (rows) per generation and the half-width of its confidence
     interval, ``t(1 - (1 - c) / 2, n - 1) * s / sqrt(n)``; zero width for one run."""
