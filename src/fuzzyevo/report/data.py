@@ -8,7 +8,7 @@ own. Runs that are not finished are counted but not summarized.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +56,8 @@ class Run:
     initial_best_validation: float | None = None
     # the share of generation 0's rulesets that are effective on validation, if surveyed
     initial_effective_share: float | None = None
+    # the run's specification as stored (``RunSpec.as_dict``): what report.groups groups on
+    spec: dict = field(default_factory=dict)
 
     def effective_from_the_start(self, level: float) -> bool:
         """Some ruleset of generation 0 has a validation fitness of at least ``level``:
@@ -249,6 +251,7 @@ def _load(db: queries.Connection, database: Path, experiment: str | None) -> Rep
                 simulated_steps=int(curve[:, 2].sum()),
                 initial_best_validation=surveys.get(row.id, (None, None))[0],
                 initial_effective_share=surveys.get(row.id, (None, None))[1],
+                spec=spec,
             )
         )
     done_ids = {r.id for r in runs}
