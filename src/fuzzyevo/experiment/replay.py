@@ -1,11 +1,12 @@
 """Replaying the best Best-of-Run rulesets in their test environments, and surveying
 every run's initial population on its validation fold, for the report.
 
-For every (task, dims, controller) of an experiment, the finished run with the
-highest Best-of-Run test fitness (ties: the lower run id) is simulated again in
-its testing fold, recording the agent's path. The paths, outcomes and the
-environments' geometry go into the ``replays`` table, so the report draws them
-from the database alone. A replay is a pure function of the stored ruleset and
+For every group of an experiment's runs (runs whose specifications differ only in
+the seed, ``report.groups``: in the paper's grids each (task, dims, controller)),
+the finished run with the highest Best-of-Run test fitness (ties: the lower run id)
+is simulated again in its testing fold, recording the agent's path. The paths,
+outcomes and the environments' geometry go into the ``replays`` table, so the
+report draws them from the database alone. A replay is a pure function of the stored ruleset and
 the run's specification: doing it again gives the same rows.
 
 The survey evaluates all of a run's initial (random) population on the validation
@@ -33,12 +34,18 @@ from fuzzyevo.world.simulator import OUTCOMES
 PATH_POINTS = 300
 
 
+def setting_key(spec: dict) -> str:
+    """What a run's group is (``report.groups``): its specification without the seed."""
+    return json.dumps({k: v for k, v in spec.items() if k != "seed"}, sort_keys=True)
+
+
 def best_runs(store: Store, experiment: str) -> list[tuple[int, RunSpec]]:
-    """The best finished run of each (task, dims, controller) of the experiment."""
+    """The best finished run of each group of the experiment's runs (runs that differ
+    only in their seed: for the paper's grids, each (task, dims, controller))."""
     rows = queries.finished_runs(store, experiment)
-    best: dict[tuple, tuple[float, int, str]] = {}
-    for run_id, task, dims, controller, spec, test in rows:
-        key = (task, dims, controller)
+    best: dict[str, tuple[float, int, str]] = {}
+    for run_id, _, _, _, spec, test in rows:  # by task, dims, controller, id
+        key = setting_key(json.loads(spec))
         if key not in best or test > best[key][0]:
             best[key] = (test, run_id, spec)
     return [(run_id, RunSpec.from_dict(json.loads(spec))) for _, run_id, spec in best.values()]
@@ -87,7 +94,7 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
 
 
 def replay_best(store: Store, experiment: str) -> int:
-    """Replay every configuration's best run that has no replay yet; rows written."""
+    """Replay every group's best run that has no replay yet; rows written."""
     best = best_runs(store, experiment)
     store.keep_replays(experiment, {run_id for run_id, _ in best})
     done = queries.replayed_run_ids(store)
