@@ -272,10 +272,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from fuzzyevo.report import write_report
+    from fuzzyevo.report import compare_groups, write_report
     from fuzzyevo.report.data import choose_experiment
 
+    if args.out is None and args.compare is None:
+        raise UsageError("fuzzyevo report", "give --out DIR, --compare A B, or both")
     experiment = choose_experiment(args.db, args.experiment)  # before anything is written
+    comparison = None
+    if args.compare is not None:  # also before anything is written: the names must match
+        first, second = args.compare
+        comparison = compare_groups(args.db, first, second, experiment)
     if args.replay:
         from fuzzyevo.experiment.baselines import compute_baselines
         from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
@@ -285,7 +291,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
             replay_best(store, experiment)
             survey_initial_populations(store, experiment)
             compute_baselines(store, experiment)
-    print(f"report: {write_report(args.db, args.out, experiment)}")
+    if comparison is not None:
+        print(comparison)
+    if args.out is not None:
+        print(f"report: {write_report(args.db, args.out, experiment)}")
     return 0
 
 
@@ -531,9 +540,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("report", help="figures, statistics and report.md from a database")
     p.add_argument("db", help="a results database")
-    p.add_argument("--out", required=True, help="directory for report.md and figures/")
+    p.add_argument("--out", help="directory for report.md and figures/")
     p.add_argument(
         "--experiment", help="which experiment of the database (needed when it holds several)"
+    )
+    p.add_argument(
+        "--compare",
+        nargs=2,
+        metavar=("A", "B"),
+        help="print a table of two groups of runs (their names as the report gives them, or "
+        "unambiguous parts of them) with a paired test where they share seeds",
     )
     p.add_argument(
         "--replay",

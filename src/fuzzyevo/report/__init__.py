@@ -3,6 +3,13 @@
 ``write_report(database, out)`` reads the database (read-only) and writes
 ``out/report.md`` and ``out/figures/*.png|pdf``. The report is made whole in a
 scratch directory and moved into place, so a failure never leaves half a report.
+
+Which report depends on the experiment (``report.groups`` states the rule): one that
+reproduces the paper (the paper's tasks and controllers, no setting the paper does
+not have, nothing but task, dims, controller and seed differing between runs) gets
+the paper's report, its claims checked (:func:`render`); any other gets the generic
+report by group of runs (``report.generic``). ``compare_groups`` is
+``fuzzyevo report DB --compare A B``: two groups side by side (``report.comparison``).
 """
 
 from __future__ import annotations
@@ -13,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from fuzzyevo.report.claims import NOT_SUPPORTED, PARTLY, check_claims
+from fuzzyevo.report.comparison import comparison_text
 from fuzzyevo.report.data import ReportData, ReportError, best_run, load
 from fuzzyevo.report.figures import (
     TASK_TITLES,
@@ -22,6 +30,8 @@ from fuzzyevo.report.figures import (
     primitive_figure,
     trajectory_figure,
 )
+from fuzzyevo.report.generic import group_figures, render_generic
+from fuzzyevo.report.groups import find_group, group_runs, reproduces_paper
 from fuzzyevo.report.markdown import (
     baselines_section,
     best_ruleset_section,
@@ -32,7 +42,7 @@ from fuzzyevo.report.markdown import (
     tests_section,
 )
 
-__all__ = ["ReportError", "load", "write_report"]
+__all__ = ["ReportError", "compare_groups", "load", "write_report"]
 
 #: The paper's figure numbers.
 PAPER_FIGURES = {"ca-gs": 5, "ca-gs-ra": 6, "goalseek": 7}
@@ -151,8 +161,14 @@ def write_report(database: str | Path, out: str | Path, experiment: str | None =
     scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
     target = out / "report.md"
     try:
-        figures = _figures(data, scratch / "figures")
-        (scratch / "report.md").write_text(render(data, figures), encoding="utf-8")
+        if reproduces_paper(data.runs):
+            figures = _figures(data, scratch / "figures")
+            text = render(data, figures)
+        else:
+            groups = group_runs(data.runs)
+            figures = group_figures(data, groups, scratch / "figures")
+            text = render_generic(data, groups, figures)
+        (scratch / "report.md").write_text(text, encoding="utf-8")
         if (out / "figures").exists():
             shutil.rmtree(out / "figures")
         os.replace(scratch / "figures", out / "figures")
@@ -162,3 +178,21 @@ def write_report(database: str | Path, out: str | Path, experiment: str | None =
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     return target
+
+
+def compare_groups(
+    database: str | Path, first: str, second: str, experiment: str | None = None
+) -> str:
+    """Two groups of the experiment's runs side by side (``report.comparison``), each
+    named in full or by an unambiguous part of its name (``report.groups.find_group``)."""
+    data = load(database, experiment)
+    if not data.runs:
+        raise ReportError(f"{database}: no finished runs to compare")
+    groups = group_runs(data.runs)
+    try:
+        a, b = find_group(groups, first), find_group(groups, second)
+    except LookupError as error:
+        raise ReportError(f"{database}: {error}") from None
+    if a is b:
+        raise ReportError(f"{database}: {first!r} and {second!r} are both the group {a.name!r}")
+    return comparison_text(a, b)

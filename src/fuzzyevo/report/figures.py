@@ -5,9 +5,10 @@ generation over the runs, one line per controller, with a 95% confidence band, a
 panel per dimension, and as horizontal lines the mean testing fitness of two
 baselines that are not evolved (the best constant composite of each seed's folds
 and the shipped example hierarchy), where the database has them. Figure 7: the
-evolved GOALSEEK primitive's Best-of-Generation training and validation fitness.
-Then box plots of Best-of-Run testing fitness, and the paths of each controller's
-best Best-of-Run ruleset in its test fold.
+evolved GOALSEEK primitive's Best-of-Generation training and validation fitness
+(the same figure is drawn for each group of runs in the generic report,
+``report.generic``). Then box plots of Best-of-Run testing fitness, and the paths of
+each controller's best Best-of-Run ruleset in its test fold.
 """
 
 from __future__ import annotations
@@ -103,6 +104,23 @@ def primitive_figure(data: ReportData, task: str, dims: int, directory: Path, st
     _band(ax, runs, "bog_validation", "validation", "tab:orange")
     ax.axhline(EFFECTIVE_LINE, color="0.5", ls="--", lw=0.8)
     ax.set_title(f"Evolved {TASK_TITLES.get(task, task)} primitive, {dims}D")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("mean Best-of-Generation fitness")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    figure.tight_layout()
+    return _save(figure, directory, stem)
+
+
+def group_convergence_figure(name: str, runs: list[Run], directory: Path, stem: str) -> str:
+    """One group's mean Best-of-Generation training and validation fitness (the generic
+    report's figure, one per group)."""
+    plt = _pyplot()
+    figure, ax = plt.subplots(figsize=(5.6, 4.0))
+    _band(ax, runs, "bog_training", "training", "tab:blue")
+    _band(ax, runs, "bog_validation", "validation", "tab:orange")
+    ax.axhline(EFFECTIVE_LINE, color="0.5", ls="--", lw=0.8)
+    ax.set_title(name, fontsize=9)
     ax.set_xlabel("generation")
     ax.set_ylabel("mean Best-of-Generation fitness")
     ax.grid(alpha=0.3)
