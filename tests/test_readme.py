@@ -263,6 +263,19 @@ controllers = ["small"]
 seeds = 2
 """
 
+#: The same experiment in two worlds: two groups of 2 runs, seeds 0 and 1 in both.
+TWO_WORLDS_TOML = (
+    TINY_TOML
+    + """[[block]]
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["small"]
+seeds = 2
+[block.world]
+lateral_spread = 3.0
+"""
+)
+
 
 def _check_phenotype(out: str, err: str) -> None:
     assert "steer-" in out and err == ""
@@ -290,6 +303,12 @@ def _check_report(out: str, err: str) -> None:
     assert out.startswith("report: ") and Path(out.split()[1]).exists()
 
 
+def _check_compare(out: str, err: str) -> None:
+    assert "| A: ca-gs 2D small, world.lateral_spread=1.2 | 2 |" in out, out + err
+    assert "| B: ca-gs 2D small, world.lateral_spread=3.0 | 2 |" in out
+    assert "Paired by seed over 2 pairs" in out
+
+
 def _check_evolve(out: str, err: str) -> None:
     assert "Best of Run: generation" in out and "written: " in out, out + err
 
@@ -309,8 +328,8 @@ def _check_any(out: str, err: str) -> None:
 
 #: (command line, stdin, exit status, output check) per command of the table, with
 #: {grammar}, {primitive}, {composite}: shipped files; {tmp}: a fresh directory with
-#: readme.toml in it; {db}: a finished database of that experiment; {scheduler}: a
-#: running Dask scheduler.
+#: readme.toml in it; {db}: a finished database of that experiment; {worlds}: one of
+#: that experiment run in two worlds (two groups); {scheduler}: a running Dask scheduler.
 EXAMPLES: list[tuple[str, str | None, int, object]] = [
     ("map {grammar} --codons 3,250,17", None, 0, _check_phenotype),
     (
@@ -336,6 +355,7 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
+    ("report {worlds} --compare spread=1.2 spread=3.0", None, 0, _check_compare),
     (
         "evolve ca-gs --dims 2 --controller large --seed 4 --generations 2 --population 6 "
         "--world-preset compact --world max_steps=900 --db {tmp}/evolve.db --out {tmp}/best.rules",
@@ -385,7 +405,18 @@ def finished_db(tmp_path_factory):
     return db
 
 
-def _fill(line: str, tmp: Path, db: Path | None, address: str | None) -> list[str]:
+@pytest.fixture(scope="module")
+def worlds_db(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("worlds")
+    (directory / "worlds.toml").write_text(TWO_WORLDS_TOML)
+    db = directory / "results.db"
+    assert main(["run", str(directory / "worlds.toml"), "--db", str(db), "--quiet"]) == 0
+    return db
+
+
+def _fill(
+    line: str, tmp: Path, db: Path | None, address: str | None, worlds: Path | None = None
+) -> list[str]:
     """The command line's arguments, placeholders filled in."""
     return line.format(
         grammar=GRAMMAR,
@@ -393,6 +424,7 @@ def _fill(line: str, tmp: Path, db: Path | None, address: str | None) -> list[st
         composite=COMPOSITE,
         tmp=tmp,
         db=db,
+        worlds=worlds,
         scheduler=address,
     ).split()
 
@@ -411,13 +443,14 @@ def test_table_examples(example, tmp_path, capsys, monkeypatch, request):
     line, stdin, status, check = example
     (tmp_path / "readme.toml").write_text(TINY_TOML)
     db = request.getfixturevalue("finished_db") if "{db}" in line else None
+    worlds = request.getfixturevalue("worlds_db") if "{worlds}" in line else None
     address = request.getfixturevalue("scheduler") if "{scheduler}" in line else None
     capsys.readouterr()  # what the fixtures printed
     if line.startswith("bench"):
         _small_bench(monkeypatch)  # the figures of the real sizes take minutes
     if stdin is not None:
         monkeypatch.setattr(sys, "stdin", io.StringIO(stdin))
-    args = _fill(line, tmp_path, db, address)
+    args = _fill(line, tmp_path, db, address, worlds)
     code = main(args)
     out, err = capsys.readouterr()
     assert code == status, err
@@ -455,6 +488,7 @@ INLINE_COMMAND = re.compile(r"`((?:fuzzyevo|python -m) [^`]+)`")
 #: Every command quoted inline in the README's prose, and the test here that runs it.
 INLINE = {
     "fuzzyevo report DB --out DIR": "test_table_examples",
+    "fuzzyevo report DB --compare A B": "test_table_examples",
     "fuzzyevo reproduce": "test_the_whole_reproduction_starts_and_stops_cleanly",
     "fuzzyevo export RULES --format text": "test_table_examples",
     "fuzzyevo export": "test_table_examples",
