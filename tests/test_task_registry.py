@@ -165,6 +165,15 @@ def test_a_block_reuses_the_same_seeds_evolved_primitive(tmp_path):
     assert summary.runs == 4 and summary.finished_now == 4
     again = run_experiment(experiment, str(db), workers=1)
     assert again.finished_now == 0 and again.already_done == 4
+    # the report groups each block's seeds together although each seed's primitive differs
+    from fuzzyevo.report.data import load
+    from fuzzyevo.report.groups import group_runs
+
+    names = [g.name for g in group_runs(load(db).runs)]
+    assert names == [
+        "ca-gs 2D small, hierarchy=ca-gs, goal-seek from evolve-gs",
+        "goalseek 2D primitive-priority, hierarchy=default",
+    ], names
     with sqlite3.connect(db) as connection:
         rows = dict(
             connection.execute(

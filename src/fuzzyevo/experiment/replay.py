@@ -1,11 +1,12 @@
 """Replaying the best Best-of-Run rulesets in their test environments, and surveying
 every run's initial population on its validation fold, for the report.
 
-For every (task, dims, controller) of an experiment, the finished run with the
-highest Best-of-Run test fitness (ties: the lower run id) is simulated again in
-its testing fold, recording the agent's path. The paths, outcomes and the
-environments' geometry go into the ``replays`` table, so the report draws them
-from the database alone. A replay is a pure function of the stored ruleset and
+For every group of an experiment's runs (runs whose specifications differ only in
+the seed, ``report.groups``: in the paper's grids each (task, dims, controller)),
+the finished run with the highest Best-of-Run test fitness (ties: the lower run id)
+is simulated again in its testing fold, recording the agent's path. The paths,
+outcomes and the environments' geometry go into the ``replays`` table, so the
+report draws them from the database alone. A replay is a pure function of the stored ruleset and
 the run's specification: doing it again gives the same rows.
 
 The survey evaluates all of a run's initial (random) population on the validation
@@ -19,6 +20,7 @@ import json
 
 import numpy as np
 
+from fuzzyevo.experiment import queries
 from fuzzyevo.experiment.evolution import context, start
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
@@ -32,17 +34,18 @@ from fuzzyevo.world.simulator import OUTCOMES
 PATH_POINTS = 300
 
 
+def setting_key(spec: dict) -> str:
+    """What a run's group is (``report.groups``): its specification without the seed."""
+    return json.dumps({k: v for k, v in spec.items() if k != "seed"}, sort_keys=True)
+
+
 def best_runs(store: Store, experiment: str) -> list[tuple[int, RunSpec]]:
-    """The best finished run of each (task, dims, controller) of the experiment."""
-    rows = store.rows(
-        "SELECT r.id, r.task, r.dims, r.controller, r.spec, r.bor_test FROM runs r "
-        "JOIN experiments e ON r.experiment_id = e.id "
-        "WHERE e.name = ? AND r.status = 'done' ORDER BY r.task, r.dims, r.controller, r.id",
-        (experiment,),
-    )
-    best: dict[tuple, tuple[float, int, str]] = {}
-    for run_id, task, dims, controller, spec, test in rows:
-        key = (task, dims, controller)
+    """The best finished run of each group of the experiment's runs (runs that differ
+    only in their seed: for the paper's grids, each (task, dims, controller))."""
+    rows = queries.finished_runs(store, experiment)
+    best: dict[str, tuple[float, int, str]] = {}
+    for run_id, _, _, _, spec, test in rows:  # by task, dims, controller, id
+        key = setting_key(json.loads(spec))
         if key not in best or test > best[key][0]:
             best[key] = (test, run_id, spec)
     return [(run_id, RunSpec.from_dict(json.loads(spec))) for _, run_id, spec in best.values()]
@@ -61,7 +64,7 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
     from fuzzyevo.behaviors.tasks import get_task, task_environments
     from fuzzyevo.world.environments import EnvironmentBatch
 
-    (phenotype,) = store.rows("SELECT bor_phenotype FROM runs WHERE id = ?", (run_id,))[0]
+    phenotype = queries.bor_phenotype(store, run_id)
     ctx = context(spec)
     ruleset = parse_phenotype(phenotype, ctx.inputs, ctx.outputs)
     everything = task_environments(get_task(spec.task), spec.dims, spec.world, spec.environments)
@@ -91,10 +94,10 @@ def replay_run(store: Store, run_id: int, spec: RunSpec) -> int:
 
 
 def replay_best(store: Store, experiment: str) -> int:
-    """Replay every configuration's best run that has no replay yet; rows written."""
+    """Replay every group's best run that has no replay yet; rows written."""
     best = best_runs(store, experiment)
     store.keep_replays(experiment, {run_id for run_id, _ in best})
-    done = {r[0] for r in store.rows("SELECT DISTINCT run_id FROM replays")}
+    done = queries.replayed_run_ids(store)
     return sum(replay_run(store, run_id, spec) for run_id, spec in best if run_id not in done)
 
 
@@ -122,12 +125,7 @@ def survey_initial_population(spec: RunSpec, parallel: bool = False) -> tuple[in
 
 def survey_initial_populations(store: Store, experiment: str, parallel: bool = True) -> int:
     """Survey every finished run of the experiment not surveyed yet; runs surveyed."""
-    rows = store.rows(
-        "SELECT r.id, r.spec FROM runs r JOIN experiments e ON r.experiment_id = e.id "
-        "LEFT JOIN initial_populations i ON i.run_id = r.id "
-        "WHERE e.name = ? AND r.status = 'done' AND i.run_id IS NULL ORDER BY r.id",
-        (experiment,),
-    )
+    rows = queries.unsurveyed_runs(store, experiment)
     for run_id, spec in rows:
         survey = survey_initial_population(RunSpec.from_dict(json.loads(spec)), parallel)
         store.save_survey(run_id, *survey)
