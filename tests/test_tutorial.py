@@ -63,7 +63,9 @@ def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_regist
             with contextlib.redirect_stdout(out):
                 exec(compile(body, str(TUTORIAL), "exec"), {})
             outputs.append(out.getvalue())
-    shipped, bold, tree, grammar, _, _, grid, report, python = outputs
+    shipped, bold, tree, grammar, _, _, grid, report, compare, python = outputs
+    assert "lateral_spread=1.2" in compare and "lateral_spread=3.0" in compare
+    assert "paired" in compare.lower()
     assert "navigate-doa" in grammar and "runaway-doa" in grammar
     assert report.startswith("report: ")
     assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
