@@ -7,8 +7,9 @@ inline the quadrature) keeps running the *old* helper after that module changes,
 silently: after a ``git pull`` that touched ``fuzzy/compiled.py`` but not
 ``world/simulator.py``, the simulator would compute with stale membership code. So for
 fuzzyevo's own files the cache's source stamp also carries a fingerprint of every
-kernel module of the package (their contents, not their times): any change to any of
-them recompiles every kernel once.
+kernel module of the package, and of the modules whose values kernels compile in as
+constants (their contents, not their times): any change to any of them recompiles
+every kernel once.
 
 Every kernel module decorates with :func:`njit` from here (which installs the stamp
 before the first decoration creates a cache).
@@ -28,15 +29,27 @@ from numba.core import caching
 PACKAGE = Path(__file__).resolve().parent
 
 
+#: Modules without kernels whose values kernels compile in as constants: the sensor
+#: table gives the columns ``world/step.py``'s ``sense`` writes.
+CONSTANT_MODULES = ("world/sensors.py",)
+
+
+def kernel_modules() -> list[Path]:
+    """Every module of the package that compiles kernels or gives them constants."""
+    return [
+        path
+        for path in sorted(PACKAGE.rglob("*.py"))
+        if path.relative_to(PACKAGE).as_posix() in CONSTANT_MODULES or b"njit(" in path.read_bytes()
+    ]
+
+
 @functools.cache
 def kernel_fingerprint() -> str:
-    """SHA-256 over the contents of every module of the package that compiles kernels."""
+    """SHA-256 over the contents of every :func:`kernel_modules` module."""
     digest = hashlib.sha256()
-    for path in sorted(PACKAGE.rglob("*.py")):
-        text = path.read_bytes()
-        if b"njit(" in text:
-            digest.update(path.relative_to(PACKAGE).as_posix().encode())
-            digest.update(text)
+    for path in kernel_modules():
+        digest.update(path.relative_to(PACKAGE).as_posix().encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 

@@ -1,4 +1,10 @@
-"""Variable definitions of the paper's navigation tasks.
+"""The term shapes of the paper's navigation tasks' variables, and the hook for the
+named variables themselves.
+
+Each factory below makes a variable of one kind (a direction, an elevation, an
+absolute angle, a time, a command, a priority, a DOA) under a given name; which
+names the tasks have is the sensor table's (:mod:`fuzzyevo.world.sensors`), which
+installs them here for :func:`catalog` and the ruleset parser.
 
 The paper names the variables and terms (its Figures 3 and 4) but gives no
 breakpoints. The direction, time, steering and DOA points below are those of
@@ -12,9 +18,9 @@ or down.
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Mapping
 
+from fuzzyevo.errors import DefinitionError
 from fuzzyevo.fuzzy.terms import Term
 from fuzzyevo.fuzzy.variables import Variable
 
@@ -238,49 +244,46 @@ def degree_of_applicability(name: str) -> Variable:
     )
 
 
-#: The behaviors whose state the paper's tasks combine, with their short prefixes.
-BEHAVIORS = {"collision-avoidance": "collision", "goal-seek": "goal", "runaway": "runaway"}
+# ---------------------------------------------------------------- the named variables
+#
+# Which variables the tasks name (the sensed features, motor commands, priorities and
+# DOAs) is the world's and the behaviors' fact, not fuzzy logic: the table lives in
+# fuzzyevo.world.sensors, which installs it here when imported (importing fuzzyevo
+# does), and the parser asks here for its default variables.
+
+_Names = Callable[[], frozenset[str]]
+_named: tuple[Callable[[], Mapping[str, Variable]], _Names, _Names] | None = None
+
+
+def install_named_variables(
+    variables: Callable[[], Mapping[str, Variable]],
+    outputs: Callable[[], frozenset[str]],
+    either_role: Callable[[], frozenset[str]],
+) -> None:
+    """Where :func:`catalog`, :func:`output_names` and :func:`either_role_names`
+    come from (fuzzyevo.world.sensors calls this once)."""
+    global _named
+    _named = (variables, outputs, either_role)
+
+
+def _source() -> tuple[Callable[[], Mapping[str, Variable]], _Names, _Names]:
+    if _named is None:  # only if fuzzyevo.fuzzy was imported without the package
+        raise DefinitionError("no named variables installed: import fuzzyevo.world.sensors")
+    return _named
+
+
+def catalog() -> dict[str, Variable]:
+    """Every named variable of the tasks, in 2D and 3D, keyed by lower-case name."""
+    return dict(_source()[0]())
 
 
 def output_names() -> frozenset[str]:
     """The catalog variables that are commands (outputs), lower case."""
-    names = {"steer-dir", "steer-dir-theta", "steer-dir-phi", "steer-speed"}
-    return frozenset(names | {f"{b}-doa" for b in BEHAVIORS})
+    return _source()[1]()
 
 
 def either_role_names() -> frozenset[str]:
     """The catalog variables that are an output in one ruleset and an input in another:
     the dynamic priorities, which a primitive computes and a Small composite reads.
     Every other catalog variable that is not an :func:`output_names` is an input."""
-    return frozenset(f"{b}-priority" for b in BEHAVIORS)
-
-
-def catalog() -> dict[str, Variable]:
-    """Every variable the paper's tasks use, in 2D and 3D, keyed by lower-case name."""
-    return dict(_catalog())
-
-
-@functools.cache
-def _catalog() -> dict[str, Variable]:  # built once (a copy is handed out): variables are immutable
-    variables: list[Variable] = [
-        time_till_collision(),
-        arrival_time(),
-        priority("runaway-strength"),
-        steer_direction(),
-        steer_direction("steer-dir-theta"),
-        steer_pitch(),
-        steer_speed(),
-    ]
-    for prefix in BEHAVIORS.values():
-        variables += [
-            direction(f"{prefix}-dir"),
-            direction(f"{prefix}-dir-theta"),
-            elevation(f"{prefix}-dir-phi"),
-            absolute_angle(f"{prefix}-dir-abs"),
-            absolute_angle(f"{prefix}-dir-theta-abs"),
-            absolute_angle(f"{prefix}-dir-phi-abs"),
-            absolute_angle(f"{prefix}-dir-max-abs"),
-        ]
-    for behavior in BEHAVIORS:
-        variables += [priority(f"{behavior}-priority"), degree_of_applicability(f"{behavior}-doa")]
-    return {v.name.lower(): v for v in variables}
+    return _source()[2]()

@@ -16,6 +16,16 @@ import math
 import numpy as np
 
 from fuzzyevo.jit import njit
+from fuzzyevo.world.sensors import (
+    WANT_ALL,
+    WANT_COLLISION_PHI,
+    WANT_COLLISION_THETA,
+    WANT_GOAL_PHI,
+    WANT_GOAL_THETA,
+    WANT_RUNAWAY_PHI,
+    WANT_RUNAWAY_THETA,
+    column,
+)
 
 # Positions in WorldParams.kernel_array().
 (
@@ -41,11 +51,35 @@ TIMEOUT, GOAL, COLLISION = 0, 1, 2
 
 TINY_SPEED = 1e-9
 
-#: The relative angles :func:`sense` can leave out (see features.angle_bits).
-WANT_COLLISION_THETA, WANT_COLLISION_PHI = 1, 2
-WANT_GOAL_THETA, WANT_GOAL_PHI = 4, 8
-WANT_RUNAWAY_THETA, WANT_RUNAWAY_PHI = 16, 32
-WANT_ALL = 63
+# The columns sense() writes, from the sensor table (compile-time constants here;
+# the built-in sensors come first in the table, so these never move).
+C2_COLLISION_DIR = column(2, "collision-dir")
+C2_TIME_TILL_COLLISION = column(2, "time-till-collision")
+C2_GOAL_DIR = column(2, "goal-dir")
+C2_GOAL_ARRIVAL_TIME = column(2, "goal-arrival-time")
+C2_RUNAWAY_DIR = column(2, "runaway-dir")
+C2_RUNAWAY_STRENGTH = column(2, "runaway-strength")
+C2_COLLISION_DIR_ABS = column(2, "collision-dir-abs")
+C2_GOAL_DIR_ABS = column(2, "goal-dir-abs")
+C2_RUNAWAY_DIR_ABS = column(2, "runaway-dir-abs")
+C3_COLLISION_THETA = column(3, "collision-dir-theta")
+C3_COLLISION_PHI = column(3, "collision-dir-phi")
+C3_TIME_TILL_COLLISION = column(3, "time-till-collision")
+C3_GOAL_THETA = column(3, "goal-dir-theta")
+C3_GOAL_PHI = column(3, "goal-dir-phi")
+C3_GOAL_ARRIVAL_TIME = column(3, "goal-arrival-time")
+C3_RUNAWAY_THETA = column(3, "runaway-dir-theta")
+C3_RUNAWAY_PHI = column(3, "runaway-dir-phi")
+C3_RUNAWAY_STRENGTH = column(3, "runaway-strength")
+C3_COLLISION_THETA_ABS = column(3, "collision-dir-theta-abs")
+C3_COLLISION_PHI_ABS = column(3, "collision-dir-phi-abs")
+C3_COLLISION_MAX_ABS = column(3, "collision-dir-max-abs")
+C3_GOAL_THETA_ABS = column(3, "goal-dir-theta-abs")
+C3_GOAL_PHI_ABS = column(3, "goal-dir-phi-abs")
+C3_GOAL_MAX_ABS = column(3, "goal-dir-max-abs")
+C3_RUNAWAY_THETA_ABS = column(3, "runaway-dir-theta-abs")
+C3_RUNAWAY_PHI_ABS = column(3, "runaway-dir-phi-abs")
+C3_RUNAWAY_MAX_ABS = column(3, "runaway-dir-max-abs")
 
 
 @njit(inline="always")
@@ -116,7 +150,7 @@ def sense(
 ) -> tuple[float, float]:
     """Write the sensed features into ``state`` (one agent's row); returns (goal
     distance, runaway strength). ``wanted``: the angles some ruleset of this agent
-    reads (bits WANT_*; features.angle_bits); the others are not computed and read
+    reads (bits WANT_*; sensors.angle_bits); the others are not computed and read
     0: a relative angle costs an atan2, and many rulesets read few directions."""
     fx = cp * cy
     fy = cp * sy
@@ -225,34 +259,34 @@ def sense(
             (wanted & WANT_RUNAWAY_PHI) != 0,
         )
     if three:
-        state[0] = c_theta
-        state[1] = c_phi
-        state[2] = ttc
-        state[3] = g_theta
-        state[4] = g_phi
-        state[5] = arrival
-        state[6] = r_theta
-        state[7] = r_phi
-        state[8] = strength
-        state[9] = abs(c_theta)
-        state[10] = abs(c_phi)
-        state[11] = max(abs(c_theta), 0.5 * abs(c_phi))
-        state[12] = abs(g_theta)
-        state[13] = abs(g_phi)
-        state[14] = max(abs(g_theta), 0.5 * abs(g_phi))
-        state[15] = abs(r_theta)
-        state[16] = abs(r_phi)
-        state[17] = max(abs(r_theta), 0.5 * abs(r_phi))
+        state[C3_COLLISION_THETA] = c_theta
+        state[C3_COLLISION_PHI] = c_phi
+        state[C3_TIME_TILL_COLLISION] = ttc
+        state[C3_GOAL_THETA] = g_theta
+        state[C3_GOAL_PHI] = g_phi
+        state[C3_GOAL_ARRIVAL_TIME] = arrival
+        state[C3_RUNAWAY_THETA] = r_theta
+        state[C3_RUNAWAY_PHI] = r_phi
+        state[C3_RUNAWAY_STRENGTH] = strength
+        state[C3_COLLISION_THETA_ABS] = abs(c_theta)
+        state[C3_COLLISION_PHI_ABS] = abs(c_phi)
+        state[C3_COLLISION_MAX_ABS] = max(abs(c_theta), 0.5 * abs(c_phi))
+        state[C3_GOAL_THETA_ABS] = abs(g_theta)
+        state[C3_GOAL_PHI_ABS] = abs(g_phi)
+        state[C3_GOAL_MAX_ABS] = max(abs(g_theta), 0.5 * abs(g_phi))
+        state[C3_RUNAWAY_THETA_ABS] = abs(r_theta)
+        state[C3_RUNAWAY_PHI_ABS] = abs(r_phi)
+        state[C3_RUNAWAY_MAX_ABS] = max(abs(r_theta), 0.5 * abs(r_phi))
     else:
-        state[0] = c_theta
-        state[1] = ttc
-        state[2] = g_theta
-        state[3] = arrival
-        state[4] = r_theta
-        state[5] = strength
-        state[6] = abs(c_theta)
-        state[7] = abs(g_theta)
-        state[8] = abs(r_theta)
+        state[C2_COLLISION_DIR] = c_theta
+        state[C2_TIME_TILL_COLLISION] = ttc
+        state[C2_GOAL_DIR] = g_theta
+        state[C2_GOAL_ARRIVAL_TIME] = arrival
+        state[C2_RUNAWAY_DIR] = r_theta
+        state[C2_RUNAWAY_STRENGTH] = strength
+        state[C2_COLLISION_DIR_ABS] = abs(c_theta)
+        state[C2_GOAL_DIR_ABS] = abs(g_theta)
+        state[C2_RUNAWAY_DIR_ABS] = abs(r_theta)
     return distance, strength
 
 
