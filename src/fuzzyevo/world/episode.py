@@ -1,6 +1,8 @@
 """The batch episode loop: many agents in lockstep, one numba call.
 
-Every step, each agent still running senses (:func:`~fuzzyevo.world.step.sense`);
+Every step, each agent still running senses (:func:`~fuzzyevo.world.step.sense`,
+then :func:`extra_sense`: the sensors registered in :mod:`fuzzyevo.world.sensors`,
+none in the cached kernels; :func:`user_kernels` gives the copies that have them);
 then the controller tree is evaluated node by node, in pre-order, for all agents at
 once: a node's ruleset runs over the block of agents that give it a positive weight
 (the composites give their children's weights, so a primitive whose DOA is zero
@@ -19,8 +21,11 @@ whole grids to committed digests.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import NamedTuple
+import types
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -28,6 +33,8 @@ import numpy as np
 from fuzzyevo.fuzzy.blocks import BLOCK, block_sums, make_block_scratch
 from fuzzyevo.fuzzy.compiled import PackArrays
 from fuzzyevo.jit import njit
+from fuzzyevo.world import sensors
+from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.step import (
     COLLISION,
     GOAL,
@@ -86,6 +93,42 @@ class EnvArrays(NamedTuple):
     hazard_centers: np.ndarray
     hazard_radii: np.ndarray
     hazard_count: np.ndarray
+
+
+def env_arrays(batch: EnvironmentBatch) -> EnvArrays:
+    return EnvArrays(
+        batch.start,
+        batch.heading,
+        batch.goal,
+        batch.obstacle_centers,
+        batch.obstacle_radii,
+        batch.obstacle_count,
+        batch.hazard_centers,
+        batch.hazard_radii,
+        batch.hazard_count,
+    )
+
+
+@njit(inline="always")
+def extra_sense(
+    state: np.ndarray,
+    three: bool,
+    px: float,
+    py: float,
+    pz: float,
+    yaw: float,
+    cy: float,
+    sy: float,
+    cp: float,
+    sp: float,
+    speed: float,
+    e: int,
+    env: EnvArrays,
+    params: np.ndarray,
+) -> None:
+    """The registered sensors (:mod:`fuzzyevo.world.sensors`): none in the cached
+    kernels; :func:`user_kernels` compiles copies that bind this name to them."""
+    return None
 
 
 @njit()
@@ -238,6 +281,22 @@ def run_range(
                 params,
                 wanted[i],
             )
+            extra_sense(
+                states[i],
+                three,
+                px[i],
+                py[i],
+                pz[i],
+                yaw[i],
+                cy[i],
+                sy[i],
+                cp[i],
+                sp[i],
+                speed[i],
+                e,
+                env,
+                params,
+            )
             score[i] = add_step_reward(score[i], distance, strength, params)
             for k in range(n_nodes):
                 weight[i, k] = 0.0
@@ -388,3 +447,44 @@ def run_parallel(
             c * n // chunks,
             (c + 1) * n // chunks,
         )
+
+
+_ARGUMENTS = "three, px, py, pz, yaw, cy, sy, cp, sp, speed, e, env, params"
+
+
+def _chain(user: tuple[sensors.Sensor, ...]) -> Callable[..., Any]:
+    """One inlined function that calls every registered sensor's ``compute`` with its
+    first column in each dims (the columns are constants of the generated source)."""
+    scope: dict[str, Any] = {}
+    lines = [f"def extra_sense(state, {_ARGUMENTS}):"]
+    for k, sensor in enumerate(user):
+        scope[f"compute{k}"] = sensor.compute
+        for dims, test in ((3, "three"), (2, "not three")):
+            if dims in sensor.features:
+                first = sensors.column(dims, sensor.features[dims][0].name)
+                lines += [f"    if {test}:", f"        compute{k}(state, {first}, {_ARGUMENTS})"]
+    lines.append("    return None")
+    exec(compile("\n".join(lines), "<fuzzyevo registered sensors>", "exec"), scope)
+    return nb.njit(inline="always", error_model="numpy")(scope["extra_sense"])
+
+
+def _rebound(kernel: Any, **names: Any) -> Any:
+    """A copy of a kernel whose global ``names`` are bound to other functions, compiled
+    when first called and not cached on disk (numba cannot key a cache on them)."""
+    py = kernel.py_func
+    function = types.FunctionType(
+        py.__code__, {**py.__globals__, **names}, py.__name__, py.__defaults__, py.__closure__
+    )
+    function.__doc__ = py.__doc__
+    options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
+    return nb.njit(**options)(function)
+
+
+@functools.cache
+def user_kernels(user: tuple[sensors.Sensor, ...]) -> tuple[Any, Any]:
+    """``(run_range, run_parallel)`` computing the registered sensors ``user`` too:
+    the default kernels when there are none, else copies made once per set."""
+    if not user:
+        return run_range, run_parallel
+    serial = _rebound(run_range, extra_sense=_chain(user))
+    return serial, _rebound(run_parallel, run_range=serial)

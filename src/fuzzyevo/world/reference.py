@@ -10,12 +10,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from fuzzyevo.fuzzy.inference import InferenceResult, infer
 from fuzzyevo.fuzzy.rules import Ruleset
-from fuzzyevo.world.environments import Environment
+from fuzzyevo.world import sensors
+from fuzzyevo.world.environments import Environment, EnvironmentBatch
+from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import PRIORITIES, features, motors
 from fuzzyevo.world.params import WorldParams
 
@@ -121,8 +124,52 @@ def sense(
         {"time-till-collision": ttc, "goal-arrival-time": arrival, "runaway-strength": strength}
     )
     values.update(dict.fromkeys(PRIORITIES, 0.0))
+    registered = [s for s in sensors.sensors(env.dims) if s.compute is not None]
+    if registered:
+        _registered_sensors(registered, values, env, position, yaw, pitch, speed, params)
     assert set(values) == set(features(env.dims))
     return values, distance, strength
+
+
+def _registered_sensors(
+    registered: list[sensors.Sensor],
+    values: dict[str, float],
+    env: Environment,
+    position: np.ndarray,
+    yaw: float,
+    pitch: float,
+    speed: float,
+    params: WorldParams,
+) -> None:
+    """The registered sensors' features, from their compute functions run as plain
+    Python on the arguments the kernel gives them (world.sensors)."""
+    dims = env.dims
+    names = features(dims)
+    row = np.array([values.get(name, 0.0) for name in names])
+    arrays = env_arrays(EnvironmentBatch.of([env]))
+    kernel_params = params.kernel_array()
+    for sensor in registered:
+        compute: Any = sensor.compute  # a numba dispatcher
+        compute.py_func(
+            row,
+            sensors.column(dims, sensor.features[dims][0].name),
+            dims == 3,
+            float(position[0]),
+            float(position[1]),
+            float(position[2]),
+            yaw,
+            math.cos(yaw),
+            math.sin(yaw),
+            math.cos(pitch),
+            math.sin(pitch),
+            speed,
+            0,
+            arrays,
+            kernel_params,
+        )
+    for sensor in registered:
+        for f in sensor.features[dims]:
+            values[f.name] = float(row[sensors.column(dims, f.name)])
 
 
 def _primitives(node: Node) -> list[Node]:

@@ -400,7 +400,7 @@ def register_sensor(sensor: Sensor) -> Sensor:
             f"sensor {sensor.name!r} needs compute, a numba.njit function, not {sensor.compute!r}"
         )
     if any(s.name == sensor.name for s in (*BUILTIN, *_registered)):
-        raise FuzzyevoError(f"a sensor {sensor.name!r} is registered already")
+        raise FuzzyevoError(f"a sensor named {sensor.name!r} exists already")
     taken = _catalog()
     for items in sensor.features.values():
         for f in items:

@@ -35,6 +35,9 @@ Model (all parameters in :class:`~fuzzyevo.world.params.WorldParams`):
   - runaway_weight * runaway-strength``; after moving, a collision (the agent meets
   an obstacle) ends the episode with ``- collision_penalty``, else reaching the goal
   ends it with ``+ goal_reward``; after ``max_steps`` steps it is a timeout.
+* Registered sensors (:func:`~fuzzyevo.world.sensors.register_sensor`): computed
+  after the built-in ones, in their columns after the built-in features; while any
+  is registered the call runs a copy of the kernel compiled with them.
 * Hierarchy: each composite's ruleset gives a DOA per child; a node's weight is the
   product of the DOAs on its path; the motor commands are the Center of Sums of
   all primitives' scaled sets, weighted (paper, Eqs. 3 and 4). If no primitive
@@ -53,9 +56,10 @@ from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.compiled import CompiledPack
 from fuzzyevo.fuzzy.rules import Implication
 from fuzzyevo.world.environments import EnvironmentBatch
-from fuzzyevo.world.episode import EnvArrays, TreeArrays, run_parallel, run_range
+from fuzzyevo.world.episode import TreeArrays, env_arrays, user_kernels
 from fuzzyevo.world.features import angle_bits, features, motors
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.sensors import user_sensors
 from fuzzyevo.world.step import COLLISION, GOAL, TIMEOUT
 
 OUTCOMES = ("timeout", "goal", "collision")
@@ -71,20 +75,6 @@ class SimulationResult:
     steps: np.ndarray  # (agents,)
     fitness: np.ndarray  # (agents,)
     trajectories: np.ndarray | None  # (agents, max_steps + 1, 3), NaN after the end
-
-
-def _env_arrays(batch: EnvironmentBatch) -> EnvArrays:
-    return EnvArrays(
-        batch.start,
-        batch.heading,
-        batch.goal,
-        batch.obstacle_centers,
-        batch.obstacle_radii,
-        batch.obstacle_count,
-        batch.hazard_centers,
-        batch.hazard_radii,
-        batch.hazard_count,
-    )
 
 
 def simulate(
@@ -129,7 +119,7 @@ def simulate(
         np.array(angle_bits(dims), np.int64),
         dims == 3,
         n_motor,
-        _env_arrays(environments),
+        env_arrays(environments),
         params.kernel_array(),
         agent_env,
         agent_ruleset,
@@ -139,6 +129,7 @@ def simulate(
         steps,
         fitness,
     )
+    run_range, run_parallel = user_kernels(user_sensors())
     threads = nb.get_num_threads() if parallel else 1
     if threads > 1 and n > 1:
         run_parallel(*args, min(n, 4 * threads))
