@@ -54,6 +54,7 @@ before building rulesets, and :func:`unregister_sensor` when done.
 from __future__ import annotations
 
 import functools
+import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -72,10 +73,12 @@ from fuzzyevo.fuzzy.catalog import (
     steer_speed,
     time_till_collision,
 )
+from fuzzyevo.fuzzy.language import KEYWORDS
 from fuzzyevo.fuzzy.variables import Variable
 
 DIMS = (2, 3)
 LEVELS = ("full", "large", "medium")
+_NAME = re.compile(r"[a-z_][a-z0-9_\-]*")
 
 #: The relative angles :func:`fuzzyevo.world.step.sense` can leave out: for each
 #: built-in sensor its azimuth (theta; the direction in 2D) and its elevation (phi).
@@ -97,7 +100,8 @@ class Feature:
     """
 
     name: str
-    variable: Variable
+    # a default only so that a missing variable is a FuzzyevoError, not a TypeError
+    variable: Variable = None  # type: ignore[assignment]
     angles: int = 0
     large: str | None = None
     medium: str | None = None
@@ -107,10 +111,15 @@ class Feature:
             raise FuzzyevoError(
                 f"feature {self.name!r} needs a fuzzy Variable, not {self.variable!r}"
             )
-        if self.variable.name != self.name or self.name != self.name.lower():
+        if not _NAME.fullmatch(self.name) or self.name.upper() in KEYWORDS:
+            raise FuzzyevoError(
+                f"feature {self.name!r}: a name rules can use is lower-case letters, "
+                "digits, '-' and '_', and no keyword"
+            )
+        if self.variable.name != self.name:
             raise FuzzyevoError(
                 f"feature {self.name!r} has the variable {self.variable.name!r}: "
-                "give both the same lower-case name"
+                "give both the same name"
             )
         if not isinstance(self.angles, int) or not 0 <= self.angles <= WANT_ALL:
             raise FuzzyevoError(
