@@ -10,11 +10,19 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fuzzyevo.behaviors import tasks as registry
 from fuzzyevo.behaviors.evaluation import run_simulation
-from fuzzyevo.behaviors.tasks import Task, TaskError, get_task, register_task, task_names
+from fuzzyevo.behaviors.tasks import (
+    Task,
+    TaskError,
+    get_task,
+    register_task,
+    task_environments,
+    task_names,
+)
 from fuzzyevo.cli import main
 from fuzzyevo.experiment.grid import parse_experiment
 from fuzzyevo.experiment.runner import run_experiment
@@ -258,3 +266,16 @@ def test_bad_block_dependencies_give_one_line(case, tmp_path, capsys):
     err = capsys.readouterr().err
     assert expected in err and err.count("\n") == 1 and str(path) in err
     assert not (tmp_path / "x.db").exists()
+
+
+def test_a_task_takes_its_environments_from_its_generator(clean_registry):
+    register_task(
+        Task("fresh", ("full",), True, False, hierarchy="ca-gs", generator="resampled"),
+        origin="test",
+    )
+    ours = task_environments(get_task("fresh"), 2, SHORT)
+    standard = task_environments(get_task("ca-gs"), 2, SHORT)
+    assert len(ours) == 40
+    assert not np.array_equal(ours[0].goal, standard[0].goal)
+    again = task_environments(get_task("fresh"), 2, SHORT)
+    assert all(np.array_equal(a.goal, b.goal) for a, b in zip(ours, again))

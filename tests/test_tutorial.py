@@ -57,21 +57,36 @@ def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_regist
                 with contextlib.redirect_stdout(out):
                     status = main(words[1:])
                 assert status == 0, line
-                outputs.append(out.getvalue())
+                outputs.append((line, out.getvalue()))
         else:
             out = io.StringIO()
             with contextlib.redirect_stdout(out):
                 exec(compile(body, str(TUTORIAL), "exec"), {})
-            outputs.append(out.getvalue())
-    shipped, bold, tree, grammar, _, _, grid, report, compare, python = outputs
+            outputs.append(("python", out.getvalue()))
+
+    def said(*words: str) -> str:
+        """The output of the first command (or Python block) with these words."""
+        found = [out for line, out in outputs if all(w in line.split() for w in words)]
+        assert found, words
+        return found[0]
+
+    shipped = said("simulate", "ca-gs", "0-9")
+    assert "--primitive" not in next(
+        line for line, _ in outputs if line.startswith("fuzzyevo simulate")
+    )
+    bold = said("--primitive", "collision-avoidance=bold-ca-2d.rules")
+    assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
+    assert "mean fitness" in said("top-2d.rules")
+    grammar = said("grammar")
+    assert "navigate-doa" in grammar and "runaway-doa" in grammar
+    assert (tmp_path / "best-top.rules").stat().st_size > 0
+    assert "mean fitness" in said("simulate", "--primitive", "goal-seek=evolved-gs.rules")
+    assert (tmp_path / "small-over-evolved.rules").stat().st_size > 0
+    assert "6 of 6 runs finished" in said("run")
+    assert said("--out", "two-worlds-report").startswith("report: ")
+    assert (tmp_path / "two-worlds-report" / "report.md").exists()
+    compare = said("--compare")
     assert "lateral_spread=1.2" in compare and "lateral_spread=3.0" in compare
     assert "paired" in compare.lower()
-    assert "navigate-doa" in grammar and "runaway-doa" in grammar
-    assert report.startswith("report: ")
-    assert "mean fitness" in shipped and "mean fitness" in bold and shipped != bold
-    assert "mean fitness" in tree
-    assert (tmp_path / "best-top.rules").stat().st_size > 0
-    assert "6 of 6 runs finished" in grid
-    assert (tmp_path / "two-worlds-report" / "report.md").exists()
-    assert "crowded 2D, hierarchy controller" in python
+    assert "crowded 2D, hierarchy controller" in said("python")
     assert os.listdir(tmp_path)

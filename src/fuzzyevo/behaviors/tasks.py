@@ -39,7 +39,7 @@ from fuzzyevo.fuzzy.variables import Variable
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
-from fuzzyevo.world.generators import task_world
+from fuzzyevo.world.generators import generate_environments, task_world
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.standard import standard_environments
 
@@ -65,7 +65,8 @@ class Task:
     hierarchy: for composite (and monolithic) controllers, a shipped hierarchy's name
         or a hierarchy file; its primitives are the task's.
     evolves: for a primitive task, the shipped primitive (or a definition) it evolves.
-    generator: the environment generator's name (``standard``).
+    generator: the registered environment generator of its standard environments
+        (``standard``; see :mod:`fuzzyevo.world.generators`).
     fitness: the Table 2 terms that apply (documentation: the world computes them).
     """
 
@@ -293,9 +294,12 @@ def task_environments(
     params: WorldParams | None = None,
     environments: EnvironmentSet | None = None,
 ) -> list[Environment]:
-    """The task's 40 standard environments, or ``environments`` (a set from a file or
-    a generator, checked to fit the task: :mod:`fuzzyevo.world.environment_files`)."""
+    """The task's 40 standard environments (those of its registered generator, if not
+    ``standard``), or ``environments`` (a set from a file or a generator, checked to
+    fit the task: :mod:`fuzzyevo.world.environment_files`)."""
     params = params or WorldParams()
+    if environments is None and task.generator != "standard":
+        environments = generate_environments(task.generator, task, dims, params)
     if environments is not None:
         check_fits(environments, task, check_dims(dims), params)
         return environments.environments()
