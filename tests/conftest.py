@@ -20,3 +20,17 @@ def reference_db(tmp_path_factory):
     path = tmp_path_factory.mktemp("reference") / "reference.db"
     run_experiment(parse_experiment(TINY, "tiny.toml"), str(path), workers=1)
     return path
+
+
+@pytest.fixture
+def clean_registry():
+    """The task registry as it was before the test (which may register tasks)."""
+    from fuzzyevo.behaviors import tasks as registry
+
+    registry.task_names()  # loaded before the copy, so that restoring it keeps the tasks
+    before = dict(registry._registry), dict(registry._origin)
+    yield
+    registry._registry.clear()
+    registry._registry.update(before[0])
+    registry._origin.clear()
+    registry._origin.update(before[1])

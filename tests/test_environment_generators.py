@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from test_determinism import environment_bytes
 
+from fuzzyevo.behaviors.shipped_tasks import environment_entries
 from fuzzyevo.behaviors.tasks import get_task, task_environments
 from fuzzyevo.cli import main
 from fuzzyevo.errors import FuzzyevoError
@@ -27,7 +28,6 @@ from fuzzyevo.world.environment_files import (
 )
 from fuzzyevo.world.environments import Environment, fold_indices
 from fuzzyevo.world.params import WorldParams
-from fuzzyevo.world.standard import SHIPPED
 
 SMALL = GEParams(population=6, generations=3)
 
@@ -146,7 +146,7 @@ def test_what_a_generator_makes_is_checked(registry):
             registry.generate_environments(name, get_task("ca-gs"), 2, WorldParams())
 
 
-@pytest.mark.parametrize(("task", "dims"), [s[:2] for s in SHIPPED])
+@pytest.mark.parametrize(("task", "dims"), [e[:2] for e in environment_entries()])
 def test_the_standard_generator_gives_the_standard_environments(task, dims):
     made = generators.generate_environments("standard", get_task(task), dims, WorldParams())
     expected = task_environments(get_task(task), dims, WorldParams())

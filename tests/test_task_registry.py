@@ -32,17 +32,6 @@ SRC = Path(__file__).resolve().parent.parent / "src" / "fuzzyevo"
 SHORT = WorldParams(max_steps=250)
 
 
-@pytest.fixture
-def clean_registry():
-    registry.task_names()  # loaded before the copy, so that restoring it keeps the tasks
-    before = dict(registry._registry), dict(registry._origin)
-    yield
-    registry._registry.clear()
-    registry._registry.update(before[0])
-    registry._origin.clear()
-    registry._origin.update(before[1])
-
-
 def test_the_shipped_tasks_come_through_the_entry_point():
     assert task_names()[:3] == ("ca-gs", "ca-gs-ra", "goalseek")
     assert {"collisionavoidance", "runaway"} <= set(task_names())

@@ -10,9 +10,6 @@ import re
 import shlex
 from pathlib import Path
 
-import pytest
-
-from fuzzyevo.behaviors import tasks as registry
 from fuzzyevo.cli import main
 
 TUTORIAL = Path(__file__).resolve().parent.parent / "docs" / "tutorial.md"
@@ -29,17 +26,6 @@ def test_every_block_is_a_file_a_command_or_python():
     assert len(found) >= 10
     for language, body in found:
         assert language in ("sh", "python") or FILE.match(body), body[:60]
-
-
-@pytest.fixture
-def clean_registry():
-    registry.task_names()  # loaded before the copy, so that restoring it keeps the tasks
-    before = dict(registry._registry), dict(registry._origin)
-    yield
-    registry._registry.clear()
-    registry._registry.update(before[0])
-    registry._origin.clear()
-    registry._origin.update(before[1])
 
 
 def test_the_tutorial_runs_from_start_to_end(tmp_path, monkeypatch, clean_registry):

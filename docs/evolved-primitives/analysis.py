@@ -39,21 +39,33 @@ def hand_made_on_fold(task: str, dims: int, fold: int, world: WorldParams) -> fl
     return float(np.mean(report.result.fitness))
 
 
+def evolved_part(hierarchy: dict | None) -> str:
+    """Which primitives a composite's hierarchy took from evolution ("" for none), from
+    the hierarchy's name (``ca-gs-ra, goal-seek from evolve-goal-seek, ...``)."""
+    if hierarchy is None:
+        return ""
+    parts = [p.strip() for p in hierarchy["name"].split(",")[1:]]
+    return " + ".join(p.split(" from ")[0] for p in parts if " from " in p)
+
+
 def main(path: str) -> None:
     data = load(path)
     world = WorldParams(**data.runs[0].spec["world"])
     primitive_runs: dict[tuple[str, int], dict[int, Run]] = defaultdict(dict)
-    composites: dict[tuple[int, str, bool], dict[int, Run]] = defaultdict(dict)
+    composites: dict[tuple[int, str, str], dict[int, Run]] = defaultdict(dict)
     for run in data.runs:
         hierarchy = run.spec.get("hierarchy")
         if run.controller.startswith("primitive"):
             primitive_runs[(run.task, run.dims)][run.seed] = run
         else:
-            composites[(run.dims, run.controller, hierarchy is not None)][run.seed] = run
+            composites[(run.dims, run.controller, evolved_part(hierarchy))][run.seed] = run
     print("# Evolved primitives reused: the analysis\n")
-    print(f"Database `{path.rsplit('/', 1)[-1]}`, {len(data.runs)} runs. {__doc__.split(chr(10))[4]}")
+    print(f"Database `{path.rsplit('/', 1)[-1]}`, {len(data.runs)} runs.")
     print("\n## The primitives in their own tasks\n")
-    print("| task | dims | seeds | evolved: median (mean) | hand-made on the same folds: median (mean) | paired Wilcoxon p |")
+    print(
+        "| task | dims | seeds | evolved: median (mean) "
+        "| hand-made on the same folds: median (mean) | paired Wilcoxon p |"
+    )
     print("|---|---|---|---|---|---|")
     own: dict[tuple[str, int], dict[int, float]] = {}
     for (task, dims), runs in sorted(primitive_runs.items()):
@@ -72,31 +84,45 @@ def main(path: str) -> None:
         f"in the primitives. Equivalence: TOST at ±{MARGIN:g} points (both one-sided tests "
         "at 0.05).\n"
     )
-    print("| dims | level | pairs | evolved: median (mean), goal | hand-made: median (mean), goal | median difference | Wilcoxon p | equivalent within ±10 |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| dims | level | evolved primitives | pairs | over them: median (mean), goal "
+        "| hand-made: median (mean), goal | median difference | Wilcoxon p "
+        "| equivalent within ±10 |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     correlations = []
-    for dims, controller in sorted({(d, c) for d, c, _ in composites}):
-        evolved_runs, hand_runs = composites[(dims, controller, True)], composites[(dims, controller, False)]
+    for dims, controller, which in sorted(composites):
+        if not which:
+            continue
+        evolved_runs, hand_runs = (
+            composites[(dims, controller, which)],
+            composites[(dims, controller, "")],
+        )
         seeds = sorted(set(evolved_runs) & set(hand_runs))
         if not seeds:
             continue
         e = np.array([evolved_runs[s].bor_test for s in seeds])
         h = np.array([hand_runs[s].bor_test for s in seeds])
-        goal_e = np.mean([x >= GOAL for s in seeds for x in evolved_runs[s].bor_test_per_environment])
+        goal_e = np.mean(
+            [x >= GOAL for s in seeds for x in evolved_runs[s].bor_test_per_environment]
+        )
         goal_h = np.mean([x >= GOAL for s in seeds for x in hand_runs[s].bor_test_per_environment])
         test = wilcoxon_paired(e, h)
         equivalent = tost_paired(e, h, MARGIN)
         print(
-            f"| {dims}D | {controller} | {len(seeds)} | {np.median(e):.1f} ({e.mean():.1f}), "
+            f"| {dims}D | {controller} | {which} | {len(seeds)} | "
+            f"{np.median(e):.1f} ({e.mean():.1f}), "
             f"{goal_e:.0%} | {np.median(h):.1f} ({h.mean():.1f}), {goal_h:.0%} | "
             f"{np.median(e - h):+.1f} | {fmt(test.p)} | "
             f"{'yes' if equivalent.equivalent else 'no'} (p {fmt(equivalent.p)}) |"
         )
         for (task, task_dims), scores in sorted(own.items()):
-            if task_dims != dims:
+            if task_dims != dims or which.count("+") < 2:  # with all three evolved only
                 continue
             both = [s for s in seeds if s in scores]
-            rho, p = stats.spearmanr([scores[s] for s in both], [evolved_runs[s].bor_test for s in both])
+            rho, p = stats.spearmanr(
+                [scores[s] for s in both], [evolved_runs[s].bor_test for s in both]
+            )
             correlations.append((dims, controller, task, len(both), float(rho), float(p)))
     print("\n## Does a primitive's own score predict its reuse?\n")
     print(
