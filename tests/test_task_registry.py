@@ -268,3 +268,21 @@ def test_a_task_takes_its_environments_from_its_generator(clean_registry):
     assert not np.array_equal(ours[0].goal, standard[0].goal)
     again = task_environments(get_task("fresh"), 2, SHORT)
     assert all(np.array_equal(a.goal, b.goal) for a, b in zip(ours, again))
+
+
+def test_the_studys_analysis_runs_on_a_small_study(tmp_path, capsys, monkeypatch):
+    """docs/evolved-primitives/analysis.py, on a two-seed miniature of the study."""
+    import runpy
+
+    small = TWO_STAGES.replace('name = "two-stages"', 'name = "mini"') + (
+        '[[block]]\ntasks = ["ca-gs"]\ndims = [2]\ncontrollers = ["small"]\nseeds = [0, 1]\n'
+    )
+    db = tmp_path / "mini.db"
+    run_experiment(parse_experiment(small, "mini.toml"), str(db), workers=1)
+    script = SRC.parent.parent / "docs" / "evolved-primitives" / "analysis.py"
+    capsys.readouterr()
+    monkeypatch.setattr(sys, "argv", ["analysis.py", str(db)])
+    runpy.run_path(str(script), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "| goalseek | 2D | 2 |" in out
+    assert "| 2D | small | goal-seek | 2 |" in out
