@@ -71,3 +71,12 @@ class RulesetSyntaxError(SourceError):
 
 class MappingError(FuzzyevoError):
     """A genome that does not map to a complete derivation."""
+
+
+class UsageError(FuzzyevoError):
+    """Bad command-line arguments; ``prog`` names the (sub)command, which prefixes the
+    message."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog

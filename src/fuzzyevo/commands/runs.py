@@ -1,0 +1,324 @@
+"""Handlers of the commands that simulate and evolve: simulate, run, reproduce, report,
+evolve, environments."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from fuzzyevo.commands.tools import check_writable, write_atomically
+from fuzzyevo.errors import FuzzyevoError, UsageError
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    from fuzzyevo.behaviors.evaluation import (
+        parse_env_range,
+        parse_world_overrides,
+        run_simulation,
+    )
+    from fuzzyevo.world.environments import STANDARD_COUNT
+
+    params = parse_world_overrides(args.world, args.world_preset)
+    environments = environment_file(args.environments)
+    count = environments.count if environments else STANDARD_COUNT
+    indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
+    report = run_simulation(
+        args.task,
+        args.dims,
+        args.controller,
+        args.rules,
+        indices,
+        params,
+        record=args.plot is not None,
+        hierarchy=args.hierarchy,
+        primitives=args.primitive,
+        environments=environments,
+    )
+    if args.plot:
+        from fuzzyevo.world.plotting import plot_trajectories
+
+        trajectories = report.result.trajectories
+        assert trajectories is not None  # recorded: record=True with --plot
+        try:
+            plot_trajectories(
+                args.plot,
+                report.environments,
+                trajectories,
+                report.result.outcome,
+                report.result.steps,
+                [f"env {i}" for i in indices],
+                params,
+                f"{args.task} {args.dims}D, {args.controller}",
+            )
+        except OSError as error:
+            raise FuzzyevoError(f"{args.plot}: cannot write ({error.strerror})") from None
+    if environments and not args.json:
+        print(f"environments {environments.describe()}")
+    print(json.dumps(report.as_json(), indent=2) if args.json else report.table())
+    return 0
+
+
+def progress_printer(quiet: bool):
+    """A rich progress bar on stderr: runs done, running, ETA, best validation fitness."""
+    if quiet:
+        return None, None
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("[bold]runs"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=False,
+    )
+    task = bar.add_task("runs", total=None, status="")
+
+    def update(progress) -> None:
+        eta = progress.eta_seconds
+        status = (
+            f"running {progress.running}, best validation "
+            f"{progress.best_validation:.1f}, ETA "
+            + (f"{eta / 60:.1f} min" if eta is not None else "?")
+        )
+        bar.update(task, total=progress.total, completed=progress.done, status=status)
+
+    return bar, update
+
+
+def with_progress(quiet: bool, call):
+    """``call(update)`` with the progress bar shown meanwhile (unless ``quiet``)."""
+    bar, update = progress_printer(quiet)
+    try:
+        if bar:
+            bar.start()
+        return call(update)
+    finally:
+        if bar:
+            bar.stop()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from fuzzyevo.experiment.grid import load_experiment
+    from fuzzyevo.experiment.runner import run_experiment
+
+    experiment = load_experiment(args.experiment)
+    summary = with_progress(
+        args.quiet,
+        lambda update: run_experiment(experiment, args.db, args.workers, args.scheduler, update),
+    )
+    state = "interrupted; run the same command again to resume" if summary.interrupted else "done"
+    print(
+        f"{experiment.name}: {summary.already_done + summary.finished_now} of {summary.runs} "
+        f"runs finished ({summary.finished_now} now, {summary.seconds:.1f} s); {state}"
+    )
+    if experiment.skipped:
+        print("skipped: " + ", ".join(experiment.skipped))
+    for failure in summary.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    if summary.interrupted:
+        return 130
+    return 1 if summary.failures else 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from fuzzyevo.reproduce import reproduce
+    from fuzzyevo.world.presets import DEFAULT_PRESET
+
+    out = args.out or "results/" + ("quick" if args.quick else "paper") + (
+        "" if args.world_preset == DEFAULT_PRESET else f"-{args.world_preset}"
+    )
+    outcome = with_progress(
+        args.quiet,
+        lambda update: reproduce(
+            out, args.quick, args.workers, args.scheduler, update, args.world_preset
+        ),
+    )
+    grid = outcome.grid
+    print(
+        f"{outcome.experiment.name}: {grid.already_done + grid.finished_now} of {grid.runs} runs "
+        f"finished ({grid.finished_now} now, {grid.seconds:.1f} s)"
+    )
+    for failure in grid.failures:
+        print(f"failed: {failure}", file=sys.stderr)
+    if outcome.report is None:
+        print("the grid is not complete: run the same command again to resume", file=sys.stderr)
+        return 130 if grid.interrupted else 1
+    print(f"report: {outcome.report}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from fuzzyevo.report import compare_groups, write_report
+    from fuzzyevo.report.data import choose_experiment
+
+    if args.out is None and args.compare is None:
+        raise UsageError("fuzzyevo report", "give --out DIR, --compare A B, or both")
+    experiment = choose_experiment(args.db, args.experiment)  # before anything is written
+    comparison = None
+    if args.compare is not None:  # also before anything is written: the names must match
+        first, second = args.compare
+        comparison = compare_groups(args.db, first, second, experiment)
+    if args.replay:
+        from fuzzyevo.experiment.baselines import compute_baselines
+        from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
+        from fuzzyevo.experiment.store import Store
+
+        with Store(args.db, create=False) as store:
+            replay_best(store, experiment)
+            survey_initial_populations(store, experiment)
+            compute_baselines(store, experiment)
+    if comparison is not None:
+        print(comparison)
+    if args.out is not None:
+        print(f"report: {write_report(args.db, args.out, experiment)}")
+    return 0
+
+
+def cmd_evolve(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.evaluation import parse_world_overrides, run_hierarchy
+    from fuzzyevo.experiment.evolution import evolve, phenotype_ruleset
+    from fuzzyevo.experiment.parameters import GEParams, RunSpec
+    from fuzzyevo.fuzzy.language import format_ruleset
+
+    overrides = {
+        k: v
+        for k, v in (("generations", args.generations), ("population", args.population))
+        if v is not None
+    }
+    try:
+        ge = GEParams(**overrides)
+    except FuzzyevoError as error:
+        raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
+    world = parse_world_overrides(args.world, args.world_preset)
+    hierarchy = run_hierarchy(args.task, args.dims, args.hierarchy, args.primitive)
+    environments = environment_file(args.environments)
+    spec = RunSpec(
+        args.task,
+        args.dims,
+        args.controller,
+        args.seed,
+        ge,
+        world,
+        hierarchy,
+        environments=environments,
+    )
+    if args.out:
+        check_writable(Path(args.out))  # before a run of minutes, not after it
+    print(
+        f"{spec.label}: folds train {spec.folds[0]}, validation {spec.folds[1]}, "
+        f"test {spec.folds[2]}"
+    )
+    if environments:
+        print(f"environments {environments.describe()}")
+    print(
+        f"{'gen':>4} {'best':>8} {'mean':>8} {'median':>8} {'distinct':>8} {'BoG valid':>9} "
+        f"{'rules':>5}"
+    )
+
+    def show(r) -> None:
+        print(
+            f"{r.generation:>4} {r.best:>8.2f} {r.mean:>8.2f} {r.median:>8.2f} "
+            f"{r.distinct:>8.0%} {r.bog_validation:>9.2f} {r.bog_rules:>5}",
+            flush=True,
+        )
+
+    if args.db:
+        from fuzzyevo.experiment.grid import Experiment
+        from fuzzyevo.experiment.runner import run_experiment
+        from fuzzyevo.experiment.store import Store
+
+        name = f"evolve {spec.label}"
+        if environments:  # another set: another experiment, whatever the file's name
+            name += f" environments {environments.sha256[:12]}"
+        experiment = Experiment(name, "", "command line", {"spec": spec.as_dict()}, (spec,), ())
+        summary = run_experiment(experiment, args.db, workers=1)
+        with Store(args.db) as store:
+            records, outcome = store.run_history(name, spec)
+        for record in records:
+            show(record)
+        if outcome is None:
+            for failure in summary.failures:
+                print(f"failed: {failure}", file=sys.stderr)
+            print("the run did not finish: run the same command again to resume", file=sys.stderr)
+            return 130 if summary.interrupted else 1
+    else:
+        _, outcome = evolve(spec, parallel=True, on_generation=show)
+    print(
+        f"Best of Run: generation {outcome.bor_generation}, validation "
+        f"{outcome.bor_validation:.2f}, testing {outcome.bor_test:.2f}"
+    )
+    print(outcome.bor_ruleset, end="")
+    if args.out:
+        header = (
+            f"# Best of Run of fuzzyevo evolve {spec.label} (generation "
+            f"{outcome.bor_generation}, validation {outcome.bor_validation:.2f}, testing "
+            f"{outcome.bor_test:.2f}); world: {world_note(world)}"
+            + (f"; environments: {environments.describe()}" if environments else "")
+            + "\n"
+        )
+        ruleset = phenotype_ruleset(spec, outcome.bor_phenotype)
+        write_atomically(Path(args.out), header + format_ruleset(ruleset, declarations=True))
+        print(f"written: {args.out}")
+    return 0
+
+
+def environment_file(path: str | None):
+    """The set of an ``--environments`` file, or None (the standard environments)."""
+    if path is None:
+        return None
+    from fuzzyevo.world.environment_files import read_environment_file
+
+    return read_environment_file(path).environments
+
+
+def cmd_environments(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.evaluation import parse_world_overrides
+    from fuzzyevo.behaviors.tasks import check_dims, get_task
+    from fuzzyevo.world.environment_files import EnvironmentFile, format_environment_file
+    from fuzzyevo.world.generators import generate_environments, task_world
+    from fuzzyevo.world.standard import generator_settings
+
+    task = get_task(args.task)
+    check_dims(args.dims)
+    if args.generator == "standard" and args.seed:
+        raise UsageError(
+            "fuzzyevo environments",
+            "--seed: the standard environments have no seed (--generator resampled draws new ones)",
+        )
+    world = parse_world_overrides(args.world, args.world_preset)
+    if args.out:
+        check_writable(Path(args.out))
+    environments = generate_environments(args.generator, task, args.dims, world, args.seed)
+    settings = generator_settings(task_world(task, world), task.hazards)
+    file = EnvironmentFile(
+        environments,
+        task.name,
+        {"name": args.generator, "seed": args.seed, "settings": settings},
+    )
+    text = format_environment_file(file)
+    if args.out:
+        write_atomically(Path(args.out), text)
+        print(f"written: {args.out} ({environments.summary()})")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def world_note(world) -> str:
+    """The world as command-line arguments: the nearest preset and the fields that differ."""
+    from fuzzyevo.world.presets import DEFAULT_PRESET, PRESETS
+
+    def changed(name: str) -> list[str]:
+        preset = PRESETS[name].as_dict()
+        return [f"{k}={v}" for k, v in world.as_dict().items() if preset[k] != v]
+
+    name = min(PRESETS, key=lambda n: (len(changed(n)), n != DEFAULT_PRESET))
+    words = [] if name == DEFAULT_PRESET else [f"--world-preset {name}"]
+    words += [f"--world {c}" for c in changed(name)]
+    return " ".join(words) if words else "the default"
