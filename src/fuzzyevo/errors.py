@@ -80,3 +80,7 @@ class UsageError(FuzzyevoError):
     def __init__(self, prog: str, message: str) -> None:
         super().__init__(message)
         self.prog = prog
+
+
+class ExperimentError(FuzzyevoError):
+    """A malformed experiment file."""

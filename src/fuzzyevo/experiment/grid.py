@@ -40,12 +40,10 @@ the key.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from fuzzyevo.behaviors.evaluation import swap_primitives
-from fuzzyevo.behaviors.primitives import replaced
 from fuzzyevo.behaviors.tasks import (
     CONTROLLERS,
     PRIMITIVE_CONTROLLERS,
@@ -53,29 +51,19 @@ from fuzzyevo.behaviors.tasks import (
     get_task,
     task_names,
 )
-from fuzzyevo.behaviors.tree import SHIPPED as SHIPPED_HIERARCHIES
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
-from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.errors import ExperimentError, FuzzyevoError
 from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
 from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
+from fuzzyevo.experiment.reuse import (
+    Planned,
+    block_hierarchy,
+    check_dependencies,
+    resolve_runs,
+)
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
 from fuzzyevo.world.presets import world_preset
-
-
-class ExperimentError(FuzzyevoError):
-    """A malformed experiment file."""
-
-
-@dataclass(frozen=True)
-class Planned:
-    """A run that needs other runs' Best-of-Run rulesets as primitives: ``needs`` maps
-    a node of ``spec.hierarchy`` to the block whose run with the same dims and seed
-    evolved it."""
-
-    spec: RunSpec  # with the hierarchy before those swaps
-    needs: tuple[tuple[str, str], ...]  # (node, block name)
 
 
 @dataclass(frozen=True)
@@ -96,45 +84,7 @@ class Experiment:
     def resolve(self, finished: dict[str, str]) -> list[RunSpec]:
         """Every run that can be specified now: those that need nothing, and those whose
         primitives' runs are in ``finished`` (spec key -> Best-of-Run ruleset text)."""
-        resolved = list(self.specs)
-        runs: dict[tuple[str, int, int], RunSpec] = {}
-        for block, specs in self.block_runs:
-            for spec in specs:
-                runs[(block, spec.dims, spec.seed)] = spec
-        pending = list(self.planned)
-        progress = True
-        while pending and progress:
-            progress = False
-            for planned in list(pending):
-                made = _resolved(planned, runs, finished)
-                if made is None:
-                    continue
-                pending.remove(planned)
-                progress = True
-                resolved.append(made)
-                for block, specs in self.block_runs:
-                    if planned.spec in specs:
-                        runs[(block, made.dims, made.seed)] = made
-        return resolved
-
-
-def _resolved(
-    planned: Planned, runs: dict[tuple[str, int, int], RunSpec], finished: dict[str, str]
-) -> RunSpec | None:
-    spec = planned.spec
-    tree = spec.hierarchy
-    assert tree is not None
-    for node, block in planned.needs:
-        source = runs.get((block, spec.dims, spec.seed))
-        if source is None or source.key() not in finished:
-            return None
-        evolved = get_task(source.task).evolved_primitive()
-        primitive = replaced(
-            evolved, finished[source.key()], spec.dims, f"Best-of-Run of {source.label}"
-        )
-        tree = tree.with_primitive(node, replace(primitive, name=node))
-        tree = replace(tree, name=f"{tree.name}, {node} from {block}")
-    return replace(spec, hierarchy=tree)
+        return resolve_runs(self.specs, self.planned, self.block_runs, finished)
 
 
 def _fail(source: str, where: str, message: str) -> ExperimentError:
@@ -211,78 +161,6 @@ def _seeds(source: str, where: str, value: Any) -> list[int]:
             raise _fail(source, where, "lists a seed twice")
         return value
     raise _fail(source, where, "must be a count (e.g. 30) or a list of whole numbers >= 0")
-
-
-def _block_hierarchy(
-    source: str,
-    where: str,
-    block: dict,
-    task: str,
-    dims: int,
-    directory: Path | None,
-    names: dict[str, int],
-) -> tuple[Hierarchy | None, tuple[tuple[str, str], ...]]:
-    """The block's hierarchy for (task, dims) with its file swaps applied, and the
-    swaps that wait for another block's runs."""
-    reference = block.get("hierarchy")
-    swaps = block.get("primitives", {})
-    if reference is None and not swaps:
-        return None, ()
-    if not get_task(task).has_hierarchy and reference is None:
-        raise _fail(source, f"{where}.primitives", f"the {task} task has no hierarchy")
-    if reference is not None and not isinstance(reference, str):
-        raise _fail(source, f"{where}.hierarchy", "must be a file name or a shipped name")
-    if not isinstance(swaps, dict):
-        raise _fail(source, f"{where}.primitives", "must be a table NODE = FILE")
-    base = directory or Path(".")
-    try:
-        if reference is None:
-            tree = get_task(task).default_hierarchy()
-        elif reference in SHIPPED_HIERARCHIES:
-            tree = resolve_hierarchy(reference)
-        else:
-            tree = resolve_hierarchy(base / reference)
-        files: list[str] = []
-        needs: list[tuple[str, str]] = []
-        for node, value in swaps.items():
-            key = f"{where}.primitives.{node}"
-            if isinstance(value, str):
-                path = value.replace("{dims}", str(dims))
-                files.append(f"{node}={path if Path(path).is_absolute() else base / path}")
-            elif isinstance(value, dict) and set(value) == {"block"}:
-                target = value["block"]
-                if target not in names:
-                    raise _fail(source, key, f"no block named {target!r}")
-                if target == block.get("name"):
-                    raise _fail(source, key, "a block cannot use its own runs")
-                tree.node(node)  # the node must exist
-                needs.append((node, target))
-            else:
-                raise _fail(source, key, 'must be a FILE or { block = "NAME" }')
-        tree = swap_primitives(tree, files, dims, f"{source}: {where}.primitives")
-    except ExperimentError:
-        raise
-    except FuzzyevoError as error:
-        raise _fail(source, f"{where}.hierarchy", str(error)) from None
-    return tree, tuple(needs)
-
-
-def _check_cycles(source: str, depends: dict[str, set[str]]) -> None:
-    state: dict[str, int] = {}
-
-    def visit(name: str, path: tuple[str, ...]) -> None:
-        if state.get(name) == 1:
-            return
-        if name in path:
-            raise _fail(
-                source, "block", f"blocks depend on each other: {' -> '.join((*path, name))}"
-            )
-        for other in depends.get(name, ()):
-            visit(other, (*path, name))
-        state[name] = 1
-
-    for name in depends:
-        visit(name, ())
 
 
 def parse_experiment(
@@ -379,7 +257,9 @@ def parse_experiment(
                         raise _fail(
                             source, where, "hierarchy and primitives need composite controllers"
                         )
-                    tree, needs = _block_hierarchy(source, where, block, task, d, directory, names)
+                    tree, needs = block_hierarchy(
+                        source, where, block, task, d, directory, names, _fail
+                    )
                     try:
                         controller_variables(get_task(task), d, controller, tree)
                     except FuzzyevoError as error:
@@ -406,28 +286,7 @@ def parse_experiment(
                             seen.add(spec.key())
                             specs.append(spec)
                         block_runs.setdefault(block_name, []).append(spec)
-    _check_cycles(source, depends)
-    for target in {t for targets in depends.values() for t in targets}:
-        runs = block_runs.get(target, [])
-        per_run = {(s.dims, s.seed) for s in runs}
-        if len(per_run) != len(runs) or not all(
-            s.controller in PRIMITIVE_CONTROLLERS for s in runs
-        ):
-            raise _fail(
-                source,
-                f"block[{names[target]}]",
-                "a block whose Best-of-Run serves as a primitive must evolve one primitive "
-                "(one task, a primitive controller) per dims and seed",
-            )
-    for p in planned:
-        for _node, target in p.needs:
-            if (p.spec.dims, p.spec.seed) not in {(s.dims, s.seed) for s in block_runs[target]}:
-                raise _fail(
-                    source,
-                    "block",
-                    f"{p.spec.label} needs block {target}'s run with dims {p.spec.dims} and "
-                    f"seed {p.spec.seed}, which it does not have",
-                )
+    check_dependencies(source, planned, block_runs, depends, names, _fail)
     return Experiment(
         name,
         description,
