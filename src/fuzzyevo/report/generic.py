@@ -19,7 +19,7 @@ from fuzzyevo.report.comparison import compare, summary_table
 from fuzzyevo.report.data import ReportData, best_run
 from fuzzyevo.report.figures import group_convergence_figure, trajectory_figure
 from fuzzyevo.report.groups import Group, paper_departures, show, varying
-from fuzzyevo.report.markdown import _number, _p, provenance, table
+from fuzzyevo.report.markdown import _number, _p, best_ruleset_lines, provenance, table
 from fuzzyevo.report.statistics import a12_magnitude, holm
 
 
@@ -119,18 +119,7 @@ def best_rulesets(groups: list[Group], figures: dict[tuple, str]) -> str:
     out = []
     for group in groups:
         best = best_run(list(group.runs))
-        per_env = ", ".join(f"{f:.1f}" for f in best.bor_test_per_environment)
-        out += [
-            f"### {group.name}",
-            "",
-            f"Run {best.id} (seed {best.seed}), Best of Run from generation "
-            f"{best.bor_generation}: validation {best.bor_validation:.1f}, test "
-            f"{best.bor_test:.1f} (per test environment: {per_env}).",
-            "",
-            "```",
-            best.bor_ruleset.rstrip(),
-            "```",
-        ]
+        out += [f"### {group.name}", "", *best_ruleset_lines(best)]
         figure = figures.get(("trajectories", group.name))
         if figure:
             out += ["", f"![paths of run {best.id}](figures/{figure})"]

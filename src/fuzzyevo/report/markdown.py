@@ -13,6 +13,7 @@ from fuzzyevo.report.data import (
     ABSTRACTIONS,
     BASELINE_KINDS,
     ReportData,
+    Run,
     best_run,
     stacked,
     surveyed,
@@ -64,6 +65,21 @@ def _p(value: float) -> str:
 
 def _when(seconds: float) -> str:
     return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(seconds))
+
+
+def best_ruleset_lines(best: Run) -> list[str]:
+    """A Best-of-Run ruleset as the reports show it: where it comes from, its fitness
+    (per test environment too), and its rules."""
+    per_env = ", ".join(f"{f:.1f}" for f in best.bor_test_per_environment)
+    return [
+        f"Run {best.id} (seed {best.seed}), Best of Run from generation "
+        f"{best.bor_generation}: validation {best.bor_validation:.1f}, test "
+        f"{best.bor_test:.1f} (per test environment: {per_env}).",
+        "",
+        "```",
+        best.bor_ruleset.rstrip(),
+        "```",
+    ]
 
 
 def provenance(data: ReportData) -> str:
@@ -324,17 +340,7 @@ def best_ruleset_section(data: ReportData, task: str, dims: int, figures: dict) 
     for controller in data.controllers(task, dims):
         runs = data.select(task, dims, controller)
         best = best_run(runs)
-        per_env = ", ".join(f"{f:.1f}" for f in best.bor_test_per_environment)
-        out += [
-            f"#### {task} {dims}D {controller}",
-            f"Run {best.id} (seed {best.seed}), Best of Run from generation "
-            f"{best.bor_generation}: validation {best.bor_validation:.1f}, test "
-            f"{best.bor_test:.1f} (per test environment: {per_env}).",
-            "",
-            "```",
-            best.bor_ruleset.rstrip(),
-            "```",
-        ]
+        out += [f"#### {task} {dims}D {controller}", *best_ruleset_lines(best)]
         figure = figures.get(("trajectories", task, dims, controller))
         if figure:
             out += ["", f"![paths of run {best.id}](figures/{figure})"]
