@@ -28,6 +28,7 @@ from fuzzyevo.commands.tools import (
     cmd_infer,
     cmd_map,
 )
+from fuzzyevo.commands.viz import cmd_view
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 __all__ = ["UsageError", "build_parser", "main"]
@@ -113,6 +114,32 @@ def _grid_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _simulation_arguments(p: argparse.ArgumentParser) -> None:
+    """What simulate runs (task, controller, rules, hierarchy, environments, world): the
+    commands that draw episodes take the same."""
+    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--controller",
+        choices=["hierarchy", "monolithic", "primitive"],
+        default="hierarchy",
+        help="hierarchy: RULES is the composite over the shipped primitives",
+    )
+    p.add_argument(
+        "--rules",
+        help="ruleset file (default: the hierarchy's example composite, or the task's "
+        "primitive for --controller primitive)",
+    )
+    _hierarchy_arguments(p)
+    p.add_argument(
+        "--envs",
+        help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
+        "--environments)",
+    )
+    _environments_argument(p)
+    _world_arguments(p)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fuzzyevo {__version__}")
@@ -180,30 +207,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_grammar)
 
     p = commands.add_parser("simulate", help="run a ruleset in a task's standard environments")
-    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
-    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
-    p.add_argument(
-        "--controller",
-        choices=["hierarchy", "monolithic", "primitive"],
-        default="hierarchy",
-        help="hierarchy: RULES is the composite over the shipped primitives",
-    )
-    p.add_argument(
-        "--rules",
-        help="ruleset file (default: the hierarchy's example composite, or the task's "
-        "primitive for --controller primitive)",
-    )
-    _hierarchy_arguments(p)
-    p.add_argument(
-        "--envs",
-        help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
-        "--environments)",
-    )
-    _environments_argument(p)
-    _world_arguments(p)
+    _simulation_arguments(p)
     p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=cmd_simulate)
+
+    p = commands.add_parser(
+        "view", help="an HTML page of simulated episodes (3D or 2D, with a time slider)"
+    )
+    _simulation_arguments(p)
+    p.add_argument(
+        "--html", required=True, metavar="OUT.html", help="write the page here (self-contained)"
+    )
+    p.set_defaults(handler=cmd_view)
 
     p = commands.add_parser("run", help="run an experiment grid into a results database")
     p.add_argument("experiment", help="an experiment file (TOML), e.g. experiments/paper.toml")

@@ -11,9 +11,11 @@ from fuzzyevo.commands.tools import check_writable, write_atomically
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    import json
-
+def simulation_report(args: argparse.Namespace, record: bool):
+    """Run what simulate's arguments (task, --dims, --controller, --rules, --hierarchy,
+    --primitive, --environments, --envs, --world-preset, --world) describe: the
+    :class:`~fuzzyevo.behaviors.evaluation.SimulationReport` and the environment file's
+    set (or None). The commands that draw episodes share it."""
     from fuzzyevo.behaviors.evaluation import (
         parse_env_range,
         parse_world_overrides,
@@ -32,11 +34,20 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         args.rules,
         indices,
         params,
-        record=args.plot is not None,
+        record=record,
         hierarchy=args.hierarchy,
         primitives=args.primitive,
         environments=environments,
     )
+    return report, environments
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    import json
+
+    report, environments = simulation_report(args, record=args.plot is not None)
+    params = report.params
+    indices = report.indices
     if args.plot:
         from fuzzyevo.world.plotting import plot_trajectories
 
