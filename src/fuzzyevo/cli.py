@@ -28,7 +28,7 @@ from fuzzyevo.commands.tools import (
     cmd_infer,
     cmd_map,
 )
-from fuzzyevo.commands.viz import cmd_view
+from fuzzyevo.commands.viz import cmd_plot_rules, cmd_view
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 __all__ = ["UsageError", "build_parser", "main"]
@@ -220,6 +220,23 @@ def build_parser() -> argparse.ArgumentParser:
         "--html", required=True, metavar="OUT.html", help="write the page here (self-contained)"
     )
     p.set_defaults(handler=cmd_view)
+
+    p = commands.add_parser(
+        "plot-rules",
+        help="a ruleset's fuzzy sets, and with --task its rules' firing along one episode",
+    )
+    p.add_argument("rules", help="a ruleset (.json or ruleset-language text)")
+    p.add_argument("--out", required=True, metavar="FILE", help="the figure (PNG, PDF, SVG)")
+    p.add_argument("--task", help="simulate one episode of this task (ca-gs, ca-gs-ra, goalseek)")
+    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
+    p.add_argument(
+        "--controller",
+        choices=["hierarchy", "monolithic", "primitive"],
+        help="how the task runs RULES (default hierarchy: RULES is the composite)",
+    )
+    p.add_argument("--envs", metavar="N", help="the episode's environment (default 0)")
+    _world_arguments(p, overrides=False)
+    p.set_defaults(handler=cmd_plot_rules)
 
     p = commands.add_parser("run", help="run an experiment grid into a results database")
     p.add_argument("experiment", help="an experiment file (TOML), e.g. experiments/paper.toml")

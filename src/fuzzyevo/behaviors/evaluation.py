@@ -223,22 +223,16 @@ def run_hierarchy(
     return swap_primitives(tree, swaps, dims, argument)
 
 
-def run_simulation(
+def simulation_controller(
     task_name: str,
     dims: int,
     kind: str,
     rules: str | Path | None,
-    indices: list[int],
-    params: WorldParams,
-    record: bool = False,
     hierarchy: Hierarchy | str | Path | None = None,
     primitives: list[str] | None = None,
-    environments: EnvironmentSet | None = None,
-) -> SimulationReport:
-    """Run a controller in the environments ``indices`` of the task's standard set, or
-    of ``environments``. For ``hierarchy``, the task's hierarchy (or ``hierarchy``: a
-    shipped name, a file, or one already read) with ``primitives`` swapped
-    (:func:`swap_primitives`)."""
+) -> tuple[Controller, Ruleset]:
+    """The controller :func:`run_simulation` runs and the ruleset it gives each agent
+    (also what a reference episode of the same controller needs)."""
     task = get_task(task_name)
     check_dims(dims)
     if kind not in SIMULATE_CONTROLLERS:
@@ -269,6 +263,27 @@ def run_simulation(
         ruleset = controller.fixed_rulesets(False)[0]
     else:
         ruleset = load_controller_ruleset(None if rules is None else str(rules), controller, kind)
+    return controller, ruleset
+
+
+def run_simulation(
+    task_name: str,
+    dims: int,
+    kind: str,
+    rules: str | Path | None,
+    indices: list[int],
+    params: WorldParams,
+    record: bool = False,
+    hierarchy: Hierarchy | str | Path | None = None,
+    primitives: list[str] | None = None,
+    environments: EnvironmentSet | None = None,
+) -> SimulationReport:
+    """Run a controller in the environments ``indices`` of the task's standard set, or
+    of ``environments``. For ``hierarchy``, the task's hierarchy (or ``hierarchy``: a
+    shipped name, a file, or one already read) with ``primitives`` swapped
+    (:func:`swap_primitives`)."""
+    controller, ruleset = simulation_controller(task_name, dims, kind, rules, hierarchy, primitives)
+    task = controller.task
     everything = task_environments(task, dims, params, environments)
     if indices and max(indices) >= len(everything):
         raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{len(everything) - 1}")

@@ -29,3 +29,44 @@ def cmd_view(args: argparse.Namespace) -> int:
     written = view_report(args.html, report, heading=heading)
     print(f"written: {written} ({len(report.indices)} episodes)")
     return 0
+
+
+def cmd_plot_rules(args: argparse.Namespace) -> int:
+    from fuzzyevo.viz.files import check_output
+    from fuzzyevo.viz.rules import FIGURE_SUFFIXES, episode_firing, plot_rules
+
+    check_output(args.out, "--out", FIGURE_SUFFIXES)  # before anything runs
+    if args.task is None:
+        for option, value in (("--envs", args.envs), ("--controller", args.controller)):
+            if value is not None:
+                raise FuzzyevoError(f"{option}: needs --task (the episode's task)")
+        from fuzzyevo.fuzzy.serialization import load_ruleset
+
+        ruleset = load_ruleset(args.rules)
+        written = plot_rules(args.out, ruleset, title=str(args.rules))
+        print(f"written: {written} ({len(ruleset.inputs) + len(ruleset.outputs)} variables)")
+        return 0
+    from fuzzyevo.behaviors.evaluation import parse_env_range, simulation_controller
+    from fuzzyevo.behaviors.tasks import task_environments
+    from fuzzyevo.world.presets import world_preset
+
+    kind = args.controller or "hierarchy"
+    controller, ruleset = simulation_controller(args.task, args.dims, kind, args.rules)
+    params = world_preset(args.world_preset)
+    environments = task_environments(controller.task, args.dims, params)
+    index = 0
+    if args.envs is not None:
+        chosen = parse_env_range(args.envs, len(environments))
+        if len(chosen) != 1:
+            raise FuzzyevoError(f"--envs: give one environment, not {args.envs!r}")
+        index = chosen[0]
+    title = f"env {index}"
+    firing = episode_firing(controller, ruleset, environments[index], params, title)
+    heading = f"{args.rules}: {args.task} {args.dims}D, {kind}"
+    written = plot_rules(args.out, ruleset, firing, heading)
+    print(
+        f"written: {written} ({len(ruleset.inputs) + len(ruleset.outputs)} variables; "
+        f"{len(ruleset.rules)} rules x {firing.strengths.shape[1]} steps of {title}, "
+        f"{firing.outcome})"
+    )
+    return 0
