@@ -332,6 +332,10 @@ def _check_bench(out: str, err: str) -> None:
     assert any(k.endswith("_seconds") for k in figures)
 
 
+def _check_written(out: str, err: str) -> None:
+    assert out.startswith("written: ") and err == "", out + err
+
+
 def _check_any(out: str, err: str) -> None:
     assert out.strip(), err
 
@@ -378,6 +382,29 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_table,
     ),
     ("simulate ca-gs --environments {environments} --envs 0,9", None, 0, _check_table),
+    (
+        "view ca-gs --dims 2 --controller hierarchy --rules {composite} --envs 0-1 "
+        "--world-preset compact --world max_steps=300 --html {tmp}/view.html",
+        None,
+        0,
+        _check_written,
+    ),
+    (
+        "view ca-gs-ra --dims 2 --hierarchy {hierarchy} --primitive goal-seek={primitive} "
+        "--envs 0 --world max_steps=200 --html {tmp}/tree.html",
+        None,
+        0,
+        _check_written,
+    ),
+    ("view ca-gs --environments {environments} --envs 9 --html {tmp}/file.html", None, 0, None),
+    ("plot-rules {primitive} --out {tmp}/sets.svg", None, 0, _check_written),
+    (
+        "plot-rules {composite} --out {tmp}/rules.png --task ca-gs --dims 2 --controller "
+        "hierarchy --envs 3 --world-preset compact",
+        None,
+        0,
+        _check_written,
+    ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
@@ -508,7 +535,9 @@ def test_table_examples(example, tmp_path, capsys, monkeypatch, request):
     if check:
         check(out, err)
     for arg in args:
-        if arg.startswith(str(tmp_path)) and arg.endswith((".fcl", ".png", ".rules", ".json")):
+        if arg.startswith(str(tmp_path)) and arg.endswith(
+            (".fcl", ".png", ".rules", ".json", ".html", ".svg")
+        ):
             assert Path(arg).stat().st_size > 0, arg
 
 
