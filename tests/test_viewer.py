@@ -202,3 +202,12 @@ def test_the_page_renders_in_a_browser(dims, report2, report3, tmp_path):
     colours = np.unique(pixels.reshape(-1, 3), axis=0)
     assert len(colours) > 20  # paths, spheres, axes and text, not a blank page
     assert np.mean(np.any(pixels < 245, axis=2)) > 0.05
+
+
+def test_the_command_line_does_not_import_plotly():
+    import subprocess
+    import sys
+
+    code = "import sys, fuzzyevo.cli, fuzzyevo.viz.html; assert 'plotly' not in sys.modules"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr

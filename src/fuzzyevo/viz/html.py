@@ -306,7 +306,7 @@ def build_figure(
         ],
         height=900 if shares is not None else 760,
         margin={"l": 40, "r": 20, "t": 110, "b": 40},
-        legend={"orientation": "h", "y": 1.02 if shares is None else 0.3},
+        legend={"orientation": "h", "y": 1.02 if shares is None else 0.335},
     )
     if three:
         figure.update_scenes(aspectmode="data")
