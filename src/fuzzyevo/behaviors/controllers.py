@@ -29,6 +29,7 @@ from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import TreeArrays
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.recording import Recording, record_episodes
 from fuzzyevo.world.simulator import SimulationResult, simulate
 
 
@@ -152,6 +153,44 @@ class Controller:
             agent_env,
             agent_ruleset,
             record=record,
+            parallel=parallel,
+        )
+
+    def record(
+        self,
+        rulesets: Sequence[Ruleset],
+        environments: EnvironmentBatch,
+        params: WorldParams,
+        rule_strengths: bool = False,
+        parallel: bool = False,
+    ) -> Recording:
+        """:meth:`run` recording why (:mod:`fuzzyevo.world.recording`): the same
+        agents, with each step's shares of the primitives (named by their nodes; a
+        single ruleset is one primitive, ``monolithic`` or the task's primitive), the
+        commands, and on request the rules' firing strengths."""
+        if environments.dims != self.dims:
+            raise FuzzyevoError(
+                f"the environments are {environments.dims}D, the controller {self.dims}D"
+            )
+        params = self.task.scored(params)
+        needs = self.needs_priorities(rulesets)
+        fixed = self.fixed_rulesets(needs)
+        pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
+        n_env = len(environments)
+        if self.kind == "single":
+            name = "monolithic" if self.task.has_hierarchy else self.task.evolved_primitive().name
+            nodes: tuple[str, ...] = (name,)
+        else:
+            nodes = tuple(n.name for n in self.tree_spec.nodes)
+        return record_episodes(
+            pack,
+            self.tree(needs),
+            environments,
+            params,
+            np.tile(np.arange(n_env), len(rulesets)),
+            np.repeat(np.arange(len(rulesets)) + len(fixed), n_env),
+            nodes=nodes,
+            rule_strengths=rule_strengths,
             parallel=parallel,
         )
 

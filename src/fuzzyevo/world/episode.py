@@ -151,7 +151,9 @@ def run_range(
     hi: int,
 ) -> None:
     """The episodes of agents ``lo:hi``, in lockstep. ``angle_bit[c]``: the relative
-    angles feature column ``c`` is made of (features.angle_bits)."""
+    angles feature column ``c`` is made of (features.angle_bits). With ``record``,
+    ``trajectories[a, t]`` is the position after ``t`` steps, and with 6 columns also
+    the yaw, pitch and speed (what :mod:`fuzzyevo.world.recording` replays)."""
     obstacle_centers = env.obstacle_centers  # the arrays leave the tuples once
     obstacle_radii = env.obstacle_radii
     obstacle_count = env.obstacle_count
@@ -250,6 +252,10 @@ def run_range(
             trajectories[a, 0, 0] = px[i]
             trajectories[a, 0, 1] = py[i]
             trajectories[a, 0, 2] = pz[i]
+            if trajectories.shape[2] > 3:  # the heading and speed too (world.recording)
+                trajectories[a, 0, 3] = yaw[i]
+                trajectories[a, 0, 4] = pitch[i]
+                trajectories[a, 0, 5] = speed[i]
     n_active = n
     for step in range(max_steps):
         if n_active == 0:
@@ -383,6 +389,10 @@ def run_range(
                 trajectories[a, step + 1, 0] = px[i]
                 trajectories[a, step + 1, 1] = py[i]
                 trajectories[a, step + 1, 2] = pz[i]
+                if trajectories.shape[2] > 3:
+                    trajectories[a, step + 1, 3] = yaw[i]
+                    trajectories[a, step + 1, 4] = pitch[i]
+                    trajectories[a, step + 1, 5] = speed[i]
             if collided(
                 px[i],
                 py[i],

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from fuzzyevo.fuzzy.inference import InferenceResult, infer
+from fuzzyevo.fuzzy.inference import InferenceResult, firing_strengths, infer
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.world import sensors
 from fuzzyevo.world.environments import Environment, EnvironmentBatch
@@ -178,12 +178,36 @@ def _primitives(node: Node) -> list[Node]:
     return [p for _, child in node.children for p in _primitives(child)]
 
 
+@dataclass
+class Why:
+    """What :func:`control` weighed, per primitive in pre-order: its weight's share of
+    all primitives' weights (0 when they sum to 0), its own commands (NaN where it was
+    not evaluated or did not fire), and per evaluated node (pre-order index) its
+    rules' firing strengths."""
+
+    shares: list[float] = field(default_factory=list)
+    commands: list[tuple[float, ...]] = field(default_factory=list)
+    strengths: dict[int, list[float]] = field(default_factory=dict)
+
+
+def _nodes(node: Node) -> list[Node]:
+    return [node, *(n for _, child in node.children for n in _nodes(child))]
+
+
 def control(
-    root: Node, state: dict[str, float], dims: int, needs_priorities: bool
+    root: Node,
+    state: dict[str, float],
+    dims: int,
+    needs_priorities: bool,
+    why: Why | None = None,
 ) -> tuple[float, ...]:
-    """The motor commands of a behavior tree in ``state`` (paper, Eqs. 3 and 4)."""
+    """The motor commands of a behavior tree in ``state`` (paper, Eqs. 3 and 4);
+    ``why``, if given, is filled with what decided them."""
     names = motors(dims)
     done: dict[int, InferenceResult] = {}
+    weights: dict[int, float] = {}
+    own: dict[int, tuple[float, ...]] = {}
+    order = {id(n): k for k, n in enumerate(_nodes(root))}
     if needs_priorities:
         for primitive in _primitives(root):
             result = infer(primitive.ruleset, state)
@@ -197,6 +221,8 @@ def control(
         if weight <= 0:
             return
         result = done.get(id(node)) or infer(node.ruleset, state)
+        if why is not None:
+            why.strengths[order[id(node)]] = firing_strengths(node.ruleset, state)
         if node.children:
             for output, child in node.children:
                 visit(child, weight * result.values[output])
@@ -205,8 +231,20 @@ def control(
             if name in result.numerators:
                 numerator[name] += weight * result.numerators[name]
                 denominator[name] += weight * result.denominators[name]
+        weights[id(node)] = weight
+        own[id(node)] = tuple(
+            result.numerators[n] / result.denominators[n]
+            if result.denominators.get(n, 0.0) > 0
+            else math.nan
+            for n in names
+        )
 
     visit(root, 1.0)
+    if why is not None:
+        leaves = _primitives(root)
+        total = sum(weights.get(id(p), 0.0) for p in leaves)
+        why.shares = [weights.get(id(p), 0.0) / total if total > 0 else 0.0 for p in leaves]
+        why.commands = [own.get(id(p), (math.nan,) * len(names)) for p in leaves]
     return tuple(numerator[n] / denominator[n] if denominator[n] > 0 else 0.0 for n in names)
 
 

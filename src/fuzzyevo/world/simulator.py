@@ -88,7 +88,24 @@ def simulate(
     parallel: bool = False,
 ) -> SimulationResult:
     """Run one episode per agent: agent ``a`` in environment ``agent_env[a]`` with its
-    own ruleset ``agent_ruleset[a]`` (a pack index) wherever the tree says -1."""
+    own ruleset ``agent_ruleset[a]`` (a pack index) wherever the tree says -1.
+    (:func:`fuzzyevo.world.recording.record_episodes` records why, too.)"""
+    result, trajectories = run_kernel(
+        pack, tree, environments, params, agent_env, agent_ruleset, 3 if record else 0, parallel
+    )
+    return SimulationResult(*result, trajectories if record else None)
+
+
+def kernel_inputs(
+    pack: CompiledPack,
+    tree: TreeArrays,
+    environments: EnvironmentBatch,
+    params: WorldParams,
+    agent_env: np.ndarray,
+    agent_ruleset: np.ndarray,
+) -> tuple:
+    """The kernel's first arguments, checked: ``(pack arrays, tree, angle bits, three,
+    motors, environment arrays, parameters, agent_env, agent_ruleset)``."""
     dims = environments.dims
     sensed = features(dims)
     if pack.schema.input_names[: len(sensed)] != sensed:
@@ -112,11 +129,7 @@ def simulate(
         raise FuzzyevoError("an agent's environment index is out of range")
     if n and (agent_ruleset.min() < 0 or agent_ruleset.max() >= pack.size):
         raise FuzzyevoError("an agent's ruleset index is out of range")
-    outcome = np.zeros(n, np.int64)
-    steps = np.zeros(n, np.int64)
-    fitness = np.zeros(n)
-    trajectories = np.zeros((n if record else 1, params.max_steps + 1, 3))
-    args = (
+    return (
         pack.arrays,
         tree,
         np.array(angles, np.int64),
@@ -126,16 +139,32 @@ def simulate(
         params.kernel_array(),
         agent_env,
         agent_ruleset,
-        record,
-        trajectories,
-        outcome,
-        steps,
-        fitness,
     )
+
+
+def run_kernel(
+    pack: CompiledPack,
+    tree: TreeArrays,
+    environments: EnvironmentBatch,
+    params: WorldParams,
+    agent_env: np.ndarray,
+    agent_ruleset: np.ndarray,
+    columns: int,
+    parallel: bool,
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """``((outcome, steps, fitness), trajectories)``; ``columns``: 0 (nothing recorded),
+    3 (positions) or 6 (positions, yaw, pitch and speed) per agent and step."""
+    inputs = kernel_inputs(pack, tree, environments, params, agent_env, agent_ruleset)
+    n = len(inputs[7])
+    outcome = np.zeros(n, np.int64)
+    steps = np.zeros(n, np.int64)
+    fitness = np.zeros(n)
+    trajectories = np.zeros((n if columns else 1, params.max_steps + 1, max(columns, 3)))
+    args = (*inputs, columns > 0, trajectories, outcome, steps, fitness)
     run_range, run_parallel = user_kernels(user_sensors())
     threads = nb.get_num_threads() if parallel else 1
     if threads > 1 and n > 1:
         run_parallel(*args, min(n, 4 * threads))
     elif n:
         run_range(*args, 0, n)
-    return SimulationResult(outcome, steps, fitness, trajectories if record else None)
+    return (outcome, steps, fitness), trajectories
