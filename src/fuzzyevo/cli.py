@@ -201,7 +201,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _environments_argument(p)
     _world_arguments(p)
-    p.add_argument("--plot", metavar="PATH", help="draw the trajectories (PNG, PDF, SVG)")
+    p.add_argument(
+        "--plot",
+        metavar="PATH",
+        help="draw the paths coloured by the behavior in control, with the DOA shares and "
+        "commands over time (PNG, PDF, SVG)",
+    )
+    p.add_argument(
+        "--animate",
+        metavar="OUT",
+        help="animate the episodes with the DOA shares beside (.gif, or .mp4 with imageio-ffmpeg)",
+    )
+    p.add_argument(
+        "--why",
+        action="store_true",
+        help="per episode that collided or timed out: the behavior in control and the DOA "
+        "shares at its last steps",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=cmd_simulate)
 

@@ -29,7 +29,12 @@ from fuzzyevo.world.environments import STANDARD_COUNT, Environment, Environment
 from fuzzyevo.world.features import PRIORITIES
 from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
+from fuzzyevo.world.recording import Recording
 from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
+from fuzzyevo.world.step import GOAL
+
+#: The last steps of an episode that ``why`` shows.
+WHY_STEPS = 3
 
 SIMULATE_CONTROLLERS = ("hierarchy", "monolithic", "primitive")
 
@@ -83,23 +88,67 @@ class SimulationReport:
     environments: list[Environment]
     result: SimulationResult
     params: WorldParams
+    recording: Recording | None = None  # with why=True
 
-    def as_json(self) -> dict:
+    def as_json(self, why: bool = False) -> dict:
+        """With ``why`` (a recording needed), each episode that did not reach the goal
+        also says which behavior was in control at its last step (``why``)."""
+        environments = []
+        for k, i in enumerate(self.indices):
+            entry: dict[str, Any] = {
+                "index": i,
+                "outcome": OUTCOMES[self.result.outcome[k]],
+                "steps": int(self.result.steps[k]),
+                "fitness": float(self.result.fitness[k]),
+            }
+            if why and self.result.outcome[k] != GOAL:
+                entry["why"] = self._why(k)
+            environments.append(entry)
         return {
             "task": self.task,
             "dims": self.dims,
             "controller": self.controller,
-            "environments": [
-                {
-                    "index": i,
-                    "outcome": OUTCOMES[self.result.outcome[k]],
-                    "steps": int(self.result.steps[k]),
-                    "fitness": float(self.result.fitness[k]),
-                }
-                for k, i in enumerate(self.indices)
-            ],
+            "environments": environments,
             "mean_fitness": float(np.mean(self.result.fitness)),
         }
+
+    def _why(self, k: int) -> dict[str, Any]:
+        if self.recording is None:
+            raise FuzzyevoError("why needs a recording: run_simulation(..., why=True)")
+        last = self.recording.why(k, WHY_STEPS)
+        dominant = self.recording.dominant()[k, : int(self.recording.steps[k])]
+        return {
+            "last_steps": last,
+            "dominant_share_of_steps": {
+                name: float(np.mean(dominant == j)) if len(dominant) else 0.0
+                for j, name in enumerate(self.recording.primitives)
+            },
+        }
+
+    def why_table(self) -> str:
+        """Per episode that collided or timed out: the behavior in control (largest
+        DOA share) at the last step, the shares there, and how much of the episode
+        each behavior was in control."""
+        lines = [
+            "why: the behavior in control (largest DOA share) at the last step of each "
+            "episode that did not reach the goal",
+            f"{'env':>4} {'outcome':<10} {'step':>5} {'in control':<22} shares at that step; "
+            "share of the episode's steps in control",
+        ]
+        for k, i in enumerate(self.indices):
+            if self.result.outcome[k] == GOAL:
+                continue
+            why = self._why(k)
+            last = why["last_steps"][-1]
+            shares = ", ".join(f"{n} {v:.2f}" for n, v in last["shares"].items())
+            control = ", ".join(f"{n} {v:.0%}" for n, v in why["dominant_share_of_steps"].items())
+            lines.append(
+                f"{i:>4} {OUTCOMES[self.result.outcome[k]]:<10} {last['step']:>5} "
+                f"{last['dominant'] or '(none)':<22} {shares}; {control}"
+            )
+        if len(lines) == 2:
+            lines.append("(every episode reached the goal)")
+        return "\n".join(lines)
 
     def table(self) -> str:
         lines = [
@@ -234,11 +283,13 @@ def run_simulation(
     hierarchy: Hierarchy | str | Path | None = None,
     primitives: list[str] | None = None,
     environments: EnvironmentSet | None = None,
+    why: bool = False,
 ) -> SimulationReport:
     """Run a controller in the environments ``indices`` of the task's standard set, or
     of ``environments``. For ``hierarchy``, the task's hierarchy (or ``hierarchy``: a
     shipped name, a file, or one already read) with ``primitives`` swapped
-    (:func:`swap_primitives`)."""
+    (:func:`swap_primitives`). ``why``: record why too (the report's ``recording``;
+    its trajectories then are recorded as well)."""
     task = get_task(task_name)
     check_dims(dims)
     if kind not in SIMULATE_CONTROLLERS:
@@ -273,7 +324,10 @@ def run_simulation(
     if indices and max(indices) >= len(everything):
         raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{len(everything) - 1}")
     chosen = [everything[i] for i in indices]
-    result = controller.run(
-        [ruleset], EnvironmentBatch.of(chosen), params, record=record, parallel=len(chosen) > 1
-    )
+    batch = EnvironmentBatch.of(chosen)
+    if why:
+        recording = controller.record([ruleset], batch, params, parallel=len(chosen) > 1)
+        result = recording.result
+        return SimulationReport(task.name, dims, kind, indices, chosen, result, params, recording)
+    result = controller.run([ruleset], batch, params, record=record, parallel=len(chosen) > 1)
     return SimulationReport(task.name, dims, kind, indices, chosen, result, params)

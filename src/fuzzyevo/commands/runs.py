@@ -20,11 +20,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         run_simulation,
     )
     from fuzzyevo.world.environments import STANDARD_COUNT
+    from fuzzyevo.world.why_plots import check_animation, check_output
 
+    # every output path is checked before the simulation, and written whole or not at all
+    if args.plot:
+        check_output(args.plot, option="--plot")
+    if args.animate:
+        check_animation(args.animate)
     params = parse_world_overrides(args.world, args.world_preset)
     environments = environment_file(args.environments)
     count = environments.count if environments else STANDARD_COUNT
     indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
+    why = bool(args.plot or args.animate or args.why)
     report = run_simulation(
         args.task,
         args.dims,
@@ -32,32 +39,31 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         args.rules,
         indices,
         params,
-        record=args.plot is not None,
         hierarchy=args.hierarchy,
         primitives=args.primitive,
         environments=environments,
+        why=why,
     )
+    titles = [f"env {i}" for i in indices]
+    heading = f"{args.task} {args.dims}D, {args.controller}"
     if args.plot:
-        from fuzzyevo.world.plotting import plot_trajectories
+        from fuzzyevo.world.why_plots import plot_why
 
-        trajectories = report.result.trajectories
-        assert trajectories is not None  # recorded: record=True with --plot
-        try:
-            plot_trajectories(
-                args.plot,
-                report.environments,
-                trajectories,
-                report.result.outcome,
-                report.result.steps,
-                [f"env {i}" for i in indices],
-                params,
-                f"{args.task} {args.dims}D, {args.controller}",
-            )
-        except OSError as error:
-            raise FuzzyevoError(f"{args.plot}: cannot write ({error.strerror})") from None
+        assert report.recording is not None  # recorded: why with --plot
+        plot_why(args.plot, report.recording, report.environments, titles, params, heading)
+    if args.animate:
+        from fuzzyevo.world.why_plots import animate
+
+        assert report.recording is not None
+        animate(args.animate, report.recording, report.environments, titles, params, heading)
     if environments and not args.json:
         print(f"environments {environments.describe()}")
-    print(json.dumps(report.as_json(), indent=2) if args.json else report.table())
+    if args.json:
+        print(json.dumps(report.as_json(why=args.why), indent=2))
+    else:
+        print(report.table())
+        if args.why:
+            print(report.why_table())
     return 0
 
 

@@ -1,0 +1,317 @@
+"""Pictures of why: paths coloured by the behavior in control, the DOA shares and the
+commands over time, and the episodes animated.
+
+Input is a :class:`~fuzzyevo.world.recording.Recording`. The *dominant* behavior at a
+step is the primitive with the largest DOA share there (grey where no primitive has
+weight). Files are written whole or not at all: to a temporary file beside the
+target, renamed into place.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environments import Environment
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.plotting import geometry, params_caption
+from fuzzyevo.world.recording import Recording
+
+#: Colours of the primitives, in the recording's order; grey: no primitive weighs.
+#: (not the outcomes' green, orange and red)
+PALETTE = ("tab:blue", "tab:purple", "tab:olive", "tab:brown", "tab:pink", "tab:cyan", "k")
+NONE_COLOR = "0.6"
+#: Episodes with their shares and commands drawn beneath the paths (the first ones).
+DETAIL_ROWS = 3
+#: Frames of an animation at most (the steps are subsampled to fit).
+MAX_FRAMES = 200
+ANIMATION_FORMATS = (".gif", ".mp4")
+
+
+def behavior_color(k: int) -> str:
+    return NONE_COLOR if k < 0 else PALETTE[k % len(PALETTE)]
+
+
+def check_output(path: str | Path, formats: Sequence[str] | None = None, option: str = "") -> Path:
+    """Fail now, with one line, if ``path`` cannot be written later (or, given
+    ``formats``, does not end in one of them)."""
+    path = Path(path)
+    where = f"{option} {path}" if option else str(path)
+    if path.is_dir():
+        raise FuzzyevoError(f"{where}: is a directory, not a file")
+    if formats is not None and path.suffix.lower() not in formats:
+        raise FuzzyevoError(
+            f"{where}: cannot write a {path.suffix or 'file without a suffix'}; "
+            f"give a {' or '.join(formats)} file"
+        )
+    if not path.parent.is_dir():
+        raise FuzzyevoError(f"{where}: no such directory {path.parent}")
+    return path
+
+
+def check_animation(path: str | Path, option: str = "--animate") -> Path:
+    """:func:`check_output` for an animation, and its writer is installed."""
+    path = check_output(path, ANIMATION_FORMATS, option)
+    module, package = (
+        ("PIL", "pillow")
+        if path.suffix.lower() == ".gif"
+        else (
+            "imageio_ffmpeg",
+            "imageio-ffmpeg",
+        )
+    )
+    try:
+        __import__(module)
+    except ImportError:
+        raise FuzzyevoError(
+            f"{option} {path}: writing a {path.suffix} needs {package} "
+            "(pip install 'fuzzyevo[viz]')"
+        ) from None
+    return path
+
+
+def write_via_temporary(path: str | Path, write: Callable[[str], None]) -> None:
+    """``write(temporary)`` then rename it to ``path``; nothing is left on failure."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(
+        suffix=path.suffix, prefix=f".{path.stem}.", dir=path.parent
+    )
+    os.close(handle)
+    try:
+        write(temporary)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # as an ordinary new file, not mkstemp's 0600
+        os.replace(temporary, path)
+    except OSError as error:
+        raise FuzzyevoError(f"{path}: cannot write ({error.strerror or error})") from None
+    finally:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+
+
+def _views(three: bool) -> list[tuple[int, int, str, str]]:
+    return [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
+
+
+def _draw_world(ax: Any, env: dict, a: int, b: int) -> None:
+    from matplotlib.patches import Circle
+
+    for *center, radius in env["hazards"]:
+        ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
+    for *center, radius in env["obstacles"]:
+        ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
+    goal, start = env["goal"], env["start"]
+    ax.add_patch(Circle((goal[a], goal[b]), env["goal_radius"], color="tab:green", alpha=0.4))
+    ax.plot(start[a], start[b], "ko", ms=3)
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def _legend_handles(rec: Recording) -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    return [
+        Line2D([], [], color=behavior_color(k), lw=2, label=name)
+        for k, name in enumerate(rec.primitives)
+    ]
+
+
+def _colored_path(ax: Any, points: np.ndarray, dominant: np.ndarray, a: int, b: int) -> None:
+    from matplotlib.collections import LineCollection
+
+    if len(points) < 2:
+        return
+    segments = np.stack([points[:-1][:, [a, b]], points[1:][:, [a, b]]], axis=1)
+    colors = [behavior_color(int(k)) for k in dominant[: len(segments)]]
+    ax.add_collection(LineCollection(list(segments), colors=colors, linewidths=1.6))
+    ax.update_datalim(points[:, [a, b]])
+    ax.autoscale_view()
+
+
+def _time_panels(ax_shares: Any, ax_commands: Any, rec: Recording, k: int, title: str) -> None:
+    steps = int(rec.steps[k])
+    t = np.arange(steps)
+    shares = np.nan_to_num(rec.shares[k, :steps], nan=0.0).T
+    ax_shares.stackplot(
+        t, shares, colors=[behavior_color(j) for j in range(len(rec.primitives))], alpha=0.8
+    )
+    ax_shares.set_ylim(0, 1)
+    ax_shares.set_xlim(0, max(steps - 1, 1))
+    ax_shares.set_ylabel("DOA share")
+    ax_shares.set_title(f"{title}: DOA shares", fontsize=9)
+    for m, name in enumerate(rec.command_names):
+        ax_commands.plot(t, rec.commands[k, :steps, m], lw=1, label=name)
+    ax_commands.set_ylim(-1.05, 1.05)
+    ax_commands.set_xlim(0, max(steps - 1, 1))
+    ax_commands.set_ylabel("command")
+    ax_commands.set_title(f"{title}: commands", fontsize=9)
+    ax_commands.legend(fontsize=7, loc="upper right")
+    for ax in (ax_shares, ax_commands):
+        ax.set_xlabel("step")
+
+
+def plot_why(
+    path: str | Path,
+    rec: Recording,
+    environments: Sequence[Environment],
+    titles: Sequence[str],
+    params: WorldParams,
+    heading: str = "",
+) -> None:
+    """The paths (2D top view; 3D x-y and x-z), each step coloured by the dominant
+    behavior, then the DOA shares and commands over time of the first episodes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fuzzyevo.world.simulator import OUTCOMES
+
+    geometries = [geometry(e, params.goal_radius) for e in environments]
+    three = geometries[0]["dims"] == 3
+    views = _views(three)
+    panels = len(geometries) * len(views)
+    columns = min(4, panels)
+    path_rows = math.ceil(panels / columns)
+    detail = min(DETAIL_ROWS, len(geometries))
+    figure = plt.figure(figsize=(max(3.6 * columns, 8.0), 3.4 * path_rows + 2.4 * detail + 1.0))
+    grid = figure.add_gridspec(
+        path_rows + detail, 1, height_ratios=[3.4] * path_rows + [2.4] * detail
+    )
+    dominant = rec.dominant()
+    for k, env in enumerate(geometries):
+        points = rec.position[k, : int(rec.steps[k]) + 1]
+        outcome = OUTCOMES[int(rec.outcome[k])]
+        for v, (a, b, la, lb) in enumerate(views):
+            cell = k * len(views) + v
+            sub = grid[cell // columns].subgridspec(1, columns)
+            ax = figure.add_subplot(sub[cell % columns])
+            _draw_world(ax, env, a, b)
+            _colored_path(ax, points, dominant[k], a, b)
+            if outcome == "collision":
+                ax.plot(points[-1, a], points[-1, b], "kx", ms=6)
+            ax.set_xlabel(la)
+            ax.set_ylabel(lb)
+            ax.set_title(f"{titles[k]}: {outcome}" + (f" ({la}-{lb})" if three else ""), fontsize=9)
+    for r in range(detail):
+        sub = grid[path_rows + r].subgridspec(1, 2)
+        _time_panels(figure.add_subplot(sub[0]), figure.add_subplot(sub[1]), rec, r, titles[r])
+    figure.legend(
+        handles=_legend_handles(rec),
+        loc="upper right",
+        fontsize=8,
+        title="in control (largest DOA share)",
+        title_fontsize=8,
+    )
+    figure.suptitle((heading + "\n" if heading else "") + params_caption(params), fontsize=9)
+    figure.tight_layout(rect=(0, 0, 0.85, 1))
+    write_via_temporary(path, figure.savefig)
+    plt.close(figure)
+
+
+def animate(
+    path: str | Path,
+    rec: Recording,
+    environments: Sequence[Environment],
+    titles: Sequence[str],
+    params: WorldParams,
+    heading: str = "",
+    max_frames: int = MAX_FRAMES,
+    fps: int = 20,
+) -> int:
+    """The episodes animated (2D top view; 3D both projections), the agent drawn in
+    the colour of the behavior in control, with the first episode's DOA shares beside
+    (a cursor marks the step). A ``.gif`` (Pillow) or ``.mp4`` (FFmpeg from
+    imageio-ffmpeg). Returns the number of frames."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in ANIMATION_FORMATS:
+        raise FuzzyevoError(f"{path}: an animation is a .gif or an .mp4")
+    geometries = [geometry(e, params.goal_radius) for e in environments]
+    three = geometries[0]["dims"] == 3
+    views = _views(three)
+    n = len(geometries)
+    panels = n * len(views)
+    columns = min(4, panels) + 1  # the shares' column last
+    rows = math.ceil(panels / (columns - 1))
+    figure, axes = plt.subplots(
+        rows, columns, figsize=(3.2 * columns, 3.0 * rows + 0.8), squeeze=False
+    )
+    for ax in axes.flat:
+        ax.set_visible(False)
+    dominant = rec.dominant()
+    last = int(rec.steps[:n].max())
+    stride = max(1, math.ceil((last + 1) / max_frames))
+    times = list(range(0, last + 1, stride))
+    if times[-1] != last:
+        times.append(last)
+    trails: list[tuple[int, Any, Any, int, int]] = []
+    for k, env in enumerate(geometries):
+        for v, (a, b, la, lb) in enumerate(views):
+            cell = k * len(views) + v
+            ax = axes[cell // (columns - 1), cell % (columns - 1)]
+            ax.set_visible(True)
+            _draw_world(ax, env, a, b)
+            points = rec.position[k, : int(rec.steps[k]) + 1]
+            ax.plot(points[:, a], points[:, b], color="0.85", lw=0.8)  # the whole path, faint
+            (trail,) = ax.plot([], [], color="0.3", lw=1.2)
+            (agent,) = ax.plot([], [], "o", ms=6)
+            trails.append((k, trail, agent, a, b))
+            ax.set_title(f"{titles[k]}" + (f" ({la}-{lb})" if three else ""), fontsize=9)
+    share_ax = axes[0, columns - 1]
+    share_ax.set_visible(True)
+    steps0 = int(rec.steps[0])
+    share_ax.stackplot(
+        np.arange(steps0),
+        np.nan_to_num(rec.shares[0, :steps0], nan=0.0).T,
+        colors=[behavior_color(j) for j in range(len(rec.primitives))],
+        labels=list(rec.primitives),
+        alpha=0.8,
+    )
+    share_ax.set_ylim(0, 1)
+    share_ax.set_xlim(0, max(steps0 - 1, 1))
+    share_ax.set_xlabel("step")
+    share_ax.set_title(f"{titles[0]}: DOA shares", fontsize=9)
+    share_ax.legend(fontsize=7, loc="lower left")
+    cursor = share_ax.axvline(0, color="k", lw=1)
+    caption = figure.suptitle("", fontsize=9)
+    figure.tight_layout()
+
+    def update(frame: int) -> list[Any]:
+        t = times[frame]
+        for k, trail, agent, a, b in trails:
+            upto = min(t, int(rec.steps[k]))
+            points = rec.position[k, : upto + 1]
+            trail.set_data(points[:, a], points[:, b])
+            agent.set_data([points[-1, a]], [points[-1, b]])
+            d = int(dominant[k, upto]) if upto < int(rec.steps[k]) else int(dominant[k, upto - 1])
+            agent.set_color(behavior_color(d))
+        cursor.set_xdata([min(t, max(steps0 - 1, 0))] * 2)
+        caption.set_text((heading + ", " if heading else "") + f"step {t}")
+        return [*(x for _, trail, agent, _, _ in trails for x in (trail, agent)), cursor, caption]
+
+    movie = animation.FuncAnimation(figure, update, frames=len(times), blit=False)
+    if suffix == ".gif":
+        writer: Any = animation.PillowWriter(fps=fps)
+    else:
+        import imageio_ffmpeg  # type: ignore[import-untyped]
+
+        matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
+        writer = animation.FFMpegWriter(
+            fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]
+        )
+    write_via_temporary(path, lambda temporary: movie.save(temporary, writer=writer, dpi=80))
+    plt.close(figure)
+    return len(times)
