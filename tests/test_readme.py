@@ -297,6 +297,10 @@ def _check_table(out: str, err: str) -> None:
     assert "mean fitness" in out and err == ""
 
 
+def _check_why(out: str, err: str) -> None:
+    assert "why" in out and "goal-seek" in out and "collision-avoidance" in out, out + err
+
+
 def _check_done(out: str, err: str) -> None:
     assert "2 of 2 runs finished" in out, out + err
 
@@ -378,6 +382,13 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_table,
     ),
     ("simulate ca-gs --environments {environments} --envs 0,9", None, 0, _check_table),
+    ("simulate ca-gs --dims 3 --envs 0-1 --world max_steps=60 --why", None, 0, _check_why),
+    (
+        "simulate ca-gs --envs 0 --world max_steps=30 --why --json --animate {tmp}/episodes.gif",
+        None,
+        0,
+        _check_why,
+    ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
@@ -547,6 +558,7 @@ INLINE = {
     "fuzzyevo reproduce --workers 2": "test_the_paper_grid_starts_on_two_workers",
     "fuzzyevo bench --evolution": "test_table_examples",
     "fuzzyevo environments TASK --dims 2 --out walls.json": "test_table_examples",
+    "fuzzyevo simulate ca-gs --dims 3 --why": "test_table_examples",
 }
 
 
