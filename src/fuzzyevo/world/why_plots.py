@@ -287,7 +287,7 @@ def animate(
     share_ax.legend(fontsize=7, loc="lower left")
     cursor = share_ax.axvline(0, color="k", lw=1)
     caption = figure.suptitle("", fontsize=9)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0, 1, 0.95))  # room for the caption
 
     def update(frame: int) -> list[Any]:
         t = times[frame]
