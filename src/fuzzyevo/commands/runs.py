@@ -11,11 +11,12 @@ from fuzzyevo.commands.tools import check_writable, write_atomically
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 
-def simulation_report(args: argparse.Namespace, record: bool):
+def simulation_report(args: argparse.Namespace, record: bool, why: bool = False):
     """Run what simulate's arguments (task, --dims, --controller, --rules, --hierarchy,
     --primitive, --environments, --envs, --world-preset, --world) describe: the
-    :class:`~fuzzyevo.behaviors.evaluation.SimulationReport` and the environment file's
-    set (or None). The commands that draw episodes share it."""
+    :class:`~fuzzyevo.behaviors.evaluation.SimulationReport` (``why``: with its
+    recording) and the environment file's set (or None). The commands that draw
+    episodes share it."""
     from fuzzyevo.behaviors.evaluation import (
         parse_env_range,
         parse_world_overrides,
@@ -38,6 +39,7 @@ def simulation_report(args: argparse.Namespace, record: bool):
         hierarchy=args.hierarchy,
         primitives=args.primitive,
         environments=environments,
+        why=why,
     )
     return report, environments
 
@@ -45,30 +47,37 @@ def simulation_report(args: argparse.Namespace, record: bool):
 def cmd_simulate(args: argparse.Namespace) -> int:
     import json
 
-    report, environments = simulation_report(args, record=args.plot is not None)
+    from fuzzyevo.world.why_plots import check_animation, check_output
+
+    # every output path is checked before the simulation, and written whole or not at all
+    if args.plot:
+        check_output(args.plot, option="--plot")
+    if args.animate:
+        check_animation(args.animate)
+    why = bool(args.plot or args.animate or args.why)
+    report, environments = simulation_report(args, record=False, why=why)
     params = report.params
     indices = report.indices
+    titles = [f"env {i}" for i in indices]
+    heading = f"{args.task} {args.dims}D, {args.controller}"
     if args.plot:
-        from fuzzyevo.world.plotting import plot_trajectories
+        from fuzzyevo.world.why_plots import plot_why
 
-        trajectories = report.result.trajectories
-        assert trajectories is not None  # recorded: record=True with --plot
-        try:
-            plot_trajectories(
-                args.plot,
-                report.environments,
-                trajectories,
-                report.result.outcome,
-                report.result.steps,
-                [f"env {i}" for i in indices],
-                params,
-                f"{args.task} {args.dims}D, {args.controller}",
-            )
-        except OSError as error:
-            raise FuzzyevoError(f"{args.plot}: cannot write ({error.strerror})") from None
+        assert report.recording is not None  # recorded: why with --plot
+        plot_why(args.plot, report.recording, report.environments, titles, params, heading)
+    if args.animate:
+        from fuzzyevo.world.why_plots import animate
+
+        assert report.recording is not None
+        animate(args.animate, report.recording, report.environments, titles, params, heading)
     if environments and not args.json:
         print(f"environments {environments.describe()}")
-    print(json.dumps(report.as_json(), indent=2) if args.json else report.table())
+    if args.json:
+        print(json.dumps(report.as_json(why=args.why), indent=2))
+    else:
+        print(report.table())
+        if args.why:
+            print(report.why_table())
     return 0
 
 
