@@ -211,3 +211,16 @@ def test_the_command_line_does_not_import_plotly():
     code = "import sys, fuzzyevo.cli, fuzzyevo.viz.html; assert 'plotly' not in sys.modules"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_view_command_colours_by_the_recorded_doa_shares(tmp_path):
+    """view records why: one share trace per episode and primitive of the hierarchy."""
+    from fuzzyevo.cli import main
+
+    out = tmp_path / "why.html"
+    args = ["view", "ca-gs-ra", "--envs", "0-1", "--world", "max_steps=150", "--html", str(out)]
+    assert main(args) == 0
+    text = out.read_text()
+    assert text.count('"role":"share"') == 2 * 3
+    for behavior in ("collision-avoidance", "goal-seek", "runaway"):
+        assert behavior in text

@@ -24,9 +24,13 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     check_output(args.html, "--html", HTML_SUFFIXES)  # before the simulation runs
     _plotly()
-    report, _ = simulation_report(args, record=True)
+    report, _ = simulation_report(args, record=True, why=True)
     heading = f"{args.task} {args.dims}D, {args.controller}"
-    written = view_report(args.html, report, heading=heading)
+    recording = report.recording
+    assert recording is not None  # why=True records it
+    written = view_report(
+        args.html, report, recording.shares, recording.primitives, heading=heading
+    )
     print(f"written: {written} ({len(report.indices)} episodes)")
     return 0
 
