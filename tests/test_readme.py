@@ -577,6 +577,10 @@ INLINE_COMMAND = re.compile(r"`((?:fuzzyevo|python -m) [^`]+)`")
 
 #: Every command quoted inline in the README's prose, and the test here that runs it.
 INLINE = {
+    (
+        "fuzzyevo simulate ca-gs-ra --dims 2 --rules docs/media/ca-gs-ra-2d-full-evolved.rules "
+        "--envs 20-21 --animate docs/media/ca-gs-ra-2d-evolved.gif"
+    ): "test_the_opening_animation_command",
     "fuzzyevo report DB --out DIR": "test_table_examples",
     "fuzzyevo report DB --compare A B": "test_table_examples",
     "fuzzyevo reproduce": "test_the_whole_reproduction_starts_and_stops_cleanly",
@@ -589,6 +593,24 @@ INLINE = {
     "fuzzyevo environments TASK --dims 2 --out walls.json": "test_table_examples",
     "fuzzyevo simulate ca-gs --dims 3 --why": "test_table_examples",
 }
+
+
+def test_the_opening_animation_command(tmp_path, capsys):
+    """The README's first picture, made again as its caption says (into a fresh file)."""
+    command = next(c for c in INLINE if "--animate" in c).split()
+    out = tmp_path / "again.gif"
+    command[command.index("--animate") + 1] = str(out)
+    rules = command.index("--rules") + 1
+    command[rules] = str(REPO / command[rules])
+    assert main(command[1:]) == 0
+    assert "goal 100%" in capsys.readouterr().out
+    from PIL import Image
+
+    with (
+        Image.open(out) as again,
+        Image.open(REPO / "docs/media/ca-gs-ra-2d-evolved.gif") as shipped,
+    ):
+        assert again.n_frames == shipped.n_frames > 100
 
 
 def test_every_inline_command_is_run_here():

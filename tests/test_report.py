@@ -169,7 +169,20 @@ def test_the_report_is_complete_and_its_numbers_come_from_the_database(small_db,
     assert any(name.startswith("figure5_") for name in linked)
     assert any(name.startswith("figure7_") for name in linked)
     assert sum(name.startswith("trajectories_") for name in linked) == 7
+    # each best ruleset's episodes coloured by the behavior in control (PNG), and for the
+    # three 3D configurations a page of them with a time slider, sharing one plotly.js
+    why = [name for name in linked if name.startswith("why_")]
+    assert sum(name.endswith(".png") for name in why) == 7
+    pages = [name for name in why if name.endswith(".html")]
+    assert sorted(pages) == [f"why_ca-gs_3d_{c}.html" for c in ("full", "monolithic", "small")]
+    for name in pages:
+        page = (tmp_path / "figures" / name).read_text()
+        assert 'src="plotly.min.js"' in page and '"role":"share"' in page
+    assert (tmp_path / "figures" / "plotly.min.js").stat().st_size > 1_000_000
     for name in linked:
+        if name.startswith("why_"):
+            assert (tmp_path / "figures" / name).stat().st_size > 1000
+            continue
         for suffix in (".png", ".pdf"):
             assert (tmp_path / "figures" / name).with_suffix(suffix).stat().st_size > 1000
     # the table's BoR test mean, recomputed by SQL

@@ -41,6 +41,7 @@ from fuzzyevo.report.markdown import (
     results_table,
     tests_section,
 )
+from fuzzyevo.report.why import why_figures
 
 __all__ = ["ReportError", "compare_groups", "load", "write_report"]
 
@@ -74,6 +75,11 @@ def _figures(data: ReportData, directory: Path) -> dict[tuple, str]:
                 )
                 if name:
                     figures[("trajectories", task, dims, controller)] = name
+                png, html = why_figures(best, directory, f"why_{task}_{dims}d_{controller}")
+                if png:
+                    figures[("why", task, dims, controller)] = png
+                if html:
+                    figures[("view", task, dims, controller)] = html
     return figures
 
 

@@ -19,8 +19,9 @@ from fuzzyevo.report.comparison import compare, summary_table
 from fuzzyevo.report.data import ReportData, best_run
 from fuzzyevo.report.figures import group_convergence_figure, trajectory_figure
 from fuzzyevo.report.groups import Group, paper_departures, show, varying
-from fuzzyevo.report.markdown import _number, _p, best_ruleset_lines, provenance, table
+from fuzzyevo.report.markdown import _number, _p, best_ruleset_lines, provenance, table, why_lines
 from fuzzyevo.report.statistics import a12_magnitude, holm
+from fuzzyevo.report.why import why_figures
 
 
 def slug(name: str) -> str:
@@ -41,6 +42,11 @@ def group_figures(data: ReportData, groups: list[Group], directory: Path) -> dic
         )
         if name:
             figures[("trajectories", group.name)] = name
+        png, html = why_figures(best_run(list(group.runs)), directory, f"why_{k:02d}")
+        if png:
+            figures[("why", group.name)] = png
+        if html:
+            figures[("view", group.name)] = html
     return figures
 
 
@@ -123,6 +129,7 @@ def best_rulesets(groups: list[Group], figures: dict[tuple, str]) -> str:
         figure = figures.get(("trajectories", group.name))
         if figure:
             out += ["", f"![paths of run {best.id}](figures/{figure})"]
+        out += why_lines(best, figures.get(("why", group.name)), figures.get(("view", group.name)))
         out.append("")
     return "\n".join(out)
 

@@ -67,6 +67,24 @@ def _when(seconds: float) -> str:
     return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(seconds))
 
 
+def why_lines(best: Run, png: str | None, html: str | None) -> list[str]:
+    """The behavior-coloured episodes of a best ruleset, failing ones first, and for 3D
+    the link to their interactive page."""
+    out = []
+    if png:
+        out += [
+            "",
+            "Why: the same test episodes, failing ones first, each step coloured by the "
+            "behavior in control (the largest DOA share), with the shares and commands "
+            "over time beneath:",
+            "",
+            f"![why run {best.id}](figures/{png})",
+        ]
+    if html:
+        out += ["", f"[The test episodes in 3D, with a time slider](figures/{html})"]
+    return out
+
+
 def best_ruleset_lines(best: Run) -> list[str]:
     """A Best-of-Run ruleset as the reports show it: where it comes from, its fitness
     (per test environment too), and its rules."""
@@ -344,6 +362,11 @@ def best_ruleset_section(data: ReportData, task: str, dims: int, figures: dict) 
         figure = figures.get(("trajectories", task, dims, controller))
         if figure:
             out += ["", f"![paths of run {best.id}](figures/{figure})"]
+        out += why_lines(
+            best,
+            figures.get(("why", task, dims, controller)),
+            figures.get(("view", task, dims, controller)),
+        )
         out.append("")
     return "\n".join(out)
 

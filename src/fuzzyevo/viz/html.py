@@ -318,10 +318,12 @@ def build_figure(
     return figure
 
 
-def page(figure: Figure) -> str:
-    """The figure as one HTML page with plotly.js inside and the error hook."""
+def page(figure: Figure, plotly_js: bool | str = True) -> str:
+    """The figure as one HTML page with the error hook; ``plotly_js``: True puts
+    plotly.js inside the page, ``"directory"`` loads it from a ``plotly.min.js`` beside
+    the page (many pages in one folder share one copy; still offline)."""
     html = figure.to_html(
-        include_plotlyjs=True, full_html=True, post_script=STATUS_SCRIPT, auto_play=False
+        include_plotlyjs=plotly_js, full_html=True, post_script=STATUS_SCRIPT, auto_play=False
     )
     head = html.find("<head>")
     if head < 0:
@@ -337,10 +339,12 @@ def write_view(
     doa_shares: np.ndarray | None = None,
     behaviors: Sequence[str] | None = None,
     argument: str = "--html",
+    plotly_js: bool | str = True,
 ) -> Path:
-    """Write the page to ``out`` (``.html``): the whole file or nothing."""
+    """Write the page to ``out`` (``.html``): the whole file or nothing (``plotly_js``:
+    see :func:`page`; with ``"directory"`` the caller writes ``plotly.min.js``)."""
     target = check_output(out, argument, HTML_SUFFIXES)
-    text = page(build_figure(episodes, caption, doa_shares, behaviors))
+    text = page(build_figure(episodes, caption, doa_shares, behaviors), plotly_js)
     write_via_temporary(target, argument, lambda p: p.write_text(text, encoding="utf-8"))
     return target
 
@@ -351,9 +355,11 @@ def view_report(
     doa_shares: np.ndarray | None = None,
     behaviors: Sequence[str] | None = None,
     heading: str = "",
+    plotly_js: bool | str = True,
 ) -> Path:
     """A recorded simulation (``run_simulation(..., record=True)``) as a page."""
     from fuzzyevo.world.plotting import params_caption
 
     caption = (heading + "\n" if heading else "") + params_caption(report.params)
-    return write_view(out, episodes_of(report), caption, doa_shares, behaviors)
+    episodes = episodes_of(report)
+    return write_view(out, episodes, caption, doa_shares, behaviors, plotly_js=plotly_js)
