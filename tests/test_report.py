@@ -359,3 +359,11 @@ def test_a_database_of_several_experiments_needs_a_choice(small_db, tmp_path, ca
     assert two.read_bytes() == before and not (tmp_path / "r").exists()
     assert main(["report", str(two), "--out", str(tmp_path / "r"), "--experiment", "other"]) == 0
     assert "1 run finished." in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_the_why_figures_show_failing_episodes_first():
+    from fuzzyevo.report.why import failing_first
+
+    outcomes = ["goal", "collision", "goal", "timeout"]
+    assert failing_first(outcomes) == [1, 3, 0, 2]
+    assert failing_first(["goal", "goal"]) == [0, 1]

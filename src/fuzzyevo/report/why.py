@@ -28,6 +28,12 @@ from fuzzyevo.world.simulator import OUTCOMES
 PLOTLY_JS = "plotly.min.js"
 
 
+def failing_first(outcomes: list[str]) -> list[int]:
+    """The episodes' order in the figures: those that collided or timed out first (what
+    a reader needs to understand), each part in its own order."""
+    return sorted(range(len(outcomes)), key=lambda k: (outcomes[k] == "goal", k))
+
+
 def why_figures(run: Run, directory: Path, stem: str) -> tuple[str | None, str | None]:
     """(the PNG's name, the HTML page's name or None) of ``run``'s test episodes, or
     (None, None) for a run without a stored specification."""
