@@ -130,7 +130,7 @@ def test_bad_output_paths(tmp_path, capsys, target, message):
 def test_a_failed_write_leaves_nothing(report2, tmp_path, monkeypatch):
     import fuzzyevo.viz.html as html
 
-    monkeypatch.setattr(html, "page", lambda figure: "x")
+    monkeypatch.setattr(html, "page", lambda figure, plotly_js=True: "x")
     target = tmp_path / "v.html"
     target.write_text("old")
     original = Path.write_text
