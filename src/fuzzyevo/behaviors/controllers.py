@@ -24,13 +24,26 @@ from fuzzyevo.behaviors.tasks import (
 from fuzzyevo.behaviors.tree import Hierarchy, Layout
 from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.fuzzy.compiled import Schema, compile_rulesets
+from fuzzyevo.fuzzy.compiled import CompiledPack, Schema, compile_rulesets
 from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import TreeArrays
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.recording import Recording, record_episodes
 from fuzzyevo.world.simulator import SimulationResult, simulate
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One kernel call's inputs: the pack (fixed rulesets first), the tree, the world as
+    the task scores it, and each agent's environment and ruleset (agent ``i * E + j``
+    is ruleset ``i`` in environment ``j``)."""
+
+    pack: CompiledPack
+    tree: TreeArrays
+    params: WorldParams
+    agent_env: np.ndarray
+    agent_ruleset: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -134,26 +147,35 @@ class Controller:
     ) -> SimulationResult:
         """Every ruleset in every environment: agent ``i * E + j`` is ruleset ``i`` in
         environment ``j``."""
+        job = self._job(rulesets, environments, params)
+        return simulate(
+            job.pack,
+            job.tree,
+            environments,
+            job.params,
+            job.agent_env,
+            job.agent_ruleset,
+            record=record,
+            parallel=parallel,
+        )
+
+    def _job(
+        self, rulesets: Sequence[Ruleset], environments: EnvironmentBatch, params: WorldParams
+    ) -> _Job:
+        """What the kernel needs to run ``rulesets`` in ``environments`` (run and record)."""
         if environments.dims != self.dims:
             raise FuzzyevoError(
                 f"the environments are {environments.dims}D, the controller {self.dims}D"
             )
-        params = self.task.scored(params)
         needs = self.needs_priorities(rulesets)
         fixed = self.fixed_rulesets(needs)
-        pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
         n_env = len(environments)
-        agent_ruleset = np.repeat(np.arange(len(rulesets)) + len(fixed), n_env)
-        agent_env = np.tile(np.arange(n_env), len(rulesets))
-        return simulate(
-            pack,
+        return _Job(
+            compile_rulesets([*fixed, *rulesets], self.schema(rulesets)),
             self.tree(needs),
-            environments,
-            params,
-            agent_env,
-            agent_ruleset,
-            record=record,
-            parallel=parallel,
+            self.task.scored(params),
+            np.tile(np.arange(n_env), len(rulesets)),
+            np.repeat(np.arange(len(rulesets)) + len(fixed), n_env),
         )
 
     def record(
@@ -168,27 +190,19 @@ class Controller:
         agents, with each step's shares of the primitives (named by their nodes; a
         single ruleset is one primitive, ``monolithic`` or the task's primitive), the
         commands, and on request the rules' firing strengths."""
-        if environments.dims != self.dims:
-            raise FuzzyevoError(
-                f"the environments are {environments.dims}D, the controller {self.dims}D"
-            )
-        params = self.task.scored(params)
-        needs = self.needs_priorities(rulesets)
-        fixed = self.fixed_rulesets(needs)
-        pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
-        n_env = len(environments)
+        job = self._job(rulesets, environments, params)
         if self.kind == "single":
             name = "monolithic" if self.task.has_hierarchy else self.task.evolved_primitive().name
             nodes: tuple[str, ...] = (name,)
         else:
             nodes = tuple(n.name for n in self.tree_spec.nodes)
         return record_episodes(
-            pack,
-            self.tree(needs),
+            job.pack,
+            job.tree,
             environments,
-            params,
-            np.tile(np.arange(n_env), len(rulesets)),
-            np.repeat(np.arange(len(rulesets)) + len(fixed), n_env),
+            job.params,
+            job.agent_env,
+            job.agent_ruleset,
             nodes=nodes,
             rule_strengths=rule_strengths,
             parallel=parallel,
