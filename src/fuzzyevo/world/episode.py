@@ -132,6 +132,54 @@ def extra_sense(
 
 
 @njit()
+def work_list(node_priority_ruleset: np.ndarray) -> tuple[np.ndarray, int]:
+    """The controller's work list: the nodes whose priority rules run first (when some
+    composite reads priorities), then every node in pre-order; and how many of the
+    first kind there are."""
+    n_nodes = node_priority_ruleset.shape[0]
+    n_priority = 0
+    for k in range(n_nodes):
+        if node_priority_ruleset[k] >= 0:
+            n_priority += 1
+    item_node = np.empty(n_priority + n_nodes, np.int64)
+    q = 0
+    for k in range(n_nodes):
+        if node_priority_ruleset[k] >= 0:
+            item_node[q] = k
+            q += 1
+    for k in range(n_nodes):
+        item_node[n_priority + k] = k
+    return item_node, n_priority
+
+
+@njit()
+def angle_reads(
+    p: PackArrays,
+    node_ruleset: np.ndarray,
+    node_priority_ruleset: np.ndarray,
+    angle_bit: np.ndarray,
+) -> tuple[np.ndarray, int, bool]:
+    """The relative angles each ruleset of the pack reads (bits, features.angle_bits),
+    those the tree's fixed rulesets read together, and whether some node reads the
+    agent's own ruleset (whose angles then count too)."""
+    n_rulesets = p.rule_start.shape[0] - 1
+    reads = np.zeros(max(n_rulesets, 1), np.int64)
+    for s in range(n_rulesets):
+        for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
+            reads[s] |= angle_bit[p.used_cols[k]]
+    fixed_reads = 0
+    own_read = False
+    for k in range(node_ruleset.shape[0]):
+        if node_ruleset[k] >= 0:
+            fixed_reads |= reads[node_ruleset[k]]
+        else:
+            own_read = True
+        if node_priority_ruleset[k] >= 0:
+            fixed_reads |= reads[node_priority_ruleset[k]]
+    return reads, fixed_reads, own_read
+
+
+@njit()
 def run_range(
     p: PackArrays,
     tree: TreeArrays,
@@ -180,18 +228,7 @@ def run_range(
     agent_radius = params[P_AGENT_RADIUS]
     # The controller's work list: the priority rules of the primitives that have them
     # (when some composite reads priorities), then every node in pre-order.
-    n_priority = 0
-    for k in range(n_nodes):
-        if node_priority_ruleset[k] >= 0:
-            n_priority += 1
-    item_node = np.empty(n_priority + n_nodes, np.int64)
-    q = 0
-    for k in range(n_nodes):
-        if node_priority_ruleset[k] >= 0:
-            item_node[q] = k
-            q += 1
-    for k in range(n_nodes):
-        item_node[n_priority + k] = k
+    item_node, n_priority = work_list(node_priority_ruleset)
     # the agents' state
     px = np.empty(n)
     py = np.empty(n)
@@ -207,20 +244,7 @@ def run_range(
     states = np.zeros((n, p.col_low.shape[0]))
     # The angles each agent's rulesets can read: its own ruleset's and, if the tree
     # has fixed rulesets, theirs; sensing leaves the others out.
-    n_rulesets = p.rule_start.shape[0] - 1
-    reads = np.zeros(max(n_rulesets, 1), np.int64)
-    for s in range(n_rulesets):
-        for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
-            reads[s] |= angle_bit[p.used_cols[k]]
-    fixed_reads = 0
-    own_read = False
-    for k in range(n_nodes):
-        if node_ruleset[k] >= 0:
-            fixed_reads |= reads[node_ruleset[k]]
-        else:
-            own_read = True
-        if node_priority_ruleset[k] >= 0:
-            fixed_reads |= reads[node_priority_ruleset[k]]
+    reads, fixed_reads, own_read = angle_reads(p, node_ruleset, node_priority_ruleset, angle_bit)
     wanted = np.empty(n, np.int64)
     weight = np.zeros((n, n_nodes))
     motor_num = np.zeros((n, n_motor))

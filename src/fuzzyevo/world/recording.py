@@ -36,7 +36,15 @@ from fuzzyevo.fuzzy.kernels import conjunction_strength, program_strength
 from fuzzyevo.jit import njit
 from fuzzyevo.world import sensors
 from fuzzyevo.world.environments import EnvironmentBatch
-from fuzzyevo.world.episode import EnvArrays, TreeArrays, _chain, _rebound, extra_sense
+from fuzzyevo.world.episode import (
+    EnvArrays,
+    TreeArrays,
+    _chain,
+    _rebound,
+    angle_reads,
+    extra_sense,
+    work_list,
+)
 from fuzzyevo.world.features import motors
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.sensors import user_sensors
@@ -137,18 +145,7 @@ def replay_range(
     fallback = p.fallback
     n_nodes = node_ruleset.shape[0]
     # the work list, as the kernel's: priority rules first, then the nodes in pre-order
-    n_priority = 0
-    for k in range(n_nodes):
-        if node_priority_ruleset[k] >= 0:
-            n_priority += 1
-    item_node = np.empty(n_priority + n_nodes, np.int64)
-    q = 0
-    for k in range(n_nodes):
-        if node_priority_ruleset[k] >= 0:
-            item_node[q] = k
-            q += 1
-    for k in range(n_nodes):
-        item_node[n_priority + k] = k
+    item_node, n_priority = work_list(node_priority_ruleset)
     primitive_of = np.full(n_nodes, -1, np.int64)
     q = 0
     for k in range(n_nodes):
@@ -156,20 +153,7 @@ def replay_range(
             primitive_of[k] = q
             q += 1
     # the angles the agent's rulesets read, as the kernel computes them
-    n_rulesets = p.rule_start.shape[0] - 1
-    reads = np.zeros(max(n_rulesets, 1), np.int64)
-    for s in range(n_rulesets):
-        for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
-            reads[s] |= angle_bit[p.used_cols[k]]
-    fixed_reads = 0
-    own_read = False
-    for k in range(n_nodes):
-        if node_ruleset[k] >= 0:
-            fixed_reads |= reads[node_ruleset[k]]
-        else:
-            own_read = True
-        if node_priority_ruleset[k] >= 0:
-            fixed_reads |= reads[node_priority_ruleset[k]]
+    reads, fixed_reads, own_read = angle_reads(p, node_ruleset, node_priority_ruleset, angle_bit)
     states = np.zeros((1, p.col_low.shape[0]))
     rows = np.zeros(1, np.int64)
     weight = np.zeros(n_nodes)
