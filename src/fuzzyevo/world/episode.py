@@ -36,24 +36,13 @@ from fuzzyevo.jit import njit
 from fuzzyevo.world import sensors
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.step import (
-    COLLISION,
-    GOAL,
-    P_AGENT_RADIUS,
-    P_COLLISION_PENALTY,
-    P_GOAL_RADIUS,
-    P_GOAL_REWARD,
     P_INITIAL_SPEED,
-    P_MAX_SPEED,
-    P_MAX_SPEED_CHANGE,
     P_MAX_STEPS,
-    P_MAX_TURN,
-    P_MIN_SPEED,
+    RUNNING,
     TIMEOUT,
+    act,
     add_step_reward,
-    collided,
-    reached,
     sense,
-    wrap,
 )
 
 
@@ -220,12 +209,6 @@ def run_range(
     n = hi - lo
     n_nodes = node_ruleset.shape[0]
     max_steps = int(params[P_MAX_STEPS])
-    max_turn = params[P_MAX_TURN]
-    min_speed = params[P_MIN_SPEED]
-    max_speed = params[P_MAX_SPEED]
-    speed_change = params[P_MAX_SPEED_CHANGE]
-    goal_radius = params[P_GOAL_RADIUS]
-    agent_radius = params[P_AGENT_RADIUS]
     # The controller's work list: the priority rules of the primitives that have them
     # (when some composite reads priorities), then every node in pre-order.
     item_node, n_priority = work_list(node_priority_ruleset)
@@ -387,28 +370,48 @@ def run_range(
             e = agent_env[a]
             d0 = motor_den[i, 0]
             turn = motor_num[i, 0] / d0 if d0 > 0.0 else 0.0
-            # A heading that did not change keeps its cosine and sine (the same
-            # values: an angle equal to the last, and not a zero whose sign may
-            # have flipped); agents going straight are common.
-            turned = wrap(yaw[i] - turn * max_turn)
-            if turned != yaw[i] or turned == 0.0:
-                cy[i] = math.cos(turned)
-                sy[i] = math.sin(turned)
-            yaw[i] = turned
+            lift = 0.0
             if three:
                 d1 = motor_den[i, 1]
                 lift = motor_num[i, 1] / d1 if d1 > 0.0 else 0.0
-                tilted = min(0.5 * math.pi, max(-0.5 * math.pi, pitch[i] + lift * max_turn))
-                if tilted != pitch[i] or tilted == 0.0:
-                    cp[i] = math.cos(tilted)
-                    sp[i] = math.sin(tilted)
-                pitch[i] = tilted
             dl = motor_den[i, n_motor - 1]
             faster = motor_num[i, n_motor - 1] / dl if dl > 0.0 else 0.0
-            speed[i] = min(max_speed, max(min_speed, speed[i] + faster * speed_change))
-            px[i] += speed[i] * cp[i] * cy[i]
-            py[i] += speed[i] * cp[i] * sy[i]
-            pz[i] += speed[i] * sp[i]
+            (
+                px[i],
+                py[i],
+                pz[i],
+                yaw[i],
+                pitch[i],
+                cy[i],
+                sy[i],
+                cp[i],
+                sp[i],
+                speed[i],
+                score[i],
+                ended,
+            ) = act(
+                three,
+                px[i],
+                py[i],
+                pz[i],
+                yaw[i],
+                pitch[i],
+                cy[i],
+                sy[i],
+                cp[i],
+                sp[i],
+                speed[i],
+                score[i],
+                turn,
+                lift,
+                faster,
+                e,
+                obstacle_centers,
+                obstacle_radii,
+                obstacle_count,
+                goal,
+                params,
+            )
             if record:
                 trajectories[a, step + 1, 0] = px[i]
                 trajectories[a, step + 1, 1] = py[i]
@@ -417,22 +420,8 @@ def run_range(
                     trajectories[a, step + 1, 3] = yaw[i]
                     trajectories[a, step + 1, 4] = pitch[i]
                     trajectories[a, step + 1, 5] = speed[i]
-            if collided(
-                px[i],
-                py[i],
-                pz[i],
-                e,
-                obstacle_centers,
-                obstacle_radii,
-                obstacle_count,
-                agent_radius,
-            ):
-                score[i] -= params[P_COLLISION_PENALTY]
-                outcome[a] = COLLISION
-                steps_taken[a] = step + 1
-            elif reached(px[i], py[i], pz[i], e, goal, goal_radius):
-                score[i] += params[P_GOAL_REWARD]
-                outcome[a] = GOAL
+            if ended != RUNNING:
+                outcome[a] = ended
                 steps_taken[a] = step + 1
             else:
                 active[still] = i

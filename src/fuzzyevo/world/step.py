@@ -326,3 +326,74 @@ def reached(px: float, py: float, pz: float, e: int, goal: np.ndarray, radius: f
     gy = goal[e, 1] - py
     gz = goal[e, 2] - pz
     return gx * gx + gy * gy + gz * gz < radius * radius
+
+
+RUNNING = -1
+
+
+@njit(inline="always")
+def act(
+    three: bool,
+    px: float,
+    py: float,
+    pz: float,
+    yaw: float,
+    pitch: float,
+    cy: float,
+    sy: float,
+    cp: float,
+    sp: float,
+    speed: float,
+    score: float,
+    turn: float,
+    lift: float,
+    faster: float,
+    e: int,
+    obstacle_centers: np.ndarray,
+    obstacle_radii: np.ndarray,
+    obstacle_count: np.ndarray,
+    goal: np.ndarray,
+    params: np.ndarray,
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float, int]:
+    """Apply the motor commands (``turn``, ``lift`` (3D only) and ``faster``, each in
+    [-1, 1]) and end the episode if it ends: the agent turns by ``-turn * max_turn``
+    in yaw and ``+lift * max_turn`` in pitch (clamped to [-pi/2, pi/2]), changes its
+    speed by ``faster * max_speed_change`` (clamped), moves one step; then a collision
+    costs the collision penalty, else reaching the goal earns the goal reward.
+
+    Returns ``(px, py, pz, yaw, pitch, cy, sy, cp, sp, speed, score, ended)``,
+    ``ended`` being COLLISION, GOAL or RUNNING (a timeout is the caller's: it counts
+    the steps). The batch loop and the single agent (:mod:`fuzzyevo.world.agent`)
+    both step with this, so their numbers are the same bits."""
+    max_turn = params[P_MAX_TURN]
+    # A heading that did not change keeps its cosine and sine (the same values: an
+    # angle equal to the last, and not a zero whose sign may have flipped); agents
+    # going straight are common.
+    turned = wrap(yaw - turn * max_turn)
+    if turned != yaw or turned == 0.0:
+        cy = math.cos(turned)
+        sy = math.sin(turned)
+    yaw = turned
+    if three:
+        tilted = min(0.5 * math.pi, max(-0.5 * math.pi, pitch + lift * max_turn))
+        if tilted != pitch or tilted == 0.0:
+            cp = math.cos(tilted)
+            sp = math.sin(tilted)
+        pitch = tilted
+    speed = min(
+        params[P_MAX_SPEED],
+        max(params[P_MIN_SPEED], speed + faster * params[P_MAX_SPEED_CHANGE]),
+    )
+    px += speed * cp * cy
+    py += speed * cp * sy
+    pz += speed * sp
+    ended = RUNNING
+    if collided(
+        px, py, pz, e, obstacle_centers, obstacle_radii, obstacle_count, params[P_AGENT_RADIUS]
+    ):
+        score -= params[P_COLLISION_PENALTY]
+        ended = COLLISION
+    elif reached(px, py, pz, e, goal, params[P_GOAL_RADIUS]):
+        score += params[P_GOAL_REWARD]
+        ended = GOAL
+    return px, py, pz, yaw, pitch, cy, sy, cp, sp, speed, score, ended
