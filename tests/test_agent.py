@@ -1,0 +1,77 @@
+"""The single agent (world.agent) steps as the batch kernel steps, to the bit."""
+
+import numpy as np
+import pytest
+
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.tasks import (
+    example_composite,
+    get_task,
+    primitive_ruleset,
+    task_environments,
+)
+from fuzzyevo.world.agent import (
+    S_PITCH,
+    S_PX,
+    S_PZ,
+    S_SCORE,
+    S_SPEED,
+    S_STEPS,
+    S_YAW,
+    STATE_SIZE,
+    agent_reset,
+    agent_step,
+)
+from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.episode import env_arrays
+from fuzzyevo.world.features import features
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.reference import control, hierarchy
+from fuzzyevo.world.sensors import WANT_ALL
+from fuzzyevo.world.simulator import OUTCOMES
+from fuzzyevo.world.step import RUNNING
+
+WORLD = WorldParams()
+
+
+@pytest.mark.parametrize(("task", "dims"), [("ca-gs", 2), ("ca-gs-ra", 2), ("ca-gs-ra", 3)])
+def test_a_single_agent_retraces_the_batch_kernel_to_the_bit(task, dims):
+    """Driven by the controller's commands (the kernel's, which the plain-Python
+    reference computes again from the single agent's own sensed state, to a
+    tolerance), the agent is where the batch kernel's agent was after every step, with
+    the same heading and speed, and ends with the same outcome, steps and fitness."""
+    the_task = get_task(task)
+    controller = Controller(the_task, dims, "hierarchy")
+    composite = example_composite(the_task, dims)
+    environments = task_environments(the_task, dims, WORLD)[:6]
+    batch = EnvironmentBatch.of(environments)
+    recording = controller.record([composite], batch, WORLD)
+    simulated = controller.run([composite], batch, WORLD, record=True)
+    assert np.array_equal(simulated.fitness, recording.fitness)
+    root = hierarchy(composite, [(b, primitive_ruleset(b, dims)) for b in the_task.primitives])
+    names = features(dims)
+    env = env_arrays(batch)
+    params = the_task.scored(WORLD).kernel_array()
+    outcomes = set()
+    for e in range(len(environments)):
+        state = np.zeros(STATE_SIZE)
+        row = np.zeros(len(names))
+        agent_reset(state, row, dims == 3, e, env, params, WANT_ALL)
+        ended = RUNNING
+        t = 0
+        while ended == RUNNING:
+            command = recording.commands[e, t]
+            sensed = dict(zip(names, map(float, row), strict=True))
+            assert control(root, sensed, dims, False) == pytest.approx(tuple(command), abs=1e-9)
+            ended, _, _ = agent_step(state, row, command, dims == 3, e, env, params, WANT_ALL)
+            t += 1
+            assert state[S_STEPS] == t
+            assert np.array_equal(state[S_PX : S_PZ + 1], simulated.trajectories[e, t])
+            assert state[S_YAW] == recording.yaw[e, t]
+            assert state[S_PITCH] == recording.pitch[e, t]
+            assert state[S_SPEED] == recording.speed[e, t]
+        assert t == recording.steps[e]
+        assert OUTCOMES[ended] == recording.outcome_name(e)
+        assert state[S_SCORE] == simulated.fitness[e]
+        outcomes.add(OUTCOMES[ended])
+    assert outcomes - {"timeout"}  # some episode ends by the act piece's own test
