@@ -167,16 +167,24 @@ class Controller:
             raise FuzzyevoError(
                 f"the environments are {environments.dims}D, the controller {self.dims}D"
             )
-        needs = self.needs_priorities(rulesets)
-        fixed = self.fixed_rulesets(needs)
+        pack, tree, first = self.compiled(rulesets)
         n_env = len(environments)
         return _Job(
-            compile_rulesets([*fixed, *rulesets], self.schema(rulesets)),
-            self.tree(needs),
+            pack,
+            tree,
             self.task.scored(params),
             np.tile(np.arange(n_env), len(rulesets)),
-            np.repeat(np.arange(len(rulesets)) + len(fixed), n_env),
+            np.repeat(np.arange(len(rulesets)) + first, n_env),
         )
+
+    def compiled(self, rulesets: Sequence[Ruleset]) -> tuple[CompiledPack, TreeArrays, int]:
+        """The pack (the fixed rulesets, then ``rulesets``), the tree, and the pack
+        index of ``rulesets[0]``: what the kernel (or one agent's controller,
+        :mod:`fuzzyevo.world.control`) evaluates."""
+        needs = self.needs_priorities(rulesets)
+        fixed = self.fixed_rulesets(needs)
+        pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
+        return pack, self.tree(needs), len(fixed)
 
     def record(
         self,

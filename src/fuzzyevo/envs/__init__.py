@@ -3,8 +3,11 @@
 Importing this module registers, for every shipped task and world dims, an id
 ``fuzzyevo/<Task><dims>D-v0``: ``fuzzyevo/CaGs2D-v0``, ``fuzzyevo/CaGsRa3D-v0``,
 ``fuzzyevo/GoalSeek2D-v0``, ... (:data:`IDS`), made with
-``gymnasium.make(id, world=..., world_params=...)``. What the observations, actions
-and rewards are: :mod:`fuzzyevo.envs.task_env`.
+``gymnasium.make(id, world=..., world_params=...)``, and for the tasks with a behavior
+hierarchy the action-abstracted variant ``fuzzyevo/CaGs2D-DOA-v0`` (the action is the
+DOAs of the hand-made primitives). What the observations, actions and rewards are:
+:mod:`fuzzyevo.envs.task_env`; many agents per call: :class:`TaskVectorEnv`
+(:mod:`fuzzyevo.envs.vector`); a fuzzy controller as a policy: :class:`FuzzyPolicy`.
 """
 
 from __future__ import annotations
@@ -14,9 +17,20 @@ try:
 except ImportError as error:  # pragma: no cover - the rl extra is not installed
     raise ImportError("fuzzyevo.envs needs gymnasium: pip install 'fuzzyevo[rl]'") from error
 
-from fuzzyevo.envs.task_env import TaskEnv, observation_names
+from fuzzyevo.behaviors.tasks import get_task
+from fuzzyevo.envs.policy import FuzzyPolicy
+from fuzzyevo.envs.task_env import ACTIONS, TaskEnv, observation_names
+from fuzzyevo.envs.vector import TaskVectorEnv
 
-__all__ = ["IDS", "TaskEnv", "env_id", "observation_names"]
+__all__ = [
+    "ACTIONS",
+    "IDS",
+    "FuzzyPolicy",
+    "TaskEnv",
+    "TaskVectorEnv",
+    "env_id",
+    "observation_names",
+]
 
 #: The shipped tasks' names in the ids.
 TASK_NAMES = {
@@ -28,19 +42,30 @@ TASK_NAMES = {
 }
 
 
-def env_id(task: str, dims: int) -> str:
+def env_id(task: str, dims: int, action: str = "motor") -> str:
     """The registered id of a shipped task's environment in ``dims``-D worlds."""
-    return f"fuzzyevo/{TASK_NAMES[task]}{dims}D-v0"
+    suffix = "-DOA" if action == "doa" else ""
+    return f"fuzzyevo/{TASK_NAMES[task]}{dims}D{suffix}-v0"
 
 
-IDS = tuple(env_id(task, dims) for task in TASK_NAMES for dims in (2, 3))
+def _variants() -> list[tuple[str, int, str]]:
+    return [
+        (task, dims, action)
+        for task in TASK_NAMES
+        for dims in (2, 3)
+        for action in ACTIONS
+        if action == "motor" or get_task(task).has_hierarchy
+    ]
 
-for _task in TASK_NAMES:
-    for _dims in (2, 3):
-        if env_id(_task, _dims) not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id(_task, _dims),
-                entry_point="fuzzyevo.envs.task_env:TaskEnv",
-                kwargs={"task": _task, "dims": _dims},
-                disable_env_checker=False,
-            )
+
+IDS = tuple(env_id(*variant) for variant in _variants())
+
+for _task, _dims, _action in _variants():
+    if env_id(_task, _dims, _action) not in gymnasium.registry:
+        gymnasium.register(
+            id=env_id(_task, _dims, _action),
+            entry_point="fuzzyevo.envs.task_env:TaskEnv",
+            vector_entry_point="fuzzyevo.envs.vector:TaskVectorEnv",
+            kwargs={"task": _task, "dims": _dims, "action": _action},
+            disable_env_checker=False,
+        )

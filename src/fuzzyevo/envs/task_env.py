@@ -45,11 +45,22 @@ is the controller's fitness in that environment (up to the order of the addition
 ``info["fitness"]`` is the kernel's own sum, to the bit). ``terminated``: the goal or a
 collision; ``truncated``: ``max_steps`` steps.
 
+With ``action="doa"`` (the action-abstracted variant, ids ``fuzzyevo/CaGs2D-DOA-v0``
+and so on), the action is instead the degree of applicability of each of the
+hierarchy's top-level behaviors (``Box`` in [0, 1], in the hierarchy's order, e.g.
+``collision-avoidance-doa``, ``goal-seek-doa``): the hand-made primitives give the
+motor commands and the Center of Sums fuses them, as when the composite's rules give
+those DOAs (:mod:`fuzzyevo.world.control`).
+
 ``reset(options={"environment": i})`` picks the task's standard environment ``i``
-(0-39); ``{"fold": f}`` draws one of fold ``f``'s from the seeded generator; no
-option draws one of all. The world (``world``: a preset name or
-:class:`~fuzzyevo.world.params.WorldParams`; ``world_params``: fields over it) is
-the constructor's, as are the environments (default: the task's standard ones).
+(0-39); ``{"fold": f}`` draws one of fold ``f``'s from the seeded generator;
+``{"generated": True}`` makes a new one from the task's generator settings and the
+seeded generator (``reset(seed=s, options={"generated": True})`` is the same world
+for the same ``s``); no option draws one of all. The world (``world``: a preset
+name or :class:`~fuzzyevo.world.params.WorldParams`; ``world_params``: fields over
+it) is the constructor's, as are the environments (default: the task's standard
+ones). ``render_mode="rgb_array"``: :meth:`render` draws the environment and the
+path so far as the trajectory figures do (:func:`~fuzzyevo.world.plotting.render_frame`).
 """
 
 from __future__ import annotations
@@ -63,18 +74,26 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import Task, get_task, task_environments
+from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.world import sensors
-from fuzzyevo.world.agent import S_SCORE, S_STEPS, STATE_SIZE, agent_kernels
-from fuzzyevo.world.environments import Environment, EnvironmentBatch, fold_indices
+from fuzzyevo.world.agent import S_PX, S_PZ, S_SCORE, S_STEPS, STATE_SIZE, agent_kernels
+from fuzzyevo.world.control import tree_commands
+from fuzzyevo.world.environments import Environment, EnvironmentBatch, fold_indices, generate
 from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import features, motors
+from fuzzyevo.world.generators import task_world
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.plotting import geometry, render_frame
 from fuzzyevo.world.presets import world_preset
 from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import COLLISION, GOAL, RUNNING, TIMEOUT
 
-__all__ = ["TaskEnv", "observation_names"]
+__all__ = ["ACTIONS", "TaskEnv", "observation_names"]
+
+#: The action spaces: the motor commands, or the DOAs of the top-level behaviors.
+ACTIONS = ("motor", "doa")
 
 
 def observation_names(dims: int) -> tuple[str, ...]:
@@ -85,7 +104,7 @@ def observation_names(dims: int) -> tuple[str, ...]:
 class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
     """One task's world as a gymnasium environment (the module says what is what)."""
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (as gymnasium declares it)
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}  # noqa: RUF012
 
     def __init__(
         self,
@@ -95,9 +114,15 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         world_params: Mapping[str, float] | None = None,
         environments: Sequence[Environment] | None = None,
         render_mode: str | None = None,
+        action: str = "motor",
+        hierarchy: str | Hierarchy | None = None,
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"fuzzyevo environments do not render ({render_mode!r})")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode is 'rgb_array' or None, not {render_mode!r}")
+        if action not in ACTIONS:
+            raise ValueError(f"action is one of {', '.join(ACTIONS)}, not {action!r}")
+        self.render_mode = render_mode
+        self.action = action
         self.task = get_task(task) if isinstance(task, str) else task
         self.dims = sensors.check_dims(dims)
         params = world_preset(world) if isinstance(world, str) else world
@@ -111,7 +136,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"the environments must be {self.dims}D, and some")
         self._env = env_arrays(EnvironmentBatch.of(list(self.environments)))
         self._kernel_params = self.task.scored(params).kernel_array()
-        self._reset, self._step = agent_kernels(sensors.user_sensors())
+        self._reset, self._step, self._steps = agent_kernels(sensors.user_sensors())
         self.observation_names = observation_names(self.dims)
         variables = [sensors.feature(n).variable for n in self.observation_names]
         self.observation_space = spaces.Box(
@@ -119,14 +144,44 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             np.array([v.high for v in variables]),
             dtype=np.float64,
         )
-        self.action_names = motors(self.dims)
-        n_motor = len(self.action_names)
-        self.action_space = spaces.Box(-1.0, 1.0, (n_motor,), dtype=np.float64)
+        self.motor_names = motors(self.dims)
+        self.action_names = self.motor_names
+        low = -1.0
+        if action == "doa":
+            self._doa_setup(hierarchy)
+            low = 0.0
+        elif hierarchy is not None:
+            raise ValueError("a hierarchy is for action='doa' (the motor commands need none)")
+        self.action_low = low
+        self.action_space = spaces.Box(low, 1.0, (len(self.action_names),), dtype=np.float64)
         self._state = np.zeros(STATE_SIZE)
-        self._row = np.zeros(len(features(self.dims)))
+        self._states = np.zeros((1, len(features(self.dims))))
+        self._row = self._states[0]
+        self._commands = np.zeros((1, len(self.motor_names)))
+        self._path: list[np.ndarray] = []
         self._pending = 0.0  # the current state's step term, paid by the next step
         self._e = -1
         self._ended = TIMEOUT  # no episode yet: step needs a reset
+
+    def _doa_setup(self, hierarchy: str | Hierarchy | None) -> None:
+        """The fixed primitives under the hierarchy's root, compiled once."""
+        if isinstance(hierarchy, str):
+            hierarchy = resolve_hierarchy(hierarchy)
+        if hierarchy is None:
+            if not self.task.has_hierarchy:
+                raise ValueError(f"task {self.task.name} has no hierarchy: action='doa' needs one")
+            hierarchy = self.task.default_hierarchy()
+        controller = Controller(self.task, self.dims, "hierarchy", hierarchy)
+        pack, tree, _ = controller.compiled(())
+        if any(r < 0 for r in tree.node_ruleset[1:]):
+            raise ValueError(
+                f"{hierarchy.source}: action='doa' gives the root's DOAs; a node below it "
+                "is evolved (has no rules)"
+            )
+        self.hierarchy = hierarchy
+        self._pack = pack.arrays
+        self._tree = tree
+        self.action_names = tuple(hierarchy.node(c).doa for c in hierarchy.nodes[0].children)
 
     @property
     def environment(self) -> int:
@@ -135,9 +190,15 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _pick(self, options: Mapping[str, Any] | None) -> int:
         options = dict(options or {})
-        unknown = set(options) - {"environment", "fold"}
+        unknown = set(options) - {"environment", "fold", "generated"}
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)} (environment, fold)")
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)} (environment, fold, generated)"
+            )
+        if options.get("generated"):
+            if len(options) > 1:
+                raise ValueError("the reset option generated takes no environment or fold")
+            return -1
         count = len(self.environments)
         candidates = list(range(count))
         if options.get("fold") is not None:
@@ -164,17 +225,44 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self._e = self._pick(options)
+        e, env = self._e, self._env
+        if e < 0:  # a new environment: the only one of its arrays
+            self._generated = generate(
+                self.np_random, self.dims, task_world(self.task, self.params), self.task.hazards
+            )
+            e, env = 0, env_arrays(EnvironmentBatch.of([self._generated]))
+        self._arrays = (e, env)
         self._pending = self._reset(
             self._state,
             self._row,
             self.dims == 3,
-            self._e,
-            self._env,
+            e,
+            env,
             self._kernel_params,
             sensors.WANT_ALL,
         )
         self._ended = RUNNING
+        self._path = [self._state[S_PX : S_PZ + 1].copy()]
         return self._observation(), self._info()
+
+    def current_environment(self) -> Environment:
+        """The environment of the episode under way (or the last one)."""
+        if self._e == -1 and self._path:
+            return self._generated
+        if self._e < 0:
+            raise gym.error.ResetNeeded("no episode yet: call reset()")
+        return self.environments[self._e]
+
+    def render(self) -> np.ndarray | None:
+        """``rgb_array``: the environment and the path so far (None without a mode)."""
+        if self.render_mode is None:
+            return None
+        outcome = "running" if self._ended == RUNNING else OUTCOMES[self._ended]
+        title = f"{self.task.name} {self.dims}D, step {int(self._state[S_STEPS])}"
+        path = np.array(self._path) if self._path else np.zeros((1, 3))
+        return render_frame(
+            geometry(self.current_environment(), self.params.goal_radius), path, outcome, title
+        )
 
     def _checked(self, action: Any) -> np.ndarray:
         try:
@@ -183,16 +271,29 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(
                 f"an action is {len(self.action_names)} motor commands, not {action!r}"
             ) from None
+        what = "motor commands" if self.action == "motor" else "DOAs"
         if values.shape != self.action_space.shape:
             raise ValueError(
-                f"an action is {len(self.action_names)} motor commands "
+                f"an action is {len(self.action_names)} {what} "
                 f"({', '.join(self.action_names)}), shape {self.action_space.shape}, "
                 f"not shape {values.shape}"
             )
         if not np.all(np.isfinite(values)):
             raise ValueError(f"the action {values.tolist()} is not finite")
-        if np.any(np.abs(values) > 1.0):
-            raise ValueError(f"motor commands are in [-1, 1], not {values.tolist()}")
+        low = self.action_low
+        if np.any(values < low) or np.any(values > 1.0):
+            raise ValueError(f"{what} are in [{low:g}, 1], not {values.tolist()}")
+        if self.action == "doa":
+            tree_commands(
+                self._pack,
+                self._tree,
+                -1,
+                self._states,
+                values[None, :],
+                self._commands,
+                np.zeros((1, 0)),
+            )
+            return self._commands[0].copy()
         return np.ascontiguousarray(values)
 
     def step(
@@ -203,16 +304,18 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
                 "the episode has ended (or never began): call reset() before step()"
             )
         values = self._checked(action)
+        e, env = self._arrays
         ended, terminal, step_term = self._step(
             self._state,
             self._row,
             values,
             self.dims == 3,
-            self._e,
-            self._env,
+            e,
+            env,
             self._kernel_params,
             sensors.WANT_ALL,
         )
+        self._path.append(self._state[S_PX : S_PZ + 1].copy())
         reward = self._pending + terminal
         self._pending = step_term
         self._ended = int(ended)

@@ -39,7 +39,17 @@ from fuzzyevo.world.step import (
     sense,
 )
 
-__all__ = ["STATE_SIZE", "agent_kernels", "agent_reset", "agent_step"]
+__all__ = [
+    "STATE_SIZE",
+    "S_PX",
+    "S_PZ",
+    "S_SCORE",
+    "S_STEPS",
+    "agent_kernels",
+    "agent_reset",
+    "agent_step",
+    "agents_step",
+]
 
 (S_PX, S_PY, S_PZ, S_YAW, S_PITCH, S_CY, S_SY, S_CP, S_SP, S_SPEED, S_SCORE, S_STEPS) = range(12)
 STATE_SIZE = 12
@@ -189,11 +199,35 @@ def agent_step(
     return ended, terminal, step_term
 
 
+@njit()
+def agents_step(
+    states: np.ndarray,
+    rows: np.ndarray,
+    actions: np.ndarray,
+    three: bool,
+    es: np.ndarray,
+    env: EnvArrays,
+    params: np.ndarray,
+    wanted: int,
+    ended: np.ndarray,
+    terminal: np.ndarray,
+    step_term: np.ndarray,
+) -> None:
+    """:func:`agent_step` for each agent ``i`` (``states[i]``, ``rows[i]``,
+    ``actions[i]``, in environment ``es[i]``), into ``ended[i]``, ``terminal[i]`` and
+    ``step_term[i]``: many agents in one call (a vectorized environment)."""
+    for i in range(states.shape[0]):
+        ended[i], terminal[i], step_term[i] = agent_step(
+            states[i], rows[i], actions[i], three, es[i], env, params, wanted
+        )
+
+
 @functools.cache
-def agent_kernels(user: tuple[sensors.Sensor, ...]) -> tuple[Any, Any]:
-    """``(agent_reset, agent_step)`` computing the registered sensors ``user`` too: the
-    default ones when there are none, else copies made once per set."""
+def agent_kernels(user: tuple[sensors.Sensor, ...]) -> tuple[Any, Any, Any]:
+    """``(agent_reset, agent_step, agents_step)`` computing the registered sensors
+    ``user`` too: the default ones when there are none, else copies made once per set."""
     if not user:
-        return agent_reset, agent_step
+        return agent_reset, agent_step, agents_step
     sensing = _rebound(_sense, extra_sense=_chain(user))
-    return _rebound(agent_reset, _sense=sensing), _rebound(agent_step, _sense=sensing)
+    step = _rebound(agent_step, _sense=sensing)
+    return _rebound(agent_reset, _sense=sensing), step, _rebound(agents_step, agent_step=step)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -16,7 +17,12 @@ from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import OUTCOMES
 
-COLORS = {"timeout": "tab:orange", "goal": "tab:green", "collision": "tab:red"}
+COLORS = {
+    "timeout": "tab:orange",
+    "goal": "tab:green",
+    "collision": "tab:red",
+    "running": "tab:blue",  # an episode under way (a gymnasium frame)
+}
 
 
 def params_caption(params: WorldParams) -> str:
@@ -44,6 +50,46 @@ def geometry(environment: Environment, goal_radius: float) -> dict:
     }
 
 
+def draw_panel(
+    ax: Any, env: dict, path: np.ndarray, outcome: str, view: tuple[int, int, str, str]
+) -> None:
+    """One view (axes ``view[0]``, ``view[1]``, labelled ``view[2]``, ``view[3]``) of
+    an environment (:func:`geometry`) and a path (points, 3) coloured by its outcome."""
+    from matplotlib.patches import Circle
+
+    a, b, la, lb = view
+    for *center, radius in env["hazards"]:
+        ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
+    for *center, radius in env["obstacles"]:
+        ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
+    goal, start = env["goal"], env["start"]
+    ax.add_patch(Circle((goal[a], goal[b]), env["goal_radius"], color="tab:green", alpha=0.4))
+    ax.plot(path[:, a], path[:, b], color=COLORS[outcome], lw=1.2)
+    ax.plot(start[a], start[b], "ko", ms=3)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(la)
+    ax.set_ylabel(lb)
+
+
+def render_frame(env: dict, path: np.ndarray, outcome: str, title: str) -> np.ndarray:
+    """The drawing of :func:`plot_paths` for one environment as an RGB array (height,
+    width, 3) of uint8: a gymnasium ``rgb_array`` frame (3D: the x-y and x-z views)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    three = env["dims"] == 3
+    views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
+    figure = Figure(figsize=(3.6 * len(views), 3.6), dpi=80)
+    for v, view in enumerate(views):
+        ax = figure.add_subplot(1, len(views), v + 1)
+        draw_panel(ax, env, path, outcome, view)
+    figure.suptitle(title, fontsize=9)
+    figure.tight_layout()
+    canvas = FigureCanvasAgg(figure)  # no pyplot: no global state, safe in any thread
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+
+
 def plot_paths(
     path: str | Path | Sequence[str | Path],
     geometries: Sequence[dict],
@@ -58,7 +104,6 @@ def plot_paths(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle
 
     three = geometries[0]["dims"] == 3
     views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
@@ -74,19 +119,7 @@ def plot_paths(
         for v, (a, b, la, lb) in enumerate(views):
             ax = axes.flat[k * len(views) + v]
             ax.set_visible(True)
-            for *center, radius in env["hazards"]:
-                ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
-            for *center, radius in env["obstacles"]:
-                ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
-            goal, start = env["goal"], env["start"]
-            ax.add_patch(
-                Circle((goal[a], goal[b]), env["goal_radius"], color="tab:green", alpha=0.4)
-            )
-            ax.plot(paths[k][:, a], paths[k][:, b], color=COLORS[outcomes[k]], lw=1.2)
-            ax.plot(start[a], start[b], "ko", ms=3)
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_xlabel(la)
-            ax.set_ylabel(lb)
+            draw_panel(ax, env, paths[k], outcomes[k], (a, b, la, lb))
             ax.set_title(
                 f"{titles[k]}: {outcomes[k]}" + (f" ({la}-{lb})" if three else ""), fontsize=9
             )

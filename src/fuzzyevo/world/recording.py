@@ -30,11 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from fuzzyevo.fuzzy.blocks import block_sums, make_block_scratch
+from fuzzyevo.fuzzy.blocks import make_block_scratch
 from fuzzyevo.fuzzy.compiled import CompiledPack, PackArrays
-from fuzzyevo.fuzzy.kernels import conjunction_strength, program_strength
 from fuzzyevo.jit import njit
 from fuzzyevo.world import sensors
+from fuzzyevo.world.control import control_row, primitive_order
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import (
     EnvArrays,
@@ -137,21 +137,12 @@ def replay_range(
     (all NaN-filled by the caller)."""
     node_ruleset = tree.node_ruleset
     node_composite = tree.node_composite
-    node_parent = tree.node_parent
-    node_doa_output = tree.node_doa_output
     node_priority_ruleset = tree.node_priority_ruleset
-    node_priority_output = tree.node_priority_output
-    node_priority_column = tree.node_priority_column
-    fallback = p.fallback
     n_nodes = node_ruleset.shape[0]
     # the work list, as the kernel's: priority rules first, then the nodes in pre-order
     item_node, n_priority = work_list(node_priority_ruleset)
-    primitive_of = np.full(n_nodes, -1, np.int64)
-    q = 0
-    for k in range(n_nodes):
-        if node_composite[k] == 0:
-            primitive_of[k] = q
-            q += 1
+    primitive_of = primitive_order(node_composite)
+    no_doas = np.zeros(0)
     # the angles the agent's rulesets read, as the kernel computes them
     reads, fixed_reads, own_read = angle_reads(p, node_ruleset, node_priority_ruleset, angle_bit)
     states = np.zeros((1, p.col_low.shape[0]))
@@ -161,8 +152,6 @@ def replay_range(
     motor_den = np.zeros(n_motor)
     stack = np.zeros(max(p.stack_size[0], 1))
     w = make_block_scratch(p)
-    num = w.num
-    den = w.den
     for a in range(agent_env.shape[0]):
         e = agent_env[a]
         wanted = fixed_reads | (reads[agent_ruleset[a]] if own_read else 0)
@@ -210,55 +199,25 @@ def replay_range(
                 wanted,
             )
             extra_sense(row, three, px, py, pz, yaw, cy, sy, cp, sp, speed, e, env, params)
-            weight[:] = 0.0
-            weight[0] = 1.0
-            motor_num[:] = 0.0
-            motor_den[:] = 0.0
-            for item in range(item_node.shape[0]):
-                k = item_node[item]
-                priority = item < n_priority
-                if not priority and not weight[k] > 0.0:
-                    continue
-                fixed = node_priority_ruleset[k] if priority else node_ruleset[k]
-                s = fixed if fixed >= 0 else agent_ruleset[a]
-                block_sums(p, s, states, rows, 0, 1, w)
-                if priority:
-                    o = node_priority_output[k]
-                    d = den[o, 0]
-                    states[0, node_priority_column[k]] = num[o, 0] / d if d > 0.0 else fallback[o]
-                    continue
-                if want_rules:
-                    degree = w.degree[:, 0]
-                    for r in range(p.rule_start[s], p.rule_start[s + 1]):
-                        if p.prog_start[r] == p.prog_start[r + 1]:
-                            value = conjunction_strength(
-                                p.flat_start[r], p.flat_start[r + 1], p.flat_vterm, degree
-                            )
-                        else:
-                            value = program_strength(
-                                p.prog_start[r],
-                                p.prog_start[r + 1],
-                                p.prog_op,
-                                p.prog_arg,
-                                degree,
-                                stack,
-                            )
-                        strengths[a, step, k, r - p.rule_start[s]] = value
-                wk = weight[k]
-                if node_composite[k] == 1:
-                    for j in range(k + 1, n_nodes):
-                        if node_parent[j] == k:
-                            o = node_doa_output[j]
-                            d = den[o, 0]
-                            doa = num[o, 0] / d if d > 0.0 else fallback[o]
-                            weight[j] = wk * doa
-                else:
-                    g = primitive_of[k]
-                    for mm in range(n_motor):
-                        motor_num[mm] += wk * num[mm, 0]
-                        motor_den[mm] += wk * den[mm, 0]
-                        d = den[mm, 0]
-                        own[a, step, g, mm] = num[mm, 0] / d if d > 0.0 else np.nan
+            control_row(
+                p,
+                tree,
+                item_node,
+                n_priority,
+                primitive_of,
+                agent_ruleset[a],
+                states,
+                no_doas,
+                weight,
+                motor_num,
+                motor_den,
+                own[a, step],
+                want_rules,
+                strengths[a, step] if want_rules else strengths[0, 0],
+                stack,
+                rows,
+                w,
+            )
             total = 0.0
             for k in range(n_nodes):
                 if node_composite[k] == 0:

@@ -1,0 +1,102 @@
+"""Any fuzzy controller as a policy: an observation of :class:`~fuzzyevo.envs.TaskEnv`
+in, an action out, so a ruleset or a behavior hierarchy runs in any gymnasium tooling.
+
+``FuzzyPolicy(task, dims, ruleset)`` is the evolved (or hand-written) composite of the
+task's hierarchy (``kind="hierarchy"``, the default when the task has one; another
+hierarchy with ``hierarchy=``) or a single ruleset giving the motor commands
+(``kind="single"``: a monolithic controller, or a primitive alone). With
+``output="motor"`` it gives the motor commands (the action of ``action="motor"``
+environments); with ``output="doa"`` a hierarchy's DOAs of the root's children (the
+action of ``action="doa"`` environments). It evaluates the tree one state at a time
+with the batch kernel's operations (:func:`fuzzyevo.world.control.tree_commands`), so
+driving an environment with it gives the kernel's trajectory and fitness to the bit.
+
+An observation has the sensed features only; the primitives' dynamic priorities, when
+a composite reads them, are computed from it as the kernel computes them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.tasks import Task, get_task
+from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.fuzzy.rules import Ruleset
+from fuzzyevo.fuzzy.serialization import load_ruleset
+from fuzzyevo.world import sensors
+from fuzzyevo.world.control import tree_commands
+from fuzzyevo.world.features import features, motors
+
+__all__ = ["FuzzyPolicy"]
+
+
+class FuzzyPolicy:
+    """``policy(observation) -> action`` (one observation, or a batch of them)."""
+
+    def __init__(
+        self,
+        task: str | Task,
+        dims: int,
+        ruleset: Ruleset | str | Path,
+        kind: str | None = None,
+        hierarchy: str | Hierarchy | None = None,
+        output: str = "motor",
+    ) -> None:
+        self.task = get_task(task) if isinstance(task, str) else task
+        self.dims = sensors.check_dims(dims)
+        if kind is None:
+            kind = "hierarchy" if self.task.has_hierarchy or hierarchy is not None else "single"
+        if kind not in ("hierarchy", "single"):
+            raise ValueError(f"kind is hierarchy or single, not {kind!r}")
+        if output not in ("motor", "doa"):
+            raise ValueError(f"output is motor or doa, not {output!r}")
+        if output == "doa" and kind != "hierarchy":
+            raise ValueError("output='doa' needs a hierarchy (a single ruleset has no DOAs)")
+        if isinstance(hierarchy, str):
+            hierarchy = resolve_hierarchy(hierarchy)
+        if not isinstance(ruleset, Ruleset):
+            ruleset = load_ruleset(ruleset)
+        self.ruleset = ruleset
+        self.output = output
+        self.controller = Controller(self.task, self.dims, kind, hierarchy)
+        pack, self._tree, self._index = self.controller.compiled((ruleset,))
+        self._pack = pack.arrays
+        self._n_sensed = len(sensors.sensed_features(self.dims))
+        self._width = len(features(self.dims))
+        n_motor = len(motors(self.dims))
+        spec = self.controller.tree_spec if kind == "hierarchy" else None
+        self._n_doa = len(spec.nodes[0].children) if spec is not None else 0
+        self.action_size = self._n_doa if output == "doa" else n_motor
+        self._no_doas = np.zeros((1, 0))
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        values = np.asarray(observation, dtype=np.float64)
+        single = values.ndim == 1
+        rows = np.atleast_2d(values)
+        if rows.ndim != 2 or rows.shape[1] != self._n_sensed:
+            raise ValueError(
+                f"an observation has {self._n_sensed} sensed features, not shape {values.shape}"
+            )
+        n = rows.shape[0]
+        states = np.zeros((n, self._width))
+        states[:, : self._n_sensed] = rows
+        commands = np.zeros((n, len(motors(self.dims))))
+        doas = np.zeros((n, self._n_doa))
+        tree_commands(self._pack, self._tree, self._index, states, np.zeros((n, 0)), commands, doas)
+        out = doas if self.output == "doa" else commands
+        return out[0] if single else out
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """stable-baselines3's policy interface (``model.predict``), for its evaluation
+        helpers: the action, no recurrent state."""
+        return self(observation), None
