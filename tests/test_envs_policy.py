@@ -45,7 +45,7 @@ def test_a_hierarchy_as_a_policy_is_the_kernel_to_the_bit(task, dims):
     assert doas.action_size == doa_env.action_space.shape[0]
     for a, e in enumerate(picked):
         for env, policy in ((motor_env, motor), (doa_env, doas)):
-            fitness, total, steps, outcome = episode(env, policy, e)
+            fitness, total, steps, _ = episode(env, policy, e)
             assert fitness == result.fitness[a]
             assert steps == result.steps[a]
             assert total == pytest.approx(fitness, rel=1e-12, abs=1e-9)
