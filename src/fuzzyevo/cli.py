@@ -294,6 +294,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="first replay the best rulesets (for the path figures), survey the initial "
         "populations and score the control baselines, where missing (writes to the database)",
     )
+    p.add_argument(
+        "--robustness",
+        action="store_true",
+        help="a study of several experiments (levels, e.g. experiments/robustness.toml): write "
+        "robustness.md, the paper's claims decided at each level (with --replay: for each)",
+    )
     p.set_defaults(handler=cmd_report)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")

@@ -127,23 +127,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     from fuzzyevo.experiment.grid import load_experiment
     from fuzzyevo.experiment.runner import run_experiment
 
-    experiment = load_experiment(args.experiment)
-    summary = with_progress(
-        args.quiet,
-        lambda update: run_experiment(experiment, args.db, args.workers, args.scheduler, update),
-    )
-    state = "interrupted; run the same command again to resume" if summary.interrupted else "done"
-    print(
-        f"{experiment.name}: {summary.already_done + summary.finished_now} of {summary.runs} "
-        f"runs finished ({summary.finished_now} now, {summary.seconds:.1f} s); {state}"
-    )
-    if experiment.skipped:
-        print("skipped: " + ", ".join(experiment.skipped))
-    for failure in summary.failures:
-        print(f"failed: {failure}", file=sys.stderr)
-    if summary.interrupted:
-        return 130
-    return 1 if summary.failures else 0
+    status = 0
+    for experiment in load_experiment(args.experiment).parts():
+        summary = with_progress(
+            args.quiet,
+            lambda update, experiment=experiment: run_experiment(
+                experiment, args.db, args.workers, args.scheduler, update
+            ),
+        )
+        state = "interrupted; run the same command again to resume"
+        print(
+            f"{experiment.name}: {summary.already_done + summary.finished_now} of "
+            f"{summary.runs} runs finished ({summary.finished_now} now, "
+            f"{summary.seconds:.1f} s); {state if summary.interrupted else 'done'}"
+        )
+        if experiment.skipped:
+            print("skipped: " + ", ".join(experiment.skipped))
+        for failure in summary.failures:
+            print(f"failed: {failure}", file=sys.stderr)
+        if summary.interrupted:
+            return 130
+        status = status or (1 if summary.failures else 0)
+    return status
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -179,6 +184,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     if args.out is None and args.compare is None:
         raise UsageError("fuzzyevo report", "give --out DIR, --compare A B, or both")
+    if args.robustness:
+        return _robustness_report(args)
     experiment = choose_experiment(args.db, args.experiment)  # before anything is written
     comparison = None
     if args.compare is not None:  # also before anything is written: the names must match
@@ -197,6 +204,27 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(comparison)
     if args.out is not None:
         print(f"report: {write_report(args.db, args.out, experiment)}")
+    return 0
+
+
+def _robustness_report(args: argparse.Namespace) -> int:
+    from fuzzyevo.report.data import experiment_names
+    from fuzzyevo.report.robustness import write_robustness
+
+    if args.out is None or args.compare is not None or args.experiment is not None:
+        raise UsageError("fuzzyevo report", "--robustness takes --out DIR (every experiment)")
+    names = experiment_names(args.db)
+    if args.replay:
+        from fuzzyevo.experiment.baselines import compute_baselines
+        from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
+        from fuzzyevo.experiment.store import Store
+
+        with Store(args.db, create=False) as store:
+            for name in names:
+                replay_best(store, name)
+                survey_initial_populations(store, name)
+                compute_baselines(store, name)
+    print(f"report: {write_robustness(args.db, args.out, names)}")
     return 0
 
 

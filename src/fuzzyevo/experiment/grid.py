@@ -21,6 +21,10 @@ Layout::
     seeds = 30                         # 0 .. 29; or a list, e.g. [0, 5, 9]
     skip = [{ dims = 2, controller = "medium" }]   # optional: combinations left out
     name = "hand-made"                 # optional: names the block (for dependencies)
+    experiment = "paper-cluttered"     # optional: store the block's runs as another
+                                       # experiment of the database (default: the file's
+                                       # name); a study of several worlds gives each world
+                                       # its own, so each has its baselines and claims
     hierarchy = "my-tree.toml"         # optional: a behavior hierarchy file (relative to
                                        # this file) or a shipped name, instead of the task's
     generator = { name = "resampled", seed = 1 }   # optional: as at the top level
@@ -40,7 +44,7 @@ the key.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -76,10 +80,35 @@ class Experiment:
     skipped: tuple[str, ...]  # combinations left out, for the report
     planned: tuple[Planned, ...] = ()
     block_runs: tuple[tuple[str, tuple[RunSpec, ...]], ...] = ()  # named blocks' own runs
+    # spec key -> the experiment its block stores it under, where a block names one
+    stored_as: tuple[tuple[str, str], ...] = ()
 
     @property
     def run_count(self) -> int:
         return len(self.specs) + len(self.planned)
+
+    def parts(self) -> list[Experiment]:
+        """The experiments the file's runs are stored as, in the order their blocks
+        first name them: itself when no block names another (``experiment = ...``)."""
+        if not self.stored_as:
+            return [self]
+        part_of = dict(self.stored_as)
+        every = [*self.specs, *(p.spec for p in self.planned)]
+        order = list(dict.fromkeys(part_of.get(s.key(), self.name) for s in every))
+
+        def mine(spec: RunSpec, part: str) -> bool:
+            return part_of.get(spec.key(), self.name) == part
+
+        return [
+            replace(
+                self,
+                name=part,
+                specs=tuple(s for s in self.specs if mine(s, part)),
+                planned=tuple(p for p in self.planned if mine(p.spec, part)),
+                stored_as=(),
+            )
+            for part in order
+        ]
 
     def resolve(self, finished: dict[str, str]) -> list[RunSpec]:
         """Every run that can be specified now: those that need nothing, and those whose
@@ -211,6 +240,7 @@ def parse_experiment(
                 raise _fail(source, f"block[{b}].name", f"two blocks are named {label!r}")
             names[label] = b
     block_runs: dict[str, list[RunSpec]] = {}
+    stored_as: dict[str, str] = {}
     depends: dict[str, set[str]] = {}
     for b, block in enumerate(blocks):
         where = f"block[{b}]"
@@ -221,9 +251,18 @@ def parse_experiment(
             where,
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
-            | {"hierarchy", "primitives", *CHOICE_KEYS},
+            | {"hierarchy", "primitives", "experiment", *CHOICE_KEYS},
         )
         block_name = block.get("name", where)
+        stored_under = block.get("experiment", name)
+        if not isinstance(stored_under, str) or not stored_under.strip():
+            raise _fail(source, f"{where}.experiment", "must be a non-empty string")
+        if stored_under != name and "primitives" in block:
+            raise _fail(
+                source,
+                f"{where}.experiment",
+                "a block that reuses Best-of-Runs is stored with the file's experiment",
+            )
         block_choice = parse_choice(block, where, directory, choice, fail)
         for key in ("tasks", "dims", "controllers", "seeds"):
             if key not in block:
@@ -286,6 +325,8 @@ def parse_experiment(
                             seen.add(spec.key())
                             specs.append(spec)
                         block_runs.setdefault(block_name, []).append(spec)
+                        if stored_under != name:
+                            stored_as[spec.key()] = stored_under
     check_dependencies(source, planned, block_runs, depends, names, _fail)
     return Experiment(
         name,
@@ -296,6 +337,7 @@ def parse_experiment(
         tuple(skipped),
         tuple(planned),
         tuple((k, tuple(v)) for k, v in block_runs.items()),
+        tuple(stored_as.items()),
     )
 
 

@@ -190,18 +190,22 @@ def _choose(database: Path, names: list[str], experiment: str | None) -> str:
     return experiment
 
 
-def choose_experiment(database: str | Path, experiment: str | None = None) -> str:
-    """The experiment a report on ``database`` is about: ``experiment`` if the database
-    holds it, else its only one."""
+def experiment_names(database: str | Path) -> list[str]:
+    """The names of the experiments ``database`` holds, in the order they were made."""
     database = Path(database)
     db = _connect(database)
     try:
-        names = queries.experiment_names(db)
+        return queries.experiment_names(db)
     except queries.DatabaseError as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
         db.close()
-    return _choose(database, names, experiment)
+
+
+def choose_experiment(database: str | Path, experiment: str | None = None) -> str:
+    """The experiment a report on ``database`` is about: ``experiment`` if the database
+    holds it, else its only one."""
+    return _choose(Path(database), experiment_names(database), experiment)
 
 
 def _load(db: queries.Connection, database: Path, experiment: str | None) -> ReportData:

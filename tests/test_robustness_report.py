@@ -1,0 +1,99 @@
+"""A study of several levels (blocks stored as experiments of one database) and the
+robustness report: the claims decided at each level by the same rules."""
+
+import sqlite3
+import subprocess
+import sys
+
+import pytest
+
+from fuzzyevo.experiment.grid import parse_experiment
+from fuzzyevo.report.claims import check_claims
+from fuzzyevo.report.data import load
+from fuzzyevo.report.robustness import check_levels, robustness_section
+
+STUDY = """
+name = "study"
+[ge]
+population = 6
+generations = 2
+[world]
+max_steps = 300
+[[block]]
+experiment = "study-world-paper"
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["monolithic", "full", "small"]
+seeds = 2
+[[block]]
+experiment = "study-world-compact"
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["monolithic", "full", "small"]
+seeds = 2
+world = { preset = "compact", max_steps = 300 }
+"""
+
+
+def test_blocks_name_the_experiments_their_runs_are_stored_as():
+    experiment = parse_experiment(STUDY, "study.toml")
+    parts = experiment.parts()
+    assert [p.name for p in parts] == ["study-world-paper", "study-world-compact"]
+    assert [len(p.specs) for p in parts] == [6, 6]
+    assert {s.world.max_turn for s in parts[1].specs} == {0.25}
+    plain = parse_experiment(STUDY.replace('experiment = "study-world-paper"', ""), "s.toml")
+    assert [p.name for p in plain.parts()] == ["study", "study-world-compact"]
+    with pytest.raises(Exception, match=r"block\[0\]\.experiment: must be a non-empty string"):
+        parse_experiment(STUDY.replace('"study-world-paper"', '""'), "s.toml")
+
+
+def test_a_study_runs_into_one_database_and_its_report_decides_each_level(tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    db = tmp_path / "study.db"
+    cli = [sys.executable, "-m", "fuzzyevo.cli"]
+    run = subprocess.run(
+        [*cli, "run", str(study), "--db", str(db), "--workers", "1", "--quiet"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "study-world-paper: 6 of 6 runs" in run.stdout
+    assert "study-world-compact: 6 of 6 runs" in run.stdout
+    with sqlite3.connect(db) as connection:
+        names = [n for (n,) in connection.execute("SELECT name FROM experiments ORDER BY id")]
+    assert names == ["study-world-paper", "study-world-compact"]
+    report = subprocess.run(
+        [*cli, "report", str(db), "--robustness", "--replay", "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert report.returncode == 0, report.stderr
+    text = (tmp_path / "r" / "robustness.md").read_text()
+    levels = check_levels(db)
+    assert [v.world for v in levels] == ["paper, max_steps=300", "compact, max_steps=300"]
+    # the verdicts are check_claims' on each experiment alone (a slow, obvious route)
+    for level in levels:
+        alone = check_claims(load(db, level.name))
+        assert [c.verdict for c in level.claims] == [c.verdict for c in alone]
+        assert level.seeds == 2 and level.runs == 6
+    for k, claim in enumerate(levels[0].claims, start=1):
+        row = next(line for line in text.splitlines() if line.startswith(f"| {k} | "))
+        assert claim.verdict in row
+        same = levels[0].claims[k - 1].verdict == levels[1].claims[k - 1].verdict
+        assert row.endswith("| yes |" if same else "| no |")
+    paper_mean = (
+        sum(r.bor_test for r in load(db, "study-world-paper").runs if r.controller == "full") / 2
+    )
+    assert f"| ca-gs 2D full | {paper_mean:.1f} |" in text
+    assert robustness_section(levels) in text
+    bad = subprocess.run(
+        [*cli, "report", str(db), "--robustness", "--experiment", "x", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert bad.returncode == 2 and "--robustness takes --out DIR" in bad.stderr
+    assert "Traceback" not in bad.stderr
