@@ -137,3 +137,10 @@ def test_bad_arguments_are_clear_errors():
         vector.step(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="not finite"):
         vector.step(np.full((2, 2), np.nan))
+
+
+def test_gymnasium_imports_the_module_itself_from_the_id():
+    """Gymnasium 1.x has no plug-in entry point: ``module:id`` imports the module."""
+    env = gym.make("fuzzyevo.envs:fuzzyevo/CaGs2D-DOA-v0")
+    assert env.spec.id == "fuzzyevo/CaGs2D-DOA-v0"
+    assert env.action_space.shape == (2,)
