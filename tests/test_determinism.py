@@ -22,7 +22,7 @@ from fuzzyevo.experiment.store import comparable_results
 from fuzzyevo.fuzzy.integrals import gauss_legendre, quadrature_tables
 from fuzzyevo.world import standard
 from fuzzyevo.world.environments import GENERATOR_FIELDS, generate, generate_standard
-from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.params import WorldParameterError, WorldParams
 
 CORETYPES = ("SkylakeX", "Haswell", "Zen", "Sandybridge", "Prescott")
 NO_AVX512 = "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
@@ -156,3 +156,57 @@ def test_a_grid_gives_identical_databases_under_every_coretype(tmp_path):
         assert results == first, name
     # and the generations carry real numbers, not a constant: (name, key, generation, best ...)
     assert len({row[3] for row in first["generations"]}) > 1
+
+
+def test_a_later_world_field_at_its_neutral_value_changes_no_key_and_no_environment():
+    """``obstacle_scatter`` (added for the ``cluttered`` preset) is left out of what is
+    stored while it is 0, and 0 draws the random numbers the generator always drew."""
+    from fuzzyevo.experiment.parameters import RunSpec
+    from fuzzyevo.world.params import LATER_FIELDS
+
+    for name, neutral in LATER_FIELDS.items():
+        assert getattr(WorldParams(), name) == neutral
+        assert name not in WorldParams().record() and name in WorldParams().as_dict()
+    assert WorldParams(obstacle_scatter=0.25).record()["obstacle_scatter"] == 0.25
+    assert RunSpec("ca-gs", 2, "full", 3).key() == "6aebb2e0d8146ae5a08a9cd237817ee0"
+    assert "obstacle_scatter" not in standard.generator_settings(WorldParams(), True)
+    scattered = WorldParams(obstacle_scatter=0.25)
+    assert standard.generator_settings(scattered, True)["obstacle_scatter"] == 0.25
+    assert RunSpec.from_dict(RunSpec("ca-gs", 2, "full", 3, world=scattered).as_dict()).world == (
+        scattered
+    )
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_scattered_obstacles_lie_across_the_region_between_start_and_goal(dims):
+    """With ``obstacle_scatter`` s an obstacle's centre is up to s x the start-goal
+    distance from the segment's line, whatever its radius, and 15% to 85% along it;
+    near the segment (s = 0) it is within ``lateral_spread`` of its radius."""
+    rng = np.random.default_rng(5)
+    near, far = WorldParams(), WorldParams(obstacle_scatter=0.3, obstacles_min=6, obstacles_max=9)
+    offsets = {0: [], 1: []}
+    for which, params in enumerate((near, far)):
+        for _ in range(60):
+            e = generate(rng, dims, params, False)
+            length = float(np.sqrt(np.sum(e.goal**2)))
+            axis = e.goal / length
+            for c, r in zip(e.obstacle_centers, e.obstacle_radii, strict=True):
+                along = float(np.sum(c * axis)) / length
+                side = float(np.sqrt(np.sum((c - along * length * axis) ** 2)))
+                assert 0.15 - 1e-9 <= along <= 0.85 + 1e-9
+                if which == 0:
+                    assert side <= params.lateral_spread * r + 1e-9
+                else:
+                    assert side <= 0.3 * length + 1e-9
+                offsets[which].append(side / length)
+    assert max(offsets[0]) < 0.13 and max(offsets[1]) > 0.27  # 1.2 x 6 / 60 at most
+    assert 0.12 < np.mean(offsets[1]) < 0.18  # uniform on [0, 0.3]: mean 0.15
+    if dims == 3:
+        assert np.all(e.obstacle_centers[:, 2] != 0)  # off the plane: a 3D scatter
+
+
+def test_obstacle_scatter_is_a_fraction_of_the_distance():
+    with pytest.raises(WorldParameterError, match="obstacle_scatter is a fraction"):
+        WorldParams(obstacle_scatter=1.5)
+    with pytest.raises(WorldParameterError, match="obstacle_scatter must not be negative"):
+        WorldParams(obstacle_scatter=-0.1)

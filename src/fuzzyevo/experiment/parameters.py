@@ -109,7 +109,9 @@ class RunSpec:
     (None), which the spec carries whole (``as_dict`` stores it with its SHA-256), so
     a worker or another machine needs nothing else; its N environments form the same
     10 folds, of N/10 each. None leaves ``as_dict``, the key and the streams as they
-    were.
+    were. The world is stored as :meth:`WorldParams.record`: a world field added later
+    (``obstacle_scatter``) is left out while it holds its neutral value, so the keys
+    of runs stored before it existed stay as they were.
     """
 
     task: str
@@ -153,7 +155,7 @@ class RunSpec:
             "controller": self.controller,
             "seed": self.seed,
             "ge": self.ge.as_dict(),
-            "world": self.world.as_dict(),
+            "world": self.world.record(),
         }
         if self.hierarchy is not None:
             data["hierarchy"] = self.hierarchy.as_dict()

@@ -6,7 +6,9 @@ with them). Positions are stored as 3-vectors; in 2D the third coordinate is 0.
 
 The generator places obstacles and hazards where they matter: their centres lie
 along the start-goal segment, offset sideways by up to ``lateral_spread`` of their
-radii, so most environments block the straight path. Obstacles that would overlap
+radii, so most environments block the straight path (with ``obstacle_scatter`` > 0
+obstacles are scattered across the region between start and goal instead, offset
+by up to that fraction of the start-goal distance). Obstacles that would overlap
 the start or the goal area are drawn again.
 """
 
@@ -165,6 +167,7 @@ GENERATOR_FIELDS = (
     "hazard_radius_min",
     "hazard_radius_max",
     "lateral_spread",
+    "obstacle_scatter",
     "heading_spread",
     "max_elevation",
     "clearance",
@@ -179,7 +182,8 @@ def generate(
         raise FuzzyevoError(f"dims must be 2 or 3, not {dims}")
     start = np.zeros(3)
     direction = _unit(rng, dims, params)
-    goal = start + direction * rng.uniform(params.goal_distance_min, params.goal_distance_max)
+    distance = rng.uniform(params.goal_distance_min, params.goal_distance_max)
+    goal = start + direction * distance
     yaw_to_goal = math.atan2(direction[1], direction[0])
     pitch_to_goal = math.asin(max(-1.0, min(1.0, direction[2])))
     yaw = yaw_to_goal + rng.uniform(-params.heading_spread, params.heading_spread)
@@ -192,7 +196,10 @@ def generate(
         for _attempt in range(100):
             radius = rng.uniform(params.obstacle_radius_min, params.obstacle_radius_max)
             along = rng.uniform(0.15, 0.85)
-            offset = rng.uniform(0.0, params.lateral_spread) * radius
+            if params.obstacle_scatter > 0:  # across the region, whatever the radius
+                offset = rng.uniform(0.0, params.obstacle_scatter) * distance
+            else:  # near the segment (the draw every world before `cluttered` makes)
+                offset = rng.uniform(0.0, params.lateral_spread) * radius
             center = start + along * (goal - start) + offset * _perpendicular(rng, direction, dims)
             clear_start = norm(center - start) > radius + params.agent_radius + params.clearance
             clear_goal = norm(center - goal) > radius + params.goal_radius + params.clearance

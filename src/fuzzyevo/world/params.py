@@ -49,6 +49,12 @@ class WorldParams:
         hazards_min/max, hazard_radius_min/max: count and sensing radius of hazards.
         lateral_spread: obstacles and hazards are placed near the start-goal segment,
             their centre offset sideways by up to this many of their radii.
+        obstacle_scatter: if positive, obstacles are scattered across the region
+            between start and goal instead: an obstacle's centre is offset sideways by
+            up to this fraction of the start-goal distance (uniform, whatever its
+            radius; hazards keep ``lateral_spread``). 0, the default (every world before
+            the ``cluttered`` preset), keeps the placement along the segment, drawing
+            the same random numbers, so the generator's output is unchanged.
         heading_spread: the initial heading is off the goal direction by up to this
             angle (uniform; in 3D for yaw, and a third of it for pitch).
         max_elevation: in 3D, the goal's elevation seen from the start is within this.
@@ -84,6 +90,7 @@ class WorldParams:
     hazard_radius_min: float = 8.0
     hazard_radius_max: float = 15.0
     lateral_spread: float = 1.2
+    obstacle_scatter: float = 0.0
     heading_spread: float = math.pi / 2
     max_elevation: float = math.pi / 6
     clearance: float = 3.0
@@ -121,6 +128,7 @@ class WorldParams:
             "obstacles_min",
             "hazards_min",
             "lateral_spread",
+            "obstacle_scatter",
             "heading_spread",
             "max_elevation",
             "clearance",
@@ -142,6 +150,11 @@ class WorldParams:
                 raise WorldParameterError(f"world parameter {low} is above {high}")
         if not self.min_speed <= self.initial_speed <= self.max_speed:
             raise WorldParameterError("initial_speed must lie in [min_speed, max_speed]")
+        if self.obstacle_scatter > 1:
+            raise WorldParameterError(
+                "world parameter obstacle_scatter is a fraction of the start-goal distance: "
+                "at most 1"
+            )
         if self.heading_spread > math.pi or self.max_elevation >= math.pi / 2:
             raise WorldParameterError("heading_spread must be at most pi, max_elevation below pi/2")
         for name in ("max_steps", "obstacles_min", "obstacles_max", "hazards_min", "hazards_max"):
@@ -154,6 +167,22 @@ class WorldParams:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+    def record(self) -> dict[str, float]:
+        """The parameters as stored (a run's specification, and so its key; an
+        environment file's generator settings): :meth:`as_dict` without the
+        :data:`LATER_FIELDS` that hold their neutral value, so worlds that were stored
+        before a field existed keep their keys and their shipped environments."""
+        return {
+            k: v
+            for k, v in self.as_dict().items()
+            if not (k in LATER_FIELDS and v == LATER_FIELDS[k])
+        }
+
+
+#: Fields added after results were stored, each with the value that leaves a world as
+#: it was before the field existed: :meth:`WorldParams.record` leaves them out at it.
+LATER_FIELDS: dict[str, float] = {"obstacle_scatter": 0.0}
 
 
 #: The fields the kernel reads, by position (see ``simulator.P_*``).

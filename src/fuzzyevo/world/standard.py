@@ -41,9 +41,11 @@ ShippedEntry = tuple[str, int, WorldParams, bool]
 
 
 def generator_settings(params: WorldParams, hazards: bool) -> dict[str, float | int | bool]:
-    """What the generator reads: its fields of ``params``, and whether there are hazards."""
-    values = params.as_dict()
-    return {**{name: values[name] for name in GENERATOR_FIELDS}, "hazards": hazards}
+    """What the generator reads: its fields of ``params`` (as stored: without a later
+    field at its neutral value, :meth:`~fuzzyevo.world.params.WorldParams.record`), and
+    whether there are hazards."""
+    values = params.record()
+    return {**{k: values[k] for k in GENERATOR_FIELDS if k in values}, "hazards": hazards}
 
 
 def standard_environments(
