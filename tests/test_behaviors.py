@@ -56,6 +56,11 @@ def test_goalseek_environments_have_no_obstacles():
     assert all(len(e.obstacle_radii) == 0 and len(e.hazard_radii) == 0 for e in envs)
 
 
+#: The example hierarchy's least goal share, per preset: 90% in the worlds of the
+#: paper's geometry, 75% in the robustness presets (docs/robustness/presets.md).
+EXAMPLE_GOAL = {"paper": 0.9, "compact": 0.9, "cluttered": 0.75, "hazardous": 0.75}
+
+
 @pytest.mark.parametrize("preset", list(PRESETS))
 @pytest.mark.parametrize(
     ("task", "dims"), [("ca-gs", 2), ("ca-gs", 3), ("ca-gs-ra", 2), ("ca-gs-ra", 3)]
@@ -73,7 +78,7 @@ def test_sanity_baselines(task, dims, preset):
     avoid = single.run([T.primitive_ruleset("collision-avoidance", dims)], envs, params)
     assert np.mean(avoid.outcome == 1) < 0.1  # rarely reaches the goal
     hierarchy = Controller(t, dims, "hierarchy").run([T.example_composite(t, dims)], envs, params)
-    assert np.mean(hierarchy.outcome == 1) >= 0.9
+    assert np.mean(hierarchy.outcome == 1) >= EXAMPLE_GOAL[preset]
 
 
 @pytest.mark.parametrize(("task", "dims", "controller"), all_grammars())

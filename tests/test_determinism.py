@@ -45,7 +45,7 @@ from fuzzyevo.fuzzy.integrals import quadrature_tables
 from fuzzyevo.behaviors.shipped_tasks import environment_entries
 from fuzzyevo.world.environments import generate_standard
 digest = hashlib.sha256()
-for task, dims, params, hazards in environment_entries():
+for task, dims, params, hazards, _variant in environment_entries():
     digest.update(environment_bytes(generate_standard(task, dims, params, hazards)))
 nodes, weights = quadrature_tables()
 digest.update(nodes.tobytes() + weights.tobytes())
@@ -71,14 +71,33 @@ def test_generated_environments_and_quadrature_are_the_same_under_every_coretype
     assert len(set(digests.values())) == 1, digests
 
 
-@pytest.mark.parametrize(("task", "dims", "params", "hazards"), environment_entries())
-def test_the_shipped_environments_are_what_the_generator_makes(task, dims, params, hazards):
+@pytest.mark.parametrize(("task", "dims", "params", "hazards", "variant"), environment_entries())
+def test_the_shipped_environments_are_what_the_generator_makes(
+    task, dims, params, hazards, variant
+):
     generated = generate_standard(task, dims, params, hazards)
     shipped = standard.standard_environments(task, dims, params, hazards)
     assert environment_bytes(shipped) == environment_bytes(generated), (
         "the generator changed: if on purpose, run python -m fuzzyevo.behaviors.shipped_tasks"
     )
     assert all(e.dims == dims for e in shipped) and len(shipped) == 40
+    # read from its file, not generated: the file holds these settings
+    file = standard.read_environment_file(standard._path(task, dims, variant))
+    assert file.generator["settings"] == standard.generator_settings(params, hazards)
+    assert environment_bytes(file.environments.environments()) == environment_bytes(shipped)
+
+
+def test_every_shipped_file_is_an_entry_and_a_preset_reads_its_own():
+    entries = environment_entries()
+    names = {standard._path(e.task, e.dims, e.variant).name for e in entries}
+    assert names == {p.name for p in standard.DATA.glob("*.json")}
+    assert len(names) == len(entries)
+    from fuzzyevo.world.presets import world_preset
+
+    paper = standard.standard_environments("ca-gs", 2, world_preset("paper"))
+    cluttered = standard.standard_environments("ca-gs", 2, world_preset("cluttered"))
+    assert environment_bytes(paper) != environment_bytes(cluttered)
+    assert sum(len(e.obstacle_radii) for e in cluttered) > sum(len(e.obstacle_radii) for e in paper)
 
 
 def test_shipped_environments_are_read_only_for_their_generator_settings():

@@ -27,6 +27,7 @@ from fuzzyevo.world.environment_files import (
 )
 from fuzzyevo.world.environments import fold_indices
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import world_preset
 
 
 def standard_set(task: str = "ca-gs", dims: int = 2, count: int = 40) -> EnvironmentSet:
@@ -39,9 +40,13 @@ def file_data(task: str = "ca-gs", dims: int = 2, count: int = 40) -> dict:
     return json.loads(text)
 
 
-@pytest.mark.parametrize(("task", "dims"), [e[:2] for e in environment_entries()])
-def test_write_then_read_gives_the_standard_set_exactly(tmp_path, task, dims):
-    environments = task_environments(get_task(task), dims, WorldParams())
+def _entry_cases():
+    return [(e.task, e.dims, e.variant or "paper") for e in environment_entries()]
+
+
+@pytest.mark.parametrize(("task", "dims", "preset"), _entry_cases())
+def test_write_then_read_gives_the_standard_set_exactly(tmp_path, task, dims, preset):
+    environments = task_environments(get_task(task), dims, world_preset(preset))
     path = tmp_path / "set.json"
     path.write_text(format_environment_file(EnvironmentFile(environment_set(environments, "x"))))
     read = read_environment_file(path).environments.environments()
@@ -51,11 +56,13 @@ def test_write_then_read_gives_the_standard_set_exactly(tmp_path, task, dims):
     assert all(e.dims == dims for e in read)
 
 
-@pytest.mark.parametrize(("task", "dims"), [e[:2] for e in environment_entries()])
-def test_the_command_writes_the_shipped_file_byte_for_byte(tmp_path, capsys, task, dims):
+@pytest.mark.parametrize(("task", "dims", "preset"), _entry_cases())
+def test_the_command_writes_the_shipped_file_byte_for_byte(tmp_path, capsys, task, dims, preset):
     out = tmp_path / "standard.json"
-    assert main(["environments", task, "--dims", str(dims), "--out", str(out)]) == 0
-    assert out.read_bytes() == standard._path(task, dims).read_bytes()
+    command = ["environments", task, "--dims", str(dims), "--out", str(out)]
+    assert main([*command, "--world-preset", preset]) == 0
+    variant = "" if preset == "paper" else preset
+    assert out.read_bytes() == standard._path(task, dims, variant).read_bytes()
     assert "written: " in capsys.readouterr().out
 
 

@@ -28,6 +28,7 @@ from fuzzyevo.world.environment_files import (
 )
 from fuzzyevo.world.environments import Environment, fold_indices
 from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import world_preset
 
 SMALL = GEParams(population=6, generations=3)
 
@@ -146,10 +147,14 @@ def test_what_a_generator_makes_is_checked(registry):
             registry.generate_environments(name, get_task("ca-gs"), 2, WorldParams())
 
 
-@pytest.mark.parametrize(("task", "dims"), [e[:2] for e in environment_entries()])
-def test_the_standard_generator_gives_the_standard_environments(task, dims):
-    made = generators.generate_environments("standard", get_task(task), dims, WorldParams())
-    expected = task_environments(get_task(task), dims, WorldParams())
+@pytest.mark.parametrize(
+    ("task", "dims", "preset"),
+    [(e.task, e.dims, e.variant or "paper") for e in environment_entries()],
+)
+def test_the_standard_generator_gives_the_standard_environments(task, dims, preset):
+    world = world_preset(preset)
+    made = generators.generate_environments("standard", get_task(task), dims, world)
+    expected = task_environments(get_task(task), dims, world)
     assert environment_bytes(made.environments()) == environment_bytes(expected)
 
 

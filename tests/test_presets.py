@@ -3,6 +3,7 @@ presets selectable in experiment files and on the command line."""
 
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -64,8 +65,8 @@ def test_the_compact_world_is_nearly_three_valued(task, dims):
     assert np.median(reached) > 148.0 and reached.min() > 145.0 and result.steps.mean() < 150
 
 
-@pytest.mark.parametrize("preset", list(PRESETS))
-def test_presets_share_the_geometry_and_so_the_standard_environments(preset):
+@pytest.mark.parametrize("preset", ["paper", "compact"])
+def test_paper_and_compact_share_the_geometry_and_so_the_standard_environments(preset):
     params = world_preset(preset)
     for name in GENERATOR_FIELDS:
         assert getattr(params, name) == getattr(PAPER, name)
@@ -73,10 +74,117 @@ def test_presets_share_the_geometry_and_so_the_standard_environments(preset):
     assert np.mean([blocked(e, params) for e in envs]) >= 0.75
 
 
+@pytest.mark.parametrize("preset", ["cluttered", "hazardous"])
+def test_the_robustness_presets_are_paper_with_only_generator_fields_changed(preset):
+    """Time scale, sensors and fitness are ``paper``'s: only where things are differs."""
+    changed = {k for k, v in world_preset(preset).as_dict().items() if getattr(PAPER, k) != v}
+    assert changed and changed <= set(GENERATOR_FIELDS)
+
+
+def _without_runaway(ruleset):
+    """The composite with every runaway-doa consequent removed: its DOA is then 0."""
+    from dataclasses import replace
+
+    from fuzzyevo.fuzzy.rules import Rule
+
+    rules = []
+    for rule in ruleset.rules:
+        kept = tuple(c for c in rule.consequents if c.variable != "runaway-doa")
+        if kept:
+            rules.append(Rule(rule.antecedent, kept))
+    return replace(ruleset, rules=tuple(rules))
+
+
+#: docs/robustness/presets.md: what the acceptance criteria read, measured before any
+#: evolution ran in either preset: (share of environments with the straight path
+#: blocked, the example hierarchy's goal share without collision and mean fitness).
+ROBUSTNESS = {
+    ("cluttered", "ca-gs", 2): (0.75, 0.875, 103.339),
+    ("cluttered", "ca-gs", 3): (0.875, 1.0, 142.821),
+    ("cluttered", "ca-gs-ra", 2): (0.775, 0.8, 76.893),
+    ("cluttered", "ca-gs-ra", 3): (0.825, 1.0, 139.560),
+    ("hazardous", "ca-gs", 2): (1.0, 1.0, 141.641),
+    ("hazardous", "ca-gs", 3): (1.0, 1.0, 142.515),
+    ("hazardous", "ca-gs-ra", 2): (1.0, 0.975, 118.645),
+    ("hazardous", "ca-gs-ra", 3): (1.0, 0.975, 128.742),
+}
+
+
+@pytest.mark.parametrize(("preset", "task", "dims"), list(ROBUSTNESS))
+def test_the_robustness_presets_meet_their_acceptance_criteria(preset, task, dims):
+    """Criteria 1 to 4 of docs/robustness/presets.md, and the measured values."""
+    params = world_preset(preset)
+    t = T.get_task(task)
+    listed = T.task_environments(t, dims, params)
+    envs = EnvironmentBatch.of(listed)
+    is_blocked = np.array([blocked(e, params) for e in listed])
+    example = Controller(t, dims, "hierarchy").run([T.example_composite(t, dims)], envs, params)
+    single = Controller(t, dims, "single")
+    goal_seek = single.run([T.primitive_ruleset("goal-seek", dims)], envs, params)
+    avoid = single.run([T.primitive_ruleset("collision-avoidance", dims)], envs, params)
+    blocked_share, goal_share, mean = ROBUSTNESS[preset, task, dims]
+    assert is_blocked.mean() == blocked_share >= 0.75
+    assert np.mean(example.outcome == 1) == goal_share >= 0.75
+    assert example.fitness.mean() == pytest.approx(mean, abs=5e-4)
+    assert np.mean(goal_seek.outcome[is_blocked] == 2) >= 0.5
+    assert np.mean(avoid.outcome == 1) < 0.1
+
+
+def test_cluttered_scatters_more_obstacles_across_the_region():
+    """Against ``paper``: more obstacles, and far more of them off the segment."""
+    from fuzzyevo.world.environments import segment_distance
+
+    def stats(params):
+        listed = T.task_environments(T.get_task("ca-gs"), 2, params)
+        far = [
+            segment_distance(c, e.start, e.goal) > 1.2 * r + 1e-9
+            for e in listed
+            for c, r in zip(e.obstacle_centers, e.obstacle_radii, strict=True)
+        ]
+        return len(far) / len(listed), np.mean(far)
+
+    (paper_count, paper_far), (count, far) = stats(PAPER), stats(world_preset("cluttered"))
+    assert paper_far == 0.0 and far > 0.5 and count > 1.5 * paper_count
+
+
+@pytest.mark.parametrize(
+    ("dims", "cost", "paid", "paper_cost", "paper_paid"),
+    [(2, -0.008, 15.735, -0.104, 4.429), (3, -1.564, 12.034, 0.731, 3.844)],
+)
+def test_what_ignoring_runaway_costs_in_hazardous_and_paper(
+    dims, cost, paid, paper_cost, paper_paid
+):
+    """Criterion 5 (docs/robustness/presets.md) is NOT met: the example hierarchy with
+    RUNAWAY's DOA held at 0 scores as well as with it (the cost is about 0), in
+    ``hazardous`` as in ``paper``; but an agent that ignores the hazards pays about 3
+    times as much runaway term (the most RUNAWAY could save) as in ``paper``."""
+    t = T.get_task("ca-gs-ra")
+    for preset, want_cost, want_paid in (
+        ("hazardous", cost, paid),
+        ("paper", paper_cost, paper_paid),
+    ):
+        params = world_preset(preset)
+        envs = EnvironmentBatch.of(T.task_environments(t, dims, params))
+        hierarchy = Controller(t, dims, "hierarchy")
+        example = T.example_composite(t, dims)
+        shipped = hierarchy.run([example], envs, params)
+        ignoring = hierarchy.run([_without_runaway(example)], envs, params)
+        free = hierarchy.run([_without_runaway(example)], envs, replace(params, runaway_weight=0.0))
+        assert shipped.fitness.mean() - ignoring.fitness.mean() == pytest.approx(
+            want_cost, abs=5e-4
+        )
+        assert free.fitness.mean() - ignoring.fitness.mean() == pytest.approx(want_paid, abs=5e-4)
+    assert paid > 2.5 * paper_paid and paid > 10
+
+
 def test_the_default_world_is_the_paper_preset():
     assert DEFAULT_PRESET == "paper" and WorldParams() == PAPER
     assert preset_name(WorldParams()) == "paper"
     assert preset_name(world_preset("compact")) == "compact"
+    # every preset is tested above: paper and compact by their calibration, the others
+    # by their acceptance criteria (docs/robustness/presets.md)
+    assert set(PRESETS) == {"paper", "compact"} | {key[0] for key in ROBUSTNESS}
+    assert all(preset_name(world_preset(name)) == name for name in PRESETS)
     assert preset_name(WorldParams(max_steps=100)) is None
     with pytest.raises(PresetError, match="unknown world preset 'tiny' \\(choose from paper"):
         world_preset("tiny")

@@ -77,6 +77,14 @@ class Measure:
     constant_goal: float
     ignoring_runaway_mean: float  # nan for ca-gs
     ignoring_runaway_goal: float
+    # what the cost is made of (ca-gs-ra; not criteria): RUNAWAY's mean gain in the
+    # environments where both reach the goal, the example's timeouts and how many of
+    # them have the goal inside a hazard's radius, and the runaway term an agent that
+    # ignores RUNAWAY pays (what RUNAWAY could save at most: its mean over episodes)
+    gain_where_both_reach: float = np.nan
+    timeouts: int = 0
+    timeouts_goal_in_hazard: int = 0
+    ignoring_runaway_penalty: float = np.nan
 
     @property
     def runaway_cost(self) -> float:
@@ -94,6 +102,13 @@ def without_output(ruleset: Ruleset, output: str) -> Ruleset:
     return replace(ruleset, rules=tuple(rules))
 
 
+def _goal_in_hazard(environment) -> bool:
+    return any(
+        float(np.sqrt(np.sum((environment.goal - c) ** 2))) < r
+        for c, r in zip(environment.hazard_centers, environment.hazard_radii, strict=True)
+    )
+
+
 def measure(task_name: str, dims: int, world: WorldParams) -> Measure:
     task = T.get_task(task_name)
     listed = T.task_environments(task, dims, world)
@@ -105,10 +120,22 @@ def measure(task_name: str, dims: int, world: WorldParams) -> Measure:
     composite = Controller(task, dims, "hierarchy")
     example = T.example_composite(task, dims)
     shipped = composite.run([example], batch, world)
-    ignoring = (np.nan, np.nan)
+    ignoring: tuple = (np.nan, np.nan)
     if "runaway" in task.primitives:
-        ablated = composite.run([without_output(example, "runaway-doa")], batch, world)
-        ignoring = (float(ablated.fitness.mean()), float(np.mean(ablated.outcome == 1)))
+        ignorant = without_output(example, "runaway-doa")
+        ablated = composite.run([ignorant], batch, world)
+        unpenalized = composite.run([ignorant], batch, replace(world, runaway_weight=0.0))
+        assert np.array_equal(unpenalized.steps, ablated.steps)  # the weight moves nothing
+        both = (shipped.outcome == 1) & (ablated.outcome == 1)
+        goal_in_hazard = np.array([_goal_in_hazard(e) for e in listed])
+        ignoring = (
+            float(ablated.fitness.mean()),
+            float(np.mean(ablated.outcome == 1)),
+            float(np.mean((shipped.fitness - ablated.fitness)[both])),
+            int(np.sum(shipped.outcome == 0)),
+            int(np.sum((shipped.outcome == 0) & goal_in_hazard)),
+            float(np.mean(unpenalized.fitness - ablated.fitness)),
+        )
     rows = [r for r in baselines_for(task_name, dims, world, SEEDS) if r.kind == "constant"]
     return Measure(
         float(is_blocked.mean()),
@@ -177,6 +204,22 @@ def table(name: str, measures: dict[tuple[str, int], Measure]) -> list[str]:
     return lines
 
 
+def runaway_table(name: str, measures: dict[tuple[str, int], Measure]) -> list[str]:
+    """What the cost of ignoring RUNAWAY is made of (CA-GS-RA)."""
+    lines = [
+        f"| {name} | task | RUNAWAY's gain where both reach the goal | example timeouts "
+        "(goal inside a hazard) | runaway term paid when ignoring RUNAWAY |",
+        "|---|---|---|---|---|",
+    ]
+    for (task, dims), m in measures.items():
+        if task == "ca-gs-ra":
+            lines.append(
+                f"| | {task} {dims}D | {m.gain_where_both_reach:.1f} | {m.timeouts} "
+                f"({m.timeouts_goal_in_hazard}) | {m.ignoring_runaway_penalty:.1f} |"
+            )
+    return lines
+
+
 def world_measures(world: WorldParams) -> dict[tuple[str, int], Measure]:
     return {(task, dims): measure(task, dims, world) for task, dims in CASES}
 
@@ -193,6 +236,8 @@ def search(
         measures = world_measures(world)
         missed = failures(measures, hazardous, paper)
         lines += table(describe(changes), measures)
+        if hazardous:
+            lines += ["", *runaway_table(describe(changes), measures)]
         lines += ["", "accepted" if not missed else "missed: " + "; ".join(missed), ""]
         if not missed:
             cost = min(measures["ca-gs-ra", d].runaway_cost for d in (2, 3))
@@ -209,6 +254,7 @@ def main() -> None:
     lines = ["# The presets' search (output of docs/robustness/presets_search.py)", ""]
     paper = world_measures(world_preset("paper"))
     lines += ["## References", "", *table("paper", paper), ""]
+    lines += [*runaway_table("paper", paper), ""]
     lines += [*table("compact", world_measures(world_preset("compact"))), ""]
     chosen = {}
     for label, candidates, hazardous in (

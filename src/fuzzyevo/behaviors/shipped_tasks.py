@@ -24,7 +24,8 @@ from fuzzyevo.behaviors.abstractions import LEVELS
 from fuzzyevo.behaviors.tasks import Task
 from fuzzyevo.world.generators import task_world
 from fuzzyevo.world.params import WorldParams
-from fuzzyevo.world.standard import write_shipped
+from fuzzyevo.world.presets import PRESETS
+from fuzzyevo.world.standard import ShippedEntry, generator_settings, write_shipped
 
 #: The primitive tasks' worlds: no heading spread, so the agent faces the goal.
 HEADING_AT_GOAL = (("heading_spread", 0.0),)
@@ -81,13 +82,31 @@ def tasks() -> list[Task]:
     ]
 
 
-def environment_entries() -> list[tuple[str, int, WorldParams, bool]]:
+#: The tasks whose standard environments also ship for every world preset with other
+#: generator settings than the default's (the composite tasks, which robustness
+#: studies evolve in them); in those presets the other tasks' are generated on the fly.
+PRESET_TASKS = ("ca-gs", "ca-gs-ra")
+
+
+def environment_entries() -> list[ShippedEntry]:
     """The standard environments that ship as data: every shipped task, 2D and 3D, with
-    the generator settings of its worlds in the default world."""
+    the generator settings of its worlds in the default world; and :data:`PRESET_TASKS`'
+    in each preset whose generator settings for the task differ (file suffix: the
+    preset's name)."""
     entries = []
     for task in tasks():
-        params = task_world(task, WorldParams())
-        entries += [(task.name, dims, params, task.hazards) for dims in (2, 3)]
+        default = task_world(task, WorldParams())
+        entries += [ShippedEntry(task.name, dims, default, task.hazards) for dims in (2, 3)]
+        if task.name not in PRESET_TASKS:
+            continue
+        for name, preset in PRESETS.items():
+            params = task_world(task, preset)
+            if generator_settings(params, task.hazards) != generator_settings(
+                default, task.hazards
+            ):
+                entries += [
+                    ShippedEntry(task.name, dims, params, task.hazards, name) for dims in (2, 3)
+                ]
     return entries
 
 

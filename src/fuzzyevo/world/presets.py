@@ -1,4 +1,5 @@
-"""Named worlds: ``paper`` (the default) and ``compact``.
+"""Named worlds: ``paper`` (the default), ``compact``, and for the robustness study
+``cluttered`` and ``hazardous``.
 
 A preset is a complete :class:`~fuzzyevo.world.params.WorldParams`; experiment files
 (``preset = "..."`` under ``[world]`` or ``[block.world]``) and the commands
@@ -29,6 +30,40 @@ turn x 1 to 2, horizon x 1 to 3, margin 1 or 2, minimum speed x 1 to 3), judged 
 the criterion alone. The means
 (``tests/test_presets.py`` holds them): CA-GS 141.6 and 142.5 (2D, 3D), CA-GS-RA
 137.3 and 139.4, GOALSEEK 143.4 and 143.8; every one reaches the goal in 40 of 40.
+
+``cluttered`` and ``hazardous`` (docs/robustness/presets.md has the criteria, the
+search and every number; ``docs/robustness/presets_search.py`` measures them) are
+``paper`` with only generator fields changed, so their standard environments differ
+(they ship as data too: ``world/standard.py``). The acceptance criteria, fixed before
+anything was measured in them, for each composite task and dims in the 40 standard
+environments: (1) the straight path blocked in at least 75%, (2) the shipped example
+hierarchy reaching the goal without collision in at least 75%, (3) GOALSEEK alone
+colliding in at least 50% of the blocked ones, (4) COLLISIONAVOIDANCE alone reaching
+the goal in under 10%, and for ``hazardous`` (5) a hazard on the straight path in at
+least 75% of CA-GS-RA's and ignoring RUNAWAY (the example hierarchy with RUNAWAY's
+DOA held at 0) costing at least 10 points and twice its cost in ``paper``.
+
+``cluttered``: obstacles scattered across the region between start and goal
+(``obstacle_scatter`` 0.35 of the start-goal distance) and 8 to 12 of them. The search
+tried scatter 0.35, 0.25, 0.15 x obstacles (12, 18), (8, 12) and took the most
+cluttered that met every criterion (only (0.35, 12-18) and (0.25, 12-18) failed,
+on criterion 2: the example reached the goal in 57% and 50% of CA-GS 2D, and the
+second in 62% of CA-GS-RA 2D). Measured: blocked 75%,
+88%, 78%, 82% (CA-GS 2D, 3D, CA-GS-RA 2D, 3D); the example reaches the goal in 88%,
+100%, 80%, 100% with mean fitness 103.3, 142.8, 76.9, 139.6; the constant-composite
+baseline scores 95.8, 135.2, 80.2, 133.1 (``paper``: 143.0, 131.3, 130.7, 129.3).
+
+``hazardous``: 6 to 9 hazards of sensing radius 12 to 20. It does NOT meet criterion
+5: in none of the four candidates tried (hazards (4, 6), (6, 9) x radius (12, 20),
+(15, 25)) does ignoring RUNAWAY cost the example hierarchy anything (the cost is -0.0
+and -1.6 here, -0.1 and 0.7 in ``paper``; in the other candidates -7 to -24: the
+example times out where the goal lies inside a hazard, and gains at most 2.7 points
+where both versions reach the goal). What an agent that ignores the hazards pays in
+runaway term, the most RUNAWAY could save, is 15.7 and 12.0 here against 4.4 and 3.8
+in ``paper``. It was chosen by the search's stated preference (the largest cost) and
+meets criteria 1 to 4: the example reaches the goal in 98% of CA-GS-RA 2D and 3D
+(mean 118.6 and 128.7; CA-GS is ``paper``'s); the constant baseline scores 110.0 and
+122.0. ``tests/test_presets.py`` holds these numbers.
 """
 
 from __future__ import annotations
@@ -51,6 +86,14 @@ PRESETS: dict[str, WorldParams] = {
         collision_horizon=30.0,
         arrival_horizon=300.0,
         sensing_margin=1.0,
+    ),
+    # paper's time scale and fitness; obstacles scattered across the region between
+    # start and goal, and more of them (docs/robustness/presets.md)
+    "cluttered": WorldParams(obstacle_scatter=0.35, obstacles_min=8, obstacles_max=12),
+    # paper's; more and larger hazards across the path (docs/robustness/presets.md:
+    # its criterion 5, that ignoring RUNAWAY costs the example hierarchy, is not met)
+    "hazardous": WorldParams(
+        hazards_min=6, hazards_max=9, hazard_radius_min=12.0, hazard_radius_max=20.0
     ),
 }
 
