@@ -25,6 +25,7 @@ from fuzzyevo.world.environment_files import (
     EnvironmentFile,
     environment_set,
     format_environment_file,
+    read_environment_file,
 )
 from fuzzyevo.world.environments import Environment, fold_indices
 from fuzzyevo.world.params import WorldParams
@@ -306,12 +307,26 @@ def test_an_experiment_uses_a_registered_generator_and_a_file(registry, tmp_path
         ('generator = { name = "resampled", seed = -1 }\n', "",
          "e.toml: generator.seed: must be a whole number >= 0, not -1"),
         ('generator = { name = "resampled", size = 3 }\n', "",
-         "e.toml: generator: a table needs name and may have seed, nothing else"),
+         "e.toml: generator: a table needs name and may have seed and count, nothing else"),
+        ('generator = { name = "resampled", count = 25 }\n', "",
+         "e.toml: generator.count: a generator's count is a positive multiple of 10 (10 "
+         "equal folds), not 25"),
+        ('generator = { name = "resampled", count = 0 }\n', "",
+         "e.toml: generator.count: a generator's count is a positive multiple of 10"),
+        ('generator = { name = "resampled", count = 40.0 }\n', "",
+         "e.toml: generator.count: a generator's count is a positive multiple of 10"),
+        ('generator = { name = "standard", count = 40 }\n', "",
+         "e.toml: generator: the standard environments have no count"),
+        ('generator = { name = "ring", count = 20 }\n', "",
+         "e.toml: generator: the environment generator 'ring' does not take a count"),
         ("", 'environments = "walls.json"\ndims = [3]\n',
          "e.toml: block[0].environments: {dir}/walls.json: dims: the environments are 2D, not 3D"),
     ],
 )  # fmt: skip
-def test_experiment_files_say_what_is_wrong_with_their_environments(tmp_path, top, block, message):
+def test_experiment_files_say_what_is_wrong_with_their_environments(
+    registry, tmp_path, top, block, message
+):
+    registry.register_environment_generator("ring", ring)
     environments = task_environments(get_task("ca-gs"), 2, WorldParams())[:10]
     text = format_environment_file(EnvironmentFile(environment_set(environments, "walls")))
     (tmp_path / "walls.json").write_text(text)
@@ -320,3 +335,109 @@ def test_experiment_files_say_what_is_wrong_with_their_environments(tmp_path, to
     with pytest.raises(FuzzyevoError) as error:
         parse_experiment("\n".join(lines), "e.toml", directory=tmp_path)
     assert str(error.value).startswith(message.format(dir=tmp_path)), str(error.value)
+
+
+# ------------------------------------------------------------ how many environments
+
+
+def test_a_count_draws_that_many_and_extends_the_set_of_a_smaller_one():
+    """``resampled`` draws one environment after another: the first 40 of a count of
+    120 are the set of count 40, which is the set of no count (the keys of runs
+    without a count stay as they were); folds of 12."""
+    task, world = get_task("ca-gs-ra"), WorldParams()
+    default = generators.generate_environments("resampled", task, 2, world, seed=1)
+    forty = generators.generate_environments("resampled", task, 2, world, seed=1, count=40)
+    many = generators.generate_environments("resampled", task, 2, world, seed=1, count=120)
+    assert forty == default and forty.sha256 == default.sha256
+    assert many.count == 120 and many.fold_size == 12
+    assert environment_bytes(many.environments()[:40]) == environment_bytes(default.environments())
+    other = generators.generate_environments("resampled", task, 2, world, seed=2, count=120)
+    assert environment_bytes(other.environments()[:40]) != environment_bytes(default.environments())
+    spec = RunSpec("ca-gs-ra", 2, "small", 7, SMALL, environments=many)
+    ctx = evolution.context(spec)
+    assert [len(b) for b in (ctx.train, ctx.validation, ctx.test)] == [12, 12, 12]
+    expected = [many.environments()[i] for i in range(7 * 12, 8 * 12)]
+    assert np.array_equal(ctx.train.goal, [e.goal for e in expected])
+
+
+@pytest.mark.parametrize("count", [0, -10, 7, 25, True, 40.0, "40"])
+def test_a_count_is_a_positive_multiple_of_ten(count):
+    with pytest.raises(FuzzyevoError, match="a generator's count is a positive multiple of 10"):
+        generators.generate_environments(
+            "resampled", get_task("ca-gs"), 2, WorldParams(), count=count
+        )
+
+
+def test_a_count_reaches_only_a_generator_that_takes_one(registry):
+    def grid(task, dims, world, rng, count=10):
+        return ring(task, dims, world, rng) * (count // 10)
+
+    def short(task, dims, world, rng, **options):
+        return ring(task, dims, world, rng)
+
+    registry.register_environment_generator("ring", ring)
+    registry.register_environment_generator("grid", grid)
+    registry.register_environment_generator("short", short)
+    task, world = get_task("ca-gs"), WorldParams()
+    assert registry.generate_environments("ring", task, 2, world).count == 10
+    assert registry.generate_environments("grid", task, 2, world, count=30).count == 30
+    with pytest.raises(FuzzyevoError, match="generator 'ring' does not take a count"):
+        registry.generate_environments("ring", task, 2, world, count=20)
+    with pytest.raises(FuzzyevoError, match=r"generator short \(count 20\): made 10 .*not 20"):
+        registry.generate_environments("short", task, 2, world, count=20)
+
+
+COUNTED = """
+name = "counted"
+[ge]
+population = 4
+generations = 2
+[[block]]
+name = "twelve"
+tasks = ["ca-gs"]
+dims = [2]
+controllers = ["small"]
+seeds = [0, 1]
+generator = {{ name = "resampled", seed = 3{count} }}
+"""
+
+
+def test_an_experiment_file_asks_for_a_count_and_without_one_keeps_its_keys():
+    def specs(count: str):
+        return parse_experiment(COUNTED.format(count=count), "c.toml").specs
+
+    plain, forty, many = specs(""), specs(", count = 40"), specs(", count = 120")
+    assert [s.key() for s in plain] == [s.key() for s in forty]
+    assert {s.environments.count for s in many} == {120}
+    assert {s.environments.sha256 for s in many} != {s.environments.sha256 for s in plain}
+    made = generators.generate_environments(
+        "resampled", get_task("ca-gs"), 2, WorldParams(), seed=3, count=120
+    )
+    assert many[0].environments == made
+
+
+def test_the_environments_command_takes_a_count(tmp_path, capsys):
+    out = tmp_path / "e.json"
+    base = ["environments", "ca-gs", "--generator", "resampled", "--seed", "2"]
+    assert main([*base, "--count", "20", "--out", str(out)]) == 0
+    assert "20 2D environments, 10 folds of 2" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["generator"]["count"] == 20 and len(data["environments"]) == 20
+    made = generators.generate_environments(
+        "resampled", get_task("ca-gs"), 2, WorldParams(), seed=2, count=20
+    )
+    assert read_environment_file(out).environments == made  # the generator's set, exactly
+    assert main([*base, "--out", str(out)]) == 0  # without a count: as before, no key
+    assert "count" not in json.loads(out.read_text())["generator"]
+    capsys.readouterr()
+    for args, message in [
+        (["--count", "15"], "--count: a generator's count is a positive multiple of 10"),
+        (["--count", "0"], "--count: a generator's count is a positive multiple of 10"),
+    ]:
+        assert main([*base, *args, "--out", str(tmp_path / "x.json")]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.splitlines()) == 1, err
+    standard = ["environments", "ca-gs", "--count", "40", "--out", str(tmp_path / "x.json")]
+    assert main(standard) == 2
+    assert "--count: the standard environments have no count" in capsys.readouterr().err
+    assert not (tmp_path / "x.json").exists()

@@ -323,6 +323,10 @@ def _check_written_set(out: str, err: str) -> None:
     assert out.startswith("written: ") and "40 3D environments, 10 folds of 4" in out, out + err
 
 
+def _check_written_twenty(out: str, err: str) -> None:
+    assert out.startswith("written: ") and "20 2D environments, 10 folds of 2" in out, out + err
+
+
 def _check_best(out: str, err: str) -> None:
     assert out.startswith("ca-gs/2d/full/seed1: folds train 1") and "Best of Run" in out, out
 
@@ -449,6 +453,12 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_written_set,
     ),
     ("environments goalseek --dims 2", None, 0, _check_any),
+    (
+        "environments ca-gs --generator resampled --count 20 --out {tmp}/twenty.json",
+        None,
+        0,
+        _check_written_twenty,
+    ),
     ("export {db} --csv {tmp}/csv", None, 0, _check_any),
     ("export {db} --digest", None, 0, _check_any),
     ("bench --json --repeats 1 --evolution", None, 0, _check_bench),

@@ -326,6 +326,13 @@ def build_parser() -> argparse.ArgumentParser:
         "resampled: new ones from the same generator; or a registered one)",
     )
     p.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
+    p.add_argument(
+        "--count",
+        type=int,
+        metavar="N",
+        help="how many environments the generator makes (a multiple of 10: folds of N/10; "
+        "default: its own, 40 for resampled)",
+    )
     _world_arguments(p)
     p.add_argument("--out", metavar="FILE", help="write to FILE (default: standard output)")
     p.set_defaults(handler=cmd_environments)

@@ -301,26 +301,34 @@ def cmd_environments(args: argparse.Namespace) -> int:
     from fuzzyevo.behaviors.evaluation import parse_world_overrides
     from fuzzyevo.behaviors.tasks import check_dims, get_task
     from fuzzyevo.world.environment_files import EnvironmentFile, format_environment_file
-    from fuzzyevo.world.generators import generate_environments, task_world
+    from fuzzyevo.world.generators import check_count, generate_environments, task_world
     from fuzzyevo.world.standard import generator_settings
 
     task = get_task(args.task)
     check_dims(args.dims)
-    if args.generator == "standard" and args.seed:
-        raise UsageError(
-            "fuzzyevo environments",
-            "--seed: the standard environments have no seed (--generator resampled draws new ones)",
-        )
+    for option, given in (("--seed", args.seed), ("--count", args.count is not None)):
+        if args.generator == "standard" and given:
+            raise UsageError(
+                "fuzzyevo environments",
+                f"{option}: the standard environments have no {option[2:]} (--generator "
+                "resampled draws new ones)",
+            )
+    if args.count is not None:
+        try:
+            check_count(args.count)
+        except FuzzyevoError as error:
+            raise UsageError("fuzzyevo environments", f"--count: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
     if args.out:
         check_writable(Path(args.out))
-    environments = generate_environments(args.generator, task, args.dims, world, args.seed)
-    settings = generator_settings(task_world(task, world), task.hazards)
-    file = EnvironmentFile(
-        environments,
-        task.name,
-        {"name": args.generator, "seed": args.seed, "settings": settings},
+    environments = generate_environments(
+        args.generator, task, args.dims, world, args.seed, args.count
     )
+    settings = generator_settings(task_world(task, world), task.hazards)
+    made_by = {"name": args.generator, "seed": args.seed}
+    if args.count is not None:  # only when asked: the file of a request without one is as it was
+        made_by["count"] = args.count
+    file = EnvironmentFile(environments, task.name, {**made_by, "settings": settings})
     text = format_environment_file(file)
     if args.out:
         write_atomically(Path(args.out), text)

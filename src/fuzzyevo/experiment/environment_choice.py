@@ -6,9 +6,14 @@ the top level's), one of::
     environments = "walls.json"                      # a file; relative to the experiment file
     generator = "resampled"                          # a registered generator, seed 0
     generator = { name = "resampled", seed = 3 }     # ... with another seed
+    generator = { name = "resampled", count = 120 }  # ... 120 of them: folds of 12
 
 Neither means the standard environments, and so does ``generator = "standard"`` (the
-runs are then the same runs, with the same keys, as without it). A file is read once;
+runs are then the same runs, with the same keys, as without it). ``count`` (a
+positive multiple of 10) is passed to the generator only when given: without it the
+generator makes what it always made (``resampled``: 40), and as a run's spec carries
+the set, not how it was asked for, ``count = 40`` gives ``resampled`` the same runs
+and keys as no count. A file is read once;
 a generator is called once per (task, dims, world) of the block; each run's spec
 carries the set (:class:`~fuzzyevo.world.environment_files.EnvironmentSet`), so the
 workers need neither the file nor the generator.
@@ -28,7 +33,7 @@ from fuzzyevo.world.environment_files import (
     check_fits,
     read_environment_file,
 )
-from fuzzyevo.world.generators import generate_environments
+from fuzzyevo.world.generators import check_count, generate_environments
 from fuzzyevo.world.params import WorldParams
 
 KEYS = ("environments", "generator")
@@ -42,6 +47,7 @@ class EnvironmentChoice:
     file: Path | None = None
     generator: str | None = None
     seed: int = 0
+    count: int | None = None  # None: what the generator makes by default
 
 
 def parse_choice(
@@ -70,21 +76,28 @@ def parse_choice(
             path = directory / path
         return EnvironmentChoice(declared, file=path)
     seed: Any = 0
+    count: Any = None
     if isinstance(value, dict):
-        unknown = set(value) - {"name", "seed"}
+        unknown = set(value) - {"name", "seed", "count"}
         if unknown or "name" not in value:
-            raise fail(declared, "a table needs name and may have seed, nothing else")
-        value, seed = value["name"], value.get("seed", 0)
+            raise fail(declared, "a table needs name and may have seed and count, nothing else")
+        value, seed, count = value["name"], value.get("seed", 0), value.get("count")
     if not isinstance(value, str) or not value.strip():
         raise fail(declared, 'must be a generator\'s name, or { name = "NAME", seed = N }')
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise fail(f"{declared}.seed", f"must be a whole number >= 0, not {seed!r}")
-    if value == "standard" and seed:
+    if count is not None:
+        try:
+            check_count(count)
+        except FuzzyevoError as error:
+            raise fail(f"{declared}.count", str(error)) from None
+    if value == "standard" and (seed or count is not None):
         raise fail(
             declared,
-            'the standard environments have no seed (generator "resampled" draws new ones)',
+            f"the standard environments have no {'seed' if seed else 'count'} (generator "
+            '"resampled" draws new ones)',
         )
-    return EnvironmentChoice(declared, generator=value, seed=seed)
+    return EnvironmentChoice(declared, generator=value, seed=seed, count=count)
 
 
 @dataclass
@@ -101,7 +114,7 @@ class EnvironmentResolver:
     ) -> EnvironmentSet | None:
         if choice is None or choice.generator == "standard":
             return None
-        key = (choice.file, choice.generator, choice.seed, task.name, dims, world)
+        key = (choice.file, choice.generator, choice.seed, choice.count, task.name, dims, world)
         if key not in self.made:
             try:
                 self.made[key] = self._make(choice, task, dims, world)
@@ -118,6 +131,8 @@ class EnvironmentResolver:
             environments = self.files[choice.file]
         else:
             assert choice.generator is not None
-            environments = generate_environments(choice.generator, task, dims, world, choice.seed)
+            environments = generate_environments(
+                choice.generator, task, dims, world, choice.seed, choice.count
+            )
         check_fits(environments, task, dims, world)
         return environments

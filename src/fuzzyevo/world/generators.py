@@ -14,10 +14,18 @@ A generator is a function ``generator(task, dims, world, rng) -> list[Environmen
 It returns the environments in fold order (10 folds: a multiple of 10 of them), which
 are checked like a file's (:func:`~fuzzyevo.world.environment_files.environment_set`).
 
+A generator may also take a keyword ``count``, the number of environments to make
+(a positive multiple of 10: :func:`check_count`); it is passed only when one is asked
+for (``generator = { name = "resampled", count = 120 }``, ``--count 120``), so a
+generator without it serves every request without one, and a request without one
+makes what it always made.
+
 Shipped: ``standard`` (the task's standard environments: the paper's generator from
-the task's fixed seed; ``rng`` is not used) and ``resampled`` (40 new environments from
-the same generator and world settings, drawn from ``rng``: a fresh set per seed, e.g.
-to test on environments no one tuned anything on). Register others with
+the task's fixed seed; ``rng`` is not used; no count: they are 40) and ``resampled``
+(``count`` new environments, 40 by default, from the same generator and world
+settings, drawn from ``rng``: a fresh set per seed, e.g. to test on environments no
+one tuned anything on, or 120 for folds of 12. The draws are made in order, so the
+first 40 of a count of 120 are the set of count 40 with the same seed). Register others with
 :func:`register_environment_generator`, or from another package through the entry
 point group ``fuzzyevo.environments`` (``name = "package.module:function"``), which is
 read the first time a generator is looked up, and each entry point loaded when its
@@ -31,6 +39,7 @@ workers need neither the generator nor its package.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -40,7 +49,7 @@ import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.world.environment_files import EnvironmentSet, TaskLike, environment_set
-from fuzzyevo.world.environments import STANDARD_COUNT, Environment, generate
+from fuzzyevo.world.environments import FOLDS, STANDARD_COUNT, Environment, generate
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.standard import standard_environments
 
@@ -48,7 +57,7 @@ GROUP = "fuzzyevo.environments"
 #: Mixed into every generator's seed (as ``STANDARD_SEED`` is into the standard sets').
 GENERATOR_SEED = 20_260_100
 
-Generator = Callable[[TaskLike, int, WorldParams, np.random.Generator], Sequence[Environment]]
+Generator = Callable[..., Sequence[Environment]]  # (task, dims, world, rng[, count=N])
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
 
@@ -132,17 +141,57 @@ def generator_rng(name: str, task: str, dims: int, seed: int) -> np.random.Gener
     )
 
 
+def check_count(count: object) -> int:
+    """``count`` if it is a number of environments a generator may be asked for: a
+    positive whole multiple of 10 (10 equal folds)."""
+    if isinstance(count, bool) or not isinstance(count, int) or count <= 0 or count % FOLDS:
+        raise GeneratorError(
+            f"a generator's count is a positive multiple of {FOLDS} ({FOLDS} equal folds), "
+            f"not {count!r}"
+        )
+    return count
+
+
+def takes_count(function: Generator) -> bool:
+    """The generator accepts the keyword ``count``."""
+    try:
+        parameters = inspect.signature(function).parameters.values()
+    except (TypeError, ValueError):  # a callable without a signature: do not guess
+        return False
+    return any(
+        p.kind is inspect.Parameter.VAR_KEYWORD
+        or (p.name == "count" and p.kind is not inspect.Parameter.POSITIONAL_ONLY)
+        for p in parameters
+    )
+
+
 def generate_environments(
-    name: str, task: TaskLike, dims: int, world: WorldParams, seed: int = 0
+    name: str,
+    task: TaskLike,
+    dims: int,
+    world: WorldParams,
+    seed: int = 0,
+    count: int | None = None,
 ) -> EnvironmentSet:
-    """Call the generator ``name`` and check what it made."""
+    """Call the generator ``name`` (with ``count``, if given) and check what it made."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise GeneratorError(f"a generator's seed is a whole number >= 0, not {seed!r}")
     function = environment_generator(name)
-    made = function(task, dims, world, generator_rng(name, task.name, dims, seed))
-    origin = f"generator {name}" + (f" (seed {seed})" if seed else "")
+    rng = generator_rng(name, task.name, dims, seed)
+    if count is None:
+        made = function(task, dims, world, rng)
+    else:
+        check_count(count)
+        if not takes_count(function):
+            raise GeneratorError(f"the environment generator {name!r} does not take a count")
+        made = function(task, dims, world, rng, count=count)
+    details = [f"seed {seed}"] if seed else []
+    details += [f"count {count}"] if count is not None else []
+    origin = f"generator {name}" + (f" ({', '.join(details)})" if details else "")
     if not isinstance(made, Sequence):
         raise GeneratorError(f"{origin}: returned {type(made).__name__}, not a list")
+    if count is not None and len(made) != count:
+        raise GeneratorError(f"{origin}: made {len(made)} environments, not {count}")
     return environment_set(list(made), origin)
 
 
@@ -168,11 +217,16 @@ def standard(
 
 
 def resampled(
-    task: TaskLike, dims: int, world: WorldParams, rng: np.random.Generator
+    task: TaskLike,
+    dims: int,
+    world: WorldParams,
+    rng: np.random.Generator,
+    count: int = STANDARD_COUNT,
 ) -> list[Environment]:
-    """40 new environments from the standard sets' generator, drawn from ``rng``."""
+    """``count`` new environments from the standard sets' generator, drawn from ``rng``
+    one after another (so a larger count extends a smaller one's set)."""
     params = task_world(task, world)
-    return [generate(rng, dims, params, task.hazards) for _ in range(STANDARD_COUNT)]
+    return [generate(rng, dims, params, task.hazards) for _ in range(check_count(count))]
 
 
 _BUILTIN: dict[str, Generator] = {"standard": standard, "resampled": resampled}

@@ -39,7 +39,6 @@ from fuzzyevo.world.params import WorldParams
 DATA = Path(__file__).resolve().parent / "data" / "environments"
 
 
-
 class ShippedEntry(NamedTuple):
     """What ships as data, one file each: a task's environments for one generator
     setting. The list is the task registry's (``fuzzyevo.behaviors.shipped_tasks``,
