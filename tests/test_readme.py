@@ -305,6 +305,14 @@ def _check_done(out: str, err: str) -> None:
     assert "2 of 2 runs finished" in out, out + err
 
 
+def _check_planned(out: str, err: str) -> None:
+    assert out.startswith("readme: 2 runs\n  block[0]: 2 runs (1 tasks x 1 dims"), out + err
+
+
+def _check_block_done(out: str, err: str) -> None:
+    assert "readme/block[0]: 2 of 2 runs finished" in out, out + err
+
+
 def _check_report(out: str, err: str) -> None:
     assert out.startswith("report: ") and Path(out.split()[1]).exists()
 
@@ -421,6 +429,13 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_why,
     ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
+    ("run {tmp}/readme.toml --dry-run", None, 0, _check_planned),
+    (
+        "run {tmp}/readme.toml --db {tmp}/block.db --block block[0] --workers 1 --quiet",
+        None,
+        0,
+        _check_block_done,
+    ),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
     ("report {worlds} --compare spread=1.2 spread=3.0", None, 0, _check_compare),

@@ -257,7 +257,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("run", help="run an experiment grid into a results database")
     p.add_argument("experiment", help="an experiment file (TOML), e.g. experiments/paper.toml")
     p.add_argument(
-        "--db", required=True, help="the results database (SQLite); resumes if it exists"
+        "--db",
+        help="the results database (SQLite; required but with --dry-run); resumes if it exists",
+    )
+    p.add_argument(
+        "--block",
+        action="append",
+        metavar="NAME",
+        help="run only this block (repeatable; unnamed blocks are block[0], block[1], ...), "
+        "as its own experiment NAME/BLOCK, with its own control baselines and report",
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="list the runs, block by block, with each block's world and environments; run nothing",
     )
     _grid_arguments(p)
     p.set_defaults(handler=cmd_run)

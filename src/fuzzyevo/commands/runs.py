@@ -123,27 +123,74 @@ def with_progress(quiet: bool, call):
             bar.stop()
 
 
+def plan(experiment) -> list[str]:
+    """What ``run --dry-run`` prints: the experiment's runs, block by block, with each
+    block's world and environments."""
+    from fuzzyevo.world.presets import preset_name
+
+    lines = [f"{experiment.name}: {experiment.run_count} runs"]
+    for block, specs in experiment.block_runs:
+        sizes = [len({getattr(s, k) for s in specs}) for k in ("task", "dims", "controller")]
+        seeds = len({s.seed for s in specs})
+        worlds = {preset_name(s.world) or world_note(s.world) for s in specs}
+        sets = {s.environments for s in specs}
+        where = "; ".join(
+            sorted(
+                {
+                    f"{e.origin or 'environments'}, folds of {e.fold_size}"
+                    if e
+                    else "the standard environments, folds of 4"
+                    for e in sets
+                }
+            )
+        )
+        lines.append(
+            f"  {block}: {len(specs)} runs ({sizes[0]} tasks x {sizes[1]} dims x {sizes[2]} "
+            f"controllers x {seeds} seeds); world: {', '.join(sorted(worlds))}; {where}"
+        )
+    return lines
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from fuzzyevo.experiment.grid import load_experiment
     from fuzzyevo.experiment.runner import run_experiment
 
-    experiment = load_experiment(args.experiment)
-    summary = with_progress(
-        args.quiet,
-        lambda update: run_experiment(experiment, args.db, args.workers, args.scheduler, update),
-    )
-    state = "interrupted; run the same command again to resume" if summary.interrupted else "done"
-    print(
-        f"{experiment.name}: {summary.already_done + summary.finished_now} of {summary.runs} "
-        f"runs finished ({summary.finished_now} now, {summary.seconds:.1f} s); {state}"
-    )
-    if experiment.skipped:
-        print("skipped: " + ", ".join(experiment.skipped))
-    for failure in summary.failures:
-        print(f"failed: {failure}", file=sys.stderr)
-    if summary.interrupted:
-        return 130
-    return 1 if summary.failures else 0
+    if args.db is None and not args.dry_run:
+        raise UsageError("fuzzyevo run", "the following arguments are required: --db")
+    blocks = args.block or [None]
+    if len(set(blocks)) < len(blocks):
+        raise UsageError("fuzzyevo run", "--block: a block is named twice")
+    experiments = [load_experiment(args.experiment, block) for block in blocks]
+    if args.dry_run:
+        for experiment in experiments:
+            print("\n".join(plan(experiment)))
+        if len(experiments) > 1:
+            print(f"in all: {sum(e.run_count for e in experiments)} runs")
+        return 0
+    status = 0
+    for experiment in experiments:
+        summary = with_progress(
+            args.quiet,
+            lambda update, e=experiment: run_experiment(
+                e, args.db, args.workers, args.scheduler, update
+            ),
+        )
+        state = (
+            "interrupted; run the same command again to resume" if summary.interrupted else "done"
+        )
+        print(
+            f"{experiment.name}: {summary.already_done + summary.finished_now} of "
+            f"{summary.runs} runs finished ({summary.finished_now} now, "
+            f"{summary.seconds:.1f} s); {state}"
+        )
+        if experiment.skipped:
+            print("skipped: " + ", ".join(experiment.skipped))
+        for failure in summary.failures:
+            print(f"failed: {failure}", file=sys.stderr)
+        if summary.interrupted:
+            return 130
+        status = 1 if summary.failures else status
+    return status
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:

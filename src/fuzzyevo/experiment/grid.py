@@ -177,6 +177,16 @@ def parse_experiment(
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
+    return experiment_from_data(data, source, world, directory)
+
+
+def experiment_from_data(
+    data: dict,
+    source: str = "<experiment>",
+    world: WorldParams | None = None,
+    directory: Path | None = None,
+) -> Experiment:
+    """The experiment of an experiment file's parsed TOML (see :func:`parse_experiment`)."""
     _check_keys(
         source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
     )
@@ -299,7 +309,38 @@ def parse_experiment(
     )
 
 
-def load_experiment(path: str | Path) -> Experiment:
+def block_data(data: dict, block: str, source: str) -> dict:
+    """An experiment file's TOML with only the block called ``block`` (a block without
+    a name is ``block[i]``, by position), as an experiment of its own named
+    ``<name>/<block>``: so its runs are one experiment, with their own control
+    baselines and report (which pair with the runs of one world and one environment
+    set). A block that reuses another's runs cannot stand alone, and says so."""
+    blocks = data.get("block")
+    if not isinstance(blocks, list):
+        raise _fail(source, "block", "at least one [[block]] is required")
+    labels = [
+        b.get("name", f"block[{i}]") if isinstance(b, dict) else f"block[{i}]"
+        for i, b in enumerate(blocks)
+    ]
+    if block not in labels:
+        raise _fail(source, "block", f"no block {block!r} (the blocks: {', '.join(labels)})")
+    chosen = blocks[labels.index(block)]
+    primitives = chosen.get("primitives") if isinstance(chosen, dict) else None
+    if isinstance(primitives, dict) and any(
+        isinstance(v, dict) and "block" in v for v in primitives.values()
+    ):
+        raise _fail(
+            source, block, "reuses another block's runs: run the experiment whole, not one block"
+        )
+    name = data.get("name")
+    if not isinstance(name, str) or not name.strip():
+        return {**data, "block": [chosen]}  # the parse says what is wrong with the name
+    return {**data, "name": f"{name}/{block}", "block": [chosen]}
+
+
+def load_experiment(path: str | Path, block: str | None = None) -> Experiment:
+    """The experiment file at ``path``; ``block``: only that block, as the experiment
+    ``<name>/<block>`` (:func:`block_data`)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -309,7 +350,14 @@ def load_experiment(path: str | Path) -> Experiment:
         raise ExperimentError(f"{path}: cannot read ({error.strerror})") from None
     except UnicodeDecodeError:
         raise ExperimentError(f"{path}: not UTF-8 text") from None
-    return parse_experiment(text, str(path), directory=path.parent)
+    if block is None:
+        return parse_experiment(text, str(path), directory=path.parent)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ExperimentError(f"{path}: {error}") from None
+    data = block_data(data, block, str(path))
+    return experiment_from_data(data, str(path), directory=path.parent)
 
 
 #: Experiments shipped with the package (``experiments/`` in the repository holds
