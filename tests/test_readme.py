@@ -305,6 +305,10 @@ def _check_done(out: str, err: str) -> None:
     assert "2 of 2 runs finished" in out, out + err
 
 
+def _check_planned(out: str, err: str) -> None:
+    assert out.startswith("readme: 2 runs\n  block[0]: 2 runs (1 tasks x 1 dims"), out + err
+
+
 def _check_report(out: str, err: str) -> None:
     assert out.startswith("report: ") and Path(out.split()[1]).exists()
 
@@ -321,6 +325,10 @@ def _check_evolve(out: str, err: str) -> None:
 
 def _check_written_set(out: str, err: str) -> None:
     assert out.startswith("written: ") and "40 3D environments, 10 folds of 4" in out, out + err
+
+
+def _check_written_twenty(out: str, err: str) -> None:
+    assert out.startswith("written: ") and "20 2D environments, 10 folds of 2" in out, out + err
 
 
 def _check_best(out: str, err: str) -> None:
@@ -417,8 +425,10 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_why,
     ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
+    ("run {tmp}/readme.toml --dry-run", None, 0, _check_planned),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
+    ("report {db} --out {tmp}/levels --robustness --replay", None, 0, _check_report),
     ("report {worlds} --compare spread=1.2 spread=3.0", None, 0, _check_compare),
     (
         "evolve ca-gs --dims 2 --controller large --seed 4 --generations 2 --population 6 "
@@ -449,6 +459,12 @@ EXAMPLES: list[tuple[str, str | None, int, object]] = [
         _check_written_set,
     ),
     ("environments goalseek --dims 2", None, 0, _check_any),
+    (
+        "environments ca-gs --generator resampled --count 20 --out {tmp}/twenty.json",
+        None,
+        0,
+        _check_written_twenty,
+    ),
     ("export {db} --csv {tmp}/csv", None, 0, _check_any),
     ("export {db} --digest", None, 0, _check_any),
     ("bench --json --repeats 1 --evolution", None, 0, _check_bench),
@@ -583,6 +599,8 @@ INLINE = {
     ): "test_the_opening_animation_command",
     "fuzzyevo report DB --out DIR": "test_table_examples",
     "fuzzyevo report DB --compare A B": "test_table_examples",
+    "fuzzyevo report DB --robustness": "test_table_examples",
+    "fuzzyevo report DB --robustness --replay --out DIR": "test_table_examples",
     "fuzzyevo reproduce": "test_the_whole_reproduction_starts_and_stops_cleanly",
     "fuzzyevo export RULES --format text": "test_table_examples",
     "fuzzyevo export": "test_table_examples",

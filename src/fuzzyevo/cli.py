@@ -257,7 +257,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("run", help="run an experiment grid into a results database")
     p.add_argument("experiment", help="an experiment file (TOML), e.g. experiments/paper.toml")
     p.add_argument(
-        "--db", required=True, help="the results database (SQLite); resumes if it exists"
+        "--db",
+        help="the results database (SQLite; required but with --dry-run); resumes if it exists",
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="list the runs, block by block, with each block's world and environments; run nothing",
     )
     _grid_arguments(p)
     p.set_defaults(handler=cmd_run)
@@ -332,6 +338,13 @@ def build_parser() -> argparse.ArgumentParser:
         "resampled: new ones from the same generator; or a registered one)",
     )
     p.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
+    p.add_argument(
+        "--count",
+        type=int,
+        metavar="N",
+        help="how many environments the generator makes (a multiple of 10: folds of N/10; "
+        "default: its own, 40 for resampled)",
+    )
     _world_arguments(p)
     p.add_argument("--out", metavar="FILE", help="write to FILE (default: standard output)")
     p.set_defaults(handler=cmd_environments)

@@ -123,23 +123,63 @@ def with_progress(quiet: bool, call):
             bar.stop()
 
 
+def plan(experiment) -> list[str]:
+    """What ``run --dry-run`` prints: the experiment's runs, block by block, with each
+    block's world and environments."""
+    from fuzzyevo.world.presets import preset_name
+
+    lines = [f"{experiment.name}: {experiment.run_count} runs"]
+    for block, specs in experiment.block_runs:
+        sizes = [len({getattr(s, k) for s in specs}) for k in ("task", "dims", "controller")]
+        seeds = len({s.seed for s in specs})
+        worlds = {preset_name(s.world) or world_note(s.world) for s in specs}
+        sets = {s.environments for s in specs}
+        where = "; ".join(
+            sorted(
+                {
+                    f"{e.origin or 'environments'}, folds of {e.fold_size}"
+                    if e
+                    else "the standard environments, folds of 4"
+                    for e in sets
+                }
+            )
+        )
+        lines.append(
+            f"  {block}: {len(specs)} runs ({sizes[0]} tasks x {sizes[1]} dims x {sizes[2]} "
+            f"controllers x {seeds} seeds); world: {', '.join(sorted(worlds))}; {where}"
+        )
+    return lines
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from fuzzyevo.experiment.grid import load_experiment
     from fuzzyevo.experiment.runner import run_experiment
 
+    if args.db is None and not args.dry_run:
+        raise UsageError("fuzzyevo run", "the following arguments are required: --db")
+    # a file whose blocks name experiments (experiment = NAME) is several experiments
+    experiments = load_experiment(args.experiment).parts()
+    if args.dry_run:
+        for experiment in experiments:
+            print("\n".join(plan(experiment)))
+        if len(experiments) > 1:
+            print(f"in all: {sum(e.run_count for e in experiments)} runs")
+        return 0
     status = 0
-    for experiment in load_experiment(args.experiment).parts():
+    for experiment in experiments:
         summary = with_progress(
             args.quiet,
-            lambda update, experiment=experiment: run_experiment(
-                experiment, args.db, args.workers, args.scheduler, update
+            lambda update, e=experiment: run_experiment(
+                e, args.db, args.workers, args.scheduler, update
             ),
         )
-        state = "interrupted; run the same command again to resume"
+        state = (
+            "interrupted; run the same command again to resume" if summary.interrupted else "done"
+        )
         print(
             f"{experiment.name}: {summary.already_done + summary.finished_now} of "
             f"{summary.runs} runs finished ({summary.finished_now} now, "
-            f"{summary.seconds:.1f} s); {state if summary.interrupted else 'done'}"
+            f"{summary.seconds:.1f} s); {state}"
         )
         if experiment.skipped:
             print("skipped: " + ", ".join(experiment.skipped))
@@ -147,7 +187,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"failed: {failure}", file=sys.stderr)
         if summary.interrupted:
             return 130
-        status = status or (1 if summary.failures else 0)
+        status = 1 if summary.failures else status
     return status
 
 
@@ -329,26 +369,34 @@ def cmd_environments(args: argparse.Namespace) -> int:
     from fuzzyevo.behaviors.evaluation import parse_world_overrides
     from fuzzyevo.behaviors.tasks import check_dims, get_task
     from fuzzyevo.world.environment_files import EnvironmentFile, format_environment_file
-    from fuzzyevo.world.generators import generate_environments, task_world
+    from fuzzyevo.world.generators import check_count, generate_environments, task_world
     from fuzzyevo.world.standard import generator_settings
 
     task = get_task(args.task)
     check_dims(args.dims)
-    if args.generator == "standard" and args.seed:
-        raise UsageError(
-            "fuzzyevo environments",
-            "--seed: the standard environments have no seed (--generator resampled draws new ones)",
-        )
+    for option, given in (("--seed", args.seed), ("--count", args.count is not None)):
+        if args.generator == "standard" and given:
+            raise UsageError(
+                "fuzzyevo environments",
+                f"{option}: the standard environments have no {option[2:]} (--generator "
+                "resampled draws new ones)",
+            )
+    if args.count is not None:
+        try:
+            check_count(args.count)
+        except FuzzyevoError as error:
+            raise UsageError("fuzzyevo environments", f"--count: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
     if args.out:
         check_writable(Path(args.out))
-    environments = generate_environments(args.generator, task, args.dims, world, args.seed)
-    settings = generator_settings(task_world(task, world), task.hazards)
-    file = EnvironmentFile(
-        environments,
-        task.name,
-        {"name": args.generator, "seed": args.seed, "settings": settings},
+    environments = generate_environments(
+        args.generator, task, args.dims, world, args.seed, args.count
     )
+    settings = generator_settings(task_world(task, world), task.hazards)
+    made_by = {"name": args.generator, "seed": args.seed}
+    if args.count is not None:  # only when asked: the file of a request without one is as it was
+        made_by["count"] = args.count
+    file = EnvironmentFile(environments, task.name, {**made_by, "settings": settings})
     text = format_environment_file(file)
     if args.out:
         write_atomically(Path(args.out), text)

@@ -105,6 +105,11 @@ class Experiment:
                 name=part,
                 specs=tuple(s for s in self.specs if mine(s, part)),
                 planned=tuple(p for p in self.planned if mine(p.spec, part)),
+                block_runs=tuple(
+                    (block, runs)
+                    for block, runs in self.block_runs
+                    if all(mine(s, part) for s in runs)
+                ),
                 stored_as=(),
             )
             for part in order
@@ -206,6 +211,16 @@ def parse_experiment(
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
+    return experiment_from_data(data, source, world, directory)
+
+
+def experiment_from_data(
+    data: dict,
+    source: str = "<experiment>",
+    world: WorldParams | None = None,
+    directory: Path | None = None,
+) -> Experiment:
+    """The experiment of an experiment file's parsed TOML (see :func:`parse_experiment`)."""
     _check_keys(
         source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
     )
