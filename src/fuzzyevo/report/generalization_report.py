@@ -1,0 +1,170 @@
+"""The whole generalization analysis of a results database: every table of
+:mod:`~fuzzyevo.report.generalization_study` and
+:mod:`~fuzzyevo.report.generalization_hypotheses`, written to ``DIR/tables.md`` with
+the figures in ``DIR/figures/`` (``docs/robustness/generalization.py DB --out DIR``).
+
+Reads the database only through :func:`fuzzyevo.report.data.load` (read-only);
+simulates on one core (every simulator call unparallelized).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from fuzzyevo.behaviors.tasks import get_task
+from fuzzyevo.report import generalization_hypotheses as hypotheses
+from fuzzyevo.report import generalization_study as study
+from fuzzyevo.report.controlled_environments import goal_in_hazard, pushed_into_obstacle
+from fuzzyevo.report.data import ReportError, load
+from fuzzyevo.report.environment_geometry import FEATURES
+from fuzzyevo.report.failures import failures
+from fuzzyevo.report.generalization_loss import replay_matrix
+from fuzzyevo.report.markdown import table
+from fuzzyevo.report.path_push import push_on_the_way_round
+from fuzzyevo.world.generators import generate_environments
+
+__all__ = ["Options", "generalization_report"]
+
+#: The 3D hazard tilts out of the plane tried in family (a), degrees.
+TILTS = (0.0, 2.0, 5.0, 10.0, 20.0, 45.0, 90.0)
+
+
+@dataclass(frozen=True)
+class Options:
+    task: str = "ca-gs-ra"
+    experiment: str | None = None
+    cohort: int = 0  # which cohort, largest first
+    resampled_seeds: tuple[int, ...] = tuple(range(1, 11))  # 40 environments each
+    figures: bool = True
+
+
+def generalization_report(
+    database: str | Path,
+    out: str | Path,
+    options: Options = Options(),
+    progress: Callable[[str], None] = print,
+) -> Path:
+    """Write ``out/tables.md`` (and ``out/figures/``); return the tables' path."""
+    start = time.time()
+    data = load(database, options.experiment)
+    groups = study.cohorts(data, options.task)
+    if not groups:
+        raise ReportError(f"{database}: no {options.task} runs")
+    if not 0 <= options.cohort < len(groups):
+        raise ReportError(f"--cohort {options.cohort}: the database has {len(groups)} cohorts")
+    runs = list(groups.values())[options.cohort]
+    by_dims = {d: [r for r in runs if r.dims == d] for d in (2, 3)}
+    if not all(by_dims.values()):
+        raise ReportError(f"{database}: the cohort needs {options.task} runs in 2D and in 3D")
+    world = runs[0]
+    progress(f"{len(runs)} runs: replaying every Best-of-Run in every environment")
+    matrices = {d: replay_matrix(rs) for d, rs in by_dims.items()}
+    params = matrices[2].world
+    progress("counterfactuals: no hazards, RUNAWAY out")
+    cases = {d: study.counterfactuals(m) for d, m in matrices.items()}
+    progress("recording the failing unseen episodes")
+    records = {d: failures(c.actual, c.actual.unseen()) for d, c in cases.items()}
+    progress("the push on the hazard-free paths")
+    pushes = {
+        d: push_on_the_way_round(list(c.actual.runs), list(c.actual.environments))
+        for d, c in cases.items()
+    }
+    composites = {d: c.actual for d, c in cases.items()}
+    task = get_task(options.task)
+    resampled = {
+        d: [
+            e
+            for s in options.resampled_seeds
+            for e in generate_environments("resampled", task, d, params, s).environments()
+        ]
+        for d in (2, 3)
+    }
+    progress(f"embedding, and {len(resampled[2])} resampled environments per dims")
+    embedding, correlation = hypotheses.embedding_table(composites, resampled)
+    progress("hypothesis (a): pushed into an obstacle")
+
+    def family(items, d: int) -> hypotheses.FamilyResult:
+        return hypotheses.run_family(composites[d].runs, items, options.task, d, params)
+
+    family_a = {d: family(pushed_into_obstacle(d), d) for d in (2, 3)}
+    tilted = [i for i in pushed_into_obstacle(3, phis=TILTS) if i.condition == "beside"]
+    tilt = {3: family(tilted, 3)}
+    progress("hypothesis (b): the goal inside a hazard")
+    family_b = {d: family(goal_in_hazard(d), d) for d in (2, 3)}
+    progress("constant composites")
+    standard = {d: list(m.environments) for d, m in matrices.items()}
+    constants = hypotheses.constant_table(params, standard, options.task)
+    frees = {d: c.no_hazards for d, c in cases.items()}
+    tables = [
+        study.runs_table(matrices),
+        study.loss_by_outcome(matrices),
+        study.losing_environments(matrices[2]),
+        study.losing_environments(matrices[3]),
+        study.counterfactual_table(cases),
+        study.attribution_table(cases),
+        study.failure_table(records, cases),
+        embedding,
+        hypotheses.path_push_table(pushes, composites, frees),
+        hypotheses.family_table(
+            "Hypothesis (a): collisions with a hazard beside an obstacle", family_a, "collision"
+        ),
+        hypotheses.family_table(
+            "Hypothesis (a) in 3D: the hazard beside the obstacle tilted out of the plane by phi",
+            tilt,
+            "collision",
+        ),
+        hypotheses.family_table(
+            "Hypothesis (b): timeouts with the goal inside a hazard", family_b, "timeout"
+        ),
+        hypotheses.family_table(
+            "Hypothesis (b) by the goal's depth inside the hazard's radius",
+            family_b,
+            "timeout",
+            by="depth",
+        ),
+        constants,
+        study.feature_table(cases),
+    ]
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures: list[str | None] = []
+    if options.figures:
+        from fuzzyevo.report import generalization_figures as draw
+
+        progress("figures")
+        directory = out / "figures"
+        figures = [
+            draw.environments_figure(cases, directory),
+            draw.tilt_figure(tilt, family_a, directory),
+            draw.depth_figure(family_b, directory),
+            draw.episodes_figure(composites, directory),
+        ]
+    seeds = sorted({r.seed for r in runs})
+    lines = [
+        "# The CA-GS-RA generalization loss: tables",
+        "",
+        f"Made by `python docs/robustness/generalization.py {database} --out {out}` "
+        f"in {time.time() - start:.0f} s: {len(runs)} {options.task} runs "
+        f"(2D {len(by_dims[2])}, 3D {len(by_dims[3])}; seeds {seeds[0]} to {seeds[-1]}, "
+        f"{len(seeds)} of them) of the cohort {options.cohort} of {len(groups)}; "
+        f"world {world.spec.get('world', {})}; resampled environments: generator "
+        f"`resampled`, seeds {options.resampled_seeds[0]} to {options.resampled_seeds[-1]}.",
+        "",
+    ]
+    for t in tables:
+        lines += [f"## {t.title}", "", table(t.header, t.rows), ""]
+        if t.note:
+            lines += [t.note, ""]
+    lines += ["## The geometric features", ""]
+    lines += [f"- `{name}`: {meaning}" for name, meaning in FEATURES.items()]
+    lines += [""]
+    lines += [f"![{name}](figures/{name})" for name in figures if name]
+    path = out / "tables.md"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    progress(
+        f"wrote {path} ({time.time() - start:.0f} s); 2D-3D collision correlation {correlation:.2f}"
+    )
+    return path
