@@ -273,7 +273,55 @@ def test_the_script_writes_the_tables_and_refuses_bad_input(tiny_db, tmp_path, c
     assert "no such database" in capsys.readouterr().err
     out = tmp_path / "out"
     assert module.main([str(tiny_db), "--out", str(out), "--resampled-seeds", "1"]) == 0
-    text = (out / "tables.md").read_text()
-    for title in ("Hypothesis (a)", "Hypothesis (b)", "attributed", "embedded"):
+    text = (out / "generalization-tables.md").read_text()
+    for title in ("Hypothesis (a)", "Hypothesis (b)", "attributed", "embedded", "paired by run"):
         assert title in text
-    assert (out / "figures" / "environments.png").exists()
+    assert (out / "figures" / "generalization-environments.png").exists()
+
+
+def _push_by_hand(environment, point):
+    force = np.zeros(3)
+    for h, r in zip(environment.hazard_centers, environment.hazard_radii, strict=True):
+        d = math.dist(point, h)
+        if 0 < d < r:
+            force += (1 - d / r) * (np.asarray(point) - h) / d
+    return force
+
+
+def test_a_collision_pushed_into_its_obstacle_is_described_so():
+    """The constant composite with RUNAWAY FULL collides in family (a) with the hazard
+    beside the obstacle in the plane: at the last step RUNAWAY is in control and the
+    push points into the obstacle hit (checked by hand)."""
+    from fuzzyevo.experiment.baselines import constant_ruleset
+    from fuzzyevo.report.failures import describe
+
+    task = get_task("ca-gs-ra")
+    items = [i for i in pushed_into_obstacle(2) if i.condition == "beside" and i.phi == 0.0]
+    batch = EnvironmentBatch.of([i.environment for i in items])
+    controller = Controller(task, 2, "hierarchy")
+    recording = controller.record(
+        [constant_ruleset(task, 2, ("HIGH", "LOW", "FULL"))], batch, WorldParams()
+    )
+    collided = np.flatnonzero(recording.outcome == 2)
+    assert len(collided)
+    for a in collided:
+        env = items[a].environment
+        f = describe(recording, a, env, 0, "constant", a)
+        n = int(recording.steps[a])
+        before, end = recording.position[a, n - 1], recording.position[a, n]
+        towards = (env.obstacle_centers[0] - end) / np.linalg.norm(env.obstacle_centers[0] - end)
+        assert f.push_into_obstacle == pytest.approx(_push_by_hand(env, before) @ towards)
+        assert f.push_into_obstacle > 0 and f.dominant == "runaway"
+        assert f.outcome == "collision" and f.steps == n
+
+
+def test_without_runaway_doa_runaway_never_weighs():
+    task = get_task("ca-gs-ra")
+    ruleset = without_output(example_composite(task, 3), "runaway-doa")
+    envs = task_environments(task, 3)[:4]
+    recording = Controller(task, 3, "hierarchy").record(
+        [ruleset], EnvironmentBatch.of(envs), WorldParams()
+    )
+    runaway = recording.primitives.index("runaway")
+    shares = recording.shares[:, :, runaway]
+    assert np.all(shares[~np.isnan(shares)] == 0.0)

@@ -5,7 +5,7 @@ and 3D (the analysis: fuzzyevo.report.generalization_report).
     python docs/robustness/generalization.py DB --out DIR [--experiment NAME]
         [--cohort K] [--resampled-seeds N] [--no-figures]
 
-writes DIR/tables.md and DIR/figures/. The database is only read. Run it with one
+writes DIR/generalization-tables.md and DIR/figures/. The database is only read. Run it with one
 kernel thread (NUMBA_NUM_THREADS=1) to keep to one core.
 """
 
@@ -21,7 +21,9 @@ from fuzzyevo.report.generalization_report import Options, generalization_report
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("database")
-    parser.add_argument("--out", required=True, help="directory for tables.md and figures/")
+    parser.add_argument(
+        "--out", required=True, help="directory for generalization-tables.md and figures/"
+    )
     parser.add_argument("--experiment", help="the experiment, if the database holds several")
     parser.add_argument("--task", default="ca-gs-ra")
     parser.add_argument(

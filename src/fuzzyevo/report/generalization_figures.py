@@ -70,7 +70,7 @@ def environments_figure(cases: dict[int, Counterfactuals], directory: Path) -> s
     np.atleast_1d(axes)[-1].set_xticks(np.arange(0, 40, 4))
     figure.suptitle("CA-GS-RA composites (Best of Run) in the environments they never saw")
     figure.tight_layout()
-    return _save(figure, directory, "environments.png")
+    return _save(figure, directory, "generalization-environments.png")
 
 
 def _share(items, outcome, code, chosen) -> float:
@@ -118,7 +118,7 @@ def tilt_figure(tilt: Family, family: Family, directory: Path) -> str:
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     figure.tight_layout()
-    return _save(figure, directory, "tilt.png")
+    return _save(figure, directory, "generalization-tilt.png")
 
 
 def depth_figure(family: Family, directory: Path) -> str:
@@ -127,9 +127,10 @@ def depth_figure(family: Family, directory: Path) -> str:
     figure, ax = plt.subplots(figsize=(6.4, 3.6))
     for dims, result in sorted(family.items()):
         depths = sorted({float(dict(i.parameters)["depth"]) for i in result.items})
+        styles = ("o-", "s--") if dims == 2 else ("^-", "x:")
         for outcome, name, style in (
-            (result.evolved, "evolved composites", "o-"),
-            (result.fixed[:1], result.labels[0], "s--"),
+            (result.evolved, "evolved composites", styles[0]),
+            (result.fixed[:1], result.labels[0], styles[1]),
         ):
             shares = []
             for d in depths:
@@ -146,7 +147,7 @@ def depth_figure(family: Family, directory: Path) -> str:
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     figure.tight_layout()
-    return _save(figure, directory, "goal-depth.png")
+    return _save(figure, directory, "generalization-goal-depth.png")
 
 
 def episodes_figure(composites: dict[int, EnvironmentMatrix], directory: Path) -> str | None:
@@ -172,7 +173,7 @@ def episodes_figure(composites: dict[int, EnvironmentMatrix], directory: Path) -
     environments = [flat[e].environment, tilted[e].environment]
     recording = ctx.controller.record([ruleset], EnvironmentBatch.of(environments), ctx.world)
     parameters = ", ".join(f"{n} {v:g}" for n, v in flat[e].parameters if isinstance(v, float))
-    path = directory / "episodes.png"
+    path = directory / "generalization-episodes.png"
     directory.mkdir(parents=True, exist_ok=True)
     plot_why(
         path,

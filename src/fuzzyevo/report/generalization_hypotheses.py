@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,11 +57,15 @@ from fuzzyevo.world.step import COLLISION, GOAL, TIMEOUT
 __all__ = [
     "Family",
     "FamilyResult",
+    "comparisons_table",
     "constant_table",
     "embedding_table",
+    "family_shares",
     "family_table",
+    "paired_row",
     "path_push_table",
     "run_family",
+    "run_shares",
 ]
 
 
@@ -74,12 +78,12 @@ def _rates(outcome: np.ndarray) -> tuple[str, str, str]:
 
 
 def embedding_table(
-    matrices: dict[int, EnvironmentMatrix],
-    resampled: dict[int, list[Environment]] | None = None,
-) -> tuple[Table, float]:
-    """The composites of each dims in each environment set they can be put in; and the
-    correlation over the 40 standard 2D environments of the 2D and the 3D composites'
-    collision shares there."""
+    matrices: Mapping[int, EnvironmentMatrix],
+    resampled: Mapping[int, list[Environment]] | None = None,
+) -> tuple[Table, float, dict[str, EnvironmentMatrix]]:
+    """The composites of each dims in each environment set they can be put in (by the
+    set's name: also returned); and the correlation over the 40 standard 2D
+    environments of the 2D and the 3D composites' collision shares there."""
     two, three = matrices[2], matrices[3]
     runs2, runs3 = list(two.runs), list(three.runs)
     flat = [embedded(e) for e in two.environments]
@@ -128,7 +132,7 @@ def embedding_table(
         f"level. Over the 40 standard 2D environments the 2D and the 3D composites' "
         f"collision shares correlate with r = {r:.2f}.",
     )
-    return table, r
+    return table, r, {f"{dims} in {where}": m for dims, where, m in cases}
 
 
 def path_push_table(
@@ -272,3 +276,59 @@ def constant_table(
         tuple(rows),
         "CA MEDIUM, GS ZERO is the best constant composite of CA-GS (in the reference run).",
     )
+
+
+def run_shares(outcome: np.ndarray, code: int, columns: np.ndarray | None = None) -> np.ndarray:
+    """Per run (row), the share of its episodes (of ``columns``: a mask like
+    ``outcome``, or every one) that ended with ``code``."""
+    hits = outcome == code
+    if columns is None:
+        return hits.mean(axis=1)
+    return (hits & columns).sum(axis=1) / np.maximum(columns.sum(axis=1), 1)
+
+
+def family_shares(
+    result: FamilyResult, code: int, chosen: Callable[[Controlled], bool]
+) -> np.ndarray:
+    """Per evolved composite, the share of the family's chosen environments it ends in
+    ``code``."""
+    ks = [k for k, item in enumerate(result.items) if chosen(item)]
+    return (result.evolved[:, ks] == code).mean(axis=1)
+
+
+def paired_row(
+    hypothesis: str,
+    composites: str,
+    measure: str,
+    a: tuple[str, np.ndarray],
+    b: tuple[str, np.ndarray],
+) -> tuple[str, ...]:
+    """One comparison of the comparisons table: the runs' shares under ``a`` and ``b``
+    (name, per-run shares, the same runs in order), their means and a two-sided
+    Wilcoxon signed-rank test paired by run (p 1 when every difference is 0)."""
+    from scipy.stats import wilcoxon
+
+    (name_a, x), (name_b, y) = a, b
+    p = float(wilcoxon(x, y).pvalue) if np.any(x != y) else 1.0
+    return (
+        hypothesis,
+        composites,
+        measure,
+        name_a,
+        percent(float(x.mean())),
+        name_b,
+        percent(float(y.mean())),
+        str(len(x)),
+        f"{p:.2g}",
+    )
+
+
+def comparisons_table(rows: Sequence[tuple[str, ...]]) -> Table:
+    return Table(
+        "Each hypothesis against its control, paired by run",
+        ("hypothesis", "composites", "share of episodes", "case", "mean", "control", "mean",
+         "runs", "Wilcoxon p"),
+        tuple(rows),
+        "Per evolved composite (Best of Run), the share of its episodes in each case; the "
+        "two-sided Wilcoxon signed-rank test pairs each run's two shares.",
+    )  # fmt: skip

@@ -1,6 +1,6 @@
 """The whole generalization analysis of a results database: every table of
 :mod:`~fuzzyevo.report.generalization_study` and
-:mod:`~fuzzyevo.report.generalization_hypotheses`, written to ``DIR/tables.md`` with
+:mod:`~fuzzyevo.report.generalization_hypotheses`, written to ``DIR/generalization-tables.md`` with
 the figures in ``DIR/figures/`` (``docs/robustness/generalization.py DB --out DIR``).
 
 Reads the database only through :func:`fuzzyevo.report.data.load` (read-only);
@@ -17,14 +17,15 @@ from pathlib import Path
 from fuzzyevo.behaviors.tasks import get_task
 from fuzzyevo.report import generalization_hypotheses as hypotheses
 from fuzzyevo.report import generalization_study as study
-from fuzzyevo.report.controlled_environments import goal_in_hazard, pushed_into_obstacle
+from fuzzyevo.report.controlled_environments import Controlled, goal_in_hazard, pushed_into_obstacle
 from fuzzyevo.report.data import ReportError, load
 from fuzzyevo.report.environment_geometry import FEATURES
 from fuzzyevo.report.failures import failures
-from fuzzyevo.report.generalization_loss import replay_matrix
+from fuzzyevo.report.generalization_loss import EnvironmentMatrix, replay_matrix
 from fuzzyevo.report.markdown import table
 from fuzzyevo.report.path_push import push_on_the_way_round
 from fuzzyevo.world.generators import generate_environments
+from fuzzyevo.world.step import COLLISION, TIMEOUT
 
 __all__ = ["Options", "generalization_report"]
 
@@ -41,13 +42,86 @@ class Options:
     figures: bool = True
 
 
+def _comparisons(
+    cases: dict[int, study.Counterfactuals],
+    placed: dict[str, EnvironmentMatrix],
+    family_a: hypotheses.Family,
+    tilt: hypotheses.Family,
+    family_b: hypotheses.Family,
+    count: int,
+) -> list[tuple[str, ...]]:
+    """The rows of the comparisons table: each hypothesis against its control."""
+    share, row = hypotheses.run_shares, hypotheses.paired_row
+    rows = []
+    for dims, code, name in ((2, COLLISION, "collision"), (3, TIMEOUT, "timeout")):
+        c = cases[dims]
+        unseen = c.actual.unseen()
+        rows.append(
+            row(
+                "the hazards cause the failures",
+                f"{dims}D",
+                f"{name}, unseen environments",
+                ("as evolved", share(c.actual.outcome, code, unseen)),
+                ("hazards removed", share(c.no_hazards.outcome, code, unseen)),
+            )
+        )
+    for where, control in (
+        ("standard 2D", "standard 3D"),
+        (f"{count} resampled 2D", f"{count} resampled 3D"),
+    ):
+        flat = placed[f"3D in {where}, embedded"].outcome
+        rows.append(
+            row(
+                "the 2D environments, not the 2D composites",
+                "3D",
+                "collision",
+                (f"{where}, embedded", share(flat, COLLISION)),
+                (control, share(placed[f"3D in {control}"].outcome, COLLISION)),
+            )
+        )
+    for label, result, x, y in (
+        ("2D", family_a[2], ("beside", 0.0), ("clear", 0.0)),
+        ("2D", family_a[2], ("beside", 0.0), ("beside", 180.0)),
+        ("3D", family_a[3], ("beside", 0.0), ("beside", 90.0)),
+        ("3D", tilt[3], ("beside", 0.0), ("beside", 2.0)),
+    ):
+        pair = []
+        for condition, phi in (x, y):
+
+            def chosen(item: Controlled, condition: str = condition, phi: float = phi) -> bool:
+                return item.condition == condition and item.phi == phi
+
+            name = f"{condition}, phi {phi:g}"
+            pair.append((name, hypotheses.family_shares(result, COLLISION, chosen)))
+        rows.append(row("(a) pushed into an obstacle", label, "collision", pair[0], pair[1]))
+    for dims, result in sorted(family_b.items()):
+
+        def inside(item: Controlled) -> bool:
+            return item.condition == "goal inside"
+
+        def clear(item: Controlled) -> bool:
+            depth = float(dict(item.parameters)["depth"])
+            return item.condition == "goal clear" and depth > 0  # the controls of "inside"
+
+        rows.append(
+            row(
+                "(b) the goal inside a hazard",
+                f"{dims}D",
+                "timeout",
+                ("goal inside", hypotheses.family_shares(result, TIMEOUT, inside)),
+                ("hazard back along the path", hypotheses.family_shares(result, TIMEOUT, clear)),
+            )
+        )
+    return rows
+
+
 def generalization_report(
     database: str | Path,
     out: str | Path,
     options: Options = Options(),
     progress: Callable[[str], None] = print,
 ) -> Path:
-    """Write ``out/tables.md`` (and ``out/figures/``); return the tables' path."""
+    """Write ``out/generalization-tables.md`` (and ``out/figures/``); return the tables' path."""
     start = time.time()
     data = load(database, options.experiment)
     groups = study.cohorts(data, options.task)
@@ -83,7 +157,7 @@ def generalization_report(
         for d in (2, 3)
     }
     progress(f"embedding, and {len(resampled[2])} resampled environments per dims")
-    embedding, correlation = hypotheses.embedding_table(composites, resampled)
+    embedding, correlation, placed = hypotheses.embedding_table(composites, resampled)
     progress("hypothesis (a): pushed into an obstacle")
 
     def family(items, d: int) -> hypotheses.FamilyResult:
@@ -98,6 +172,9 @@ def generalization_report(
     standard = {d: list(m.environments) for d, m in matrices.items()}
     constants = hypotheses.constant_table(params, standard, options.task)
     frees = {d: c.no_hazards for d, c in cases.items()}
+    comparisons = hypotheses.comparisons_table(
+        _comparisons(cases, placed, family_a, tilt, family_b, len(resampled[2]))
+    )
     tables = [
         study.runs_table(matrices),
         study.loss_by_outcome(matrices),
@@ -106,6 +183,7 @@ def generalization_report(
         study.counterfactual_table(cases),
         study.attribution_table(cases),
         study.failure_table(records, cases),
+        comparisons,
         embedding,
         hypotheses.path_push_table(pushes, composites, frees),
         hypotheses.family_table(
@@ -162,7 +240,7 @@ def generalization_report(
     lines += [f"- `{name}`: {meaning}" for name, meaning in FEATURES.items()]
     lines += [""]
     lines += [f"![{name}](figures/{name})" for name in figures if name]
-    path = out / "tables.md"
+    path = out / "generalization-tables.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     progress(
         f"wrote {path} ({time.time() - start:.0f} s); 2D-3D collision correlation {correlation:.2f}"
