@@ -2,6 +2,7 @@
 geometry, counterfactuals and controlled environments against slow obvious
 computations, on a small real database of tiny CA-GS-RA runs."""
 
+import json
 import math
 
 import numpy as np
@@ -325,3 +326,28 @@ def test_without_runaway_doa_runaway_never_weighs():
     runaway = recording.primitives.index("runaway")
     shares = recording.shares[:, :, runaway]
     assert np.all(shares[~np.isnan(shares)] == 0.0)
+
+
+def test_cohorts_are_described_by_what_sets_them_apart():
+    from fuzzyevo.report.generalization_report import describe_cohorts
+
+    base = {"task": "ca-gs-ra", "ge": {"population": 50}, "world": {"max_turn": 0.07}}
+    other = {**base, "world": {"max_turn": 0.25}, "environments": {"sha256": "x"}}
+    text = describe_cohorts({json.dumps(base): [1, 2, 3], json.dumps(other): [4]})
+    assert text.splitlines() == [
+        "cohort 0: 3 runs (the first)",
+        "cohort 1: 1 runs (environments.sha256=x, world.max_turn=0.25; keys environments)",
+    ]
+
+
+def test_evolved_3d_composites_stay_in_the_plane_of_an_embedded_environment(matrices):
+    """The composites over the 3D primitives, whatever their DOAs (a monolithic ruleset
+    steers in pitch by its own rules, and leaves the plane)."""
+    envs = [embedded(e) for e in matrices[2].environments[:8]]
+    for run in [r for r in matrices[3].runs if r.controller != "monolithic"]:
+        spec = RunSpec.from_dict(run.spec)
+        ctx = context(spec)
+        ruleset = parse_ruleset(run.bor_ruleset, "run", inputs=ctx.inputs, outputs=ctx.outputs)
+        result = ctx.controller.run([ruleset], EnvironmentBatch.of(envs), ctx.world, record=True)
+        z = result.trajectories[:, :, 2]
+        assert np.all(z[~np.isnan(z)] == 0.0), run.controller

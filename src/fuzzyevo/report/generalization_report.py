@@ -9,6 +9,7 @@ simulates on one core (every simulator call unparallelized).
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +26,8 @@ from fuzzyevo.report.generalization_loss import EnvironmentMatrix, replay_matrix
 from fuzzyevo.report.markdown import table
 from fuzzyevo.report.path_push import push_on_the_way_round
 from fuzzyevo.world.generators import generate_environments
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.presets import preset_name
 from fuzzyevo.world.step import COLLISION, TIMEOUT
 
 __all__ = ["Options", "generalization_report"]
@@ -115,6 +118,39 @@ def _comparisons(
     return rows
 
 
+def _world(params: WorldParams) -> str:
+    """The world's preset name, or the fields that differ from the default world."""
+    name = preset_name(params)
+    if name is not None:
+        return f"`{name}`"
+    default = WorldParams().as_dict()
+    changed = {k: v for k, v in params.as_dict().items() if default.get(k) != v}
+    return "the default with " + ", ".join(f"{k}={v}" for k, v in changed.items())
+
+
+def describe_cohorts(groups: dict[str, list]) -> str:
+    """One line per cohort: its index, its runs and what sets it apart from the first
+    (the settings whose values differ), for choosing ``--cohort``."""
+    first = json.loads(next(iter(groups)))
+    lines = []
+    for k, (key, runs) in enumerate(groups.items()):
+        shared = json.loads(key)
+        differ = {
+            f"{part}.{name}": value
+            for part in sorted(set(shared) | set(first))
+            for name, value in (
+                shared.get(part, {}).items() if isinstance(shared.get(part), dict) else []
+            )
+            if not isinstance(first.get(part), dict) or first[part].get(name) != value
+        }
+        extra = sorted(set(shared) ^ set(first))
+        what = ", ".join(f"{n}={v}" for n, v in differ.items()) or "the first"
+        if extra:
+            what += f"; keys {', '.join(extra)}"
+        lines.append(f"cohort {k}: {len(runs)} runs ({what})")
+    return "\n".join(lines)
+
+
 def generalization_report(
     database: str | Path,
     out: str | Path,
@@ -129,11 +165,11 @@ def generalization_report(
         raise ReportError(f"{database}: no {options.task} runs")
     if not 0 <= options.cohort < len(groups):
         raise ReportError(f"--cohort {options.cohort}: the database has {len(groups)} cohorts")
+    progress(describe_cohorts(groups))
     runs = list(groups.values())[options.cohort]
     by_dims = {d: [r for r in runs if r.dims == d] for d in (2, 3)}
     if not all(by_dims.values()):
         raise ReportError(f"{database}: the cohort needs {options.task} runs in 2D and in 3D")
-    world = runs[0]
     progress(f"{len(runs)} runs: replaying every Best-of-Run in every environment")
     matrices = {d: replay_matrix(rs) for d, rs in by_dims.items()}
     params = matrices[2].world
@@ -205,6 +241,15 @@ def generalization_report(
         ),
         constants,
         study.feature_table(cases),
+        study.distribution_table(
+            {
+                "standard 2D": standard[2],
+                "standard 3D": standard[3],
+                f"{len(resampled[2])} resampled 2D": resampled[2],
+                f"{len(resampled[3])} resampled 3D": resampled[3],
+            },
+            params,
+        ),
     ]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -228,7 +273,7 @@ def generalization_report(
         f"in {time.time() - start:.0f} s: {len(runs)} {options.task} runs "
         f"(2D {len(by_dims[2])}, 3D {len(by_dims[3])}; seeds {seeds[0]} to {seeds[-1]}, "
         f"{len(seeds)} of them) of the cohort {options.cohort} of {len(groups)}; "
-        f"world {world.spec.get('world', {})}; resampled environments: generator "
+        f"world {_world(params)}; resampled environments: generator "
         f"`resampled`, seeds {options.resampled_seeds[0]} to {options.resampled_seeds[-1]}.",
         "",
     ]

@@ -28,6 +28,8 @@ from fuzzyevo.report.generalization_loss import (
     environment_losses,
     replay_matrix,
 )
+from fuzzyevo.world.environments import Environment
+from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.step import COLLISION, GOAL, TIMEOUT
 
 __all__ = ["Counterfactuals", "Table", "cohorts", "counterfactuals"]
@@ -356,4 +358,35 @@ def feature_table(cases: dict[int, Counterfactuals]) -> Table:
         "Each cell: Spearman's rho (and its p) with the share of the composites' unseen "
         "episodes in the environment that fail that way because of the hazards (they do "
         "not without them). The features are defined at the end.",
+    )
+
+
+#: The features whose distribution the sets are compared on, and a level to count above.
+DISTRIBUTED = (
+    ("flank_push", 0.2),
+    ("flank_push_max", 0.2),
+    ("goal_push", 0.0),
+    ("hazard_obstacle_pairs", 0.0),
+    ("hazard_pairs", 0.0),
+)
+
+
+def distribution_table(sets: Mapping[str, Sequence[Environment]], world: WorldParams) -> Table:
+    """How often each environment set holds what the hypotheses blame: per set (name
+    -> environments), each feature's mean and the share of environments above a level."""
+    rows = []
+    for name, environments in sets.items():
+        values = [features(e, world) for e in environments]
+        cells = []
+        for feature, level in DISTRIBUTED:
+            x = np.array([v[feature] for v in values])
+            cells += [number(float(x.mean()), 2), percent(float(np.mean(x > level)))]
+        rows.append((name, str(len(environments)), *cells))
+    header = ["environments", "count"]
+    for feature, level in DISTRIBUTED:
+        header += [f"{feature}: mean", f"> {level:g}"]
+    return Table(
+        "How often the environment sets hold the hazard geometry the hypotheses blame",
+        tuple(header),
+        tuple(rows),
     )
