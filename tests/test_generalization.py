@@ -351,3 +351,38 @@ def test_evolved_3d_composites_stay_in_the_plane_of_an_embedded_environment(matr
         result = ctx.controller.run([ruleset], EnvironmentBatch.of(envs), ctx.world, record=True)
         z = result.trajectories[:, :, 2]
         assert np.all(z[~np.isnan(z)] == 0.0), run.controller
+
+
+def test_runs_on_sets_of_their_own_are_one_cohort_and_any_set_size_works(tmp_path):
+    """2D and 3D runs on 20-environment files (folds of 2): one cohort, and the whole
+    analysis runs on it (nothing assumes 40 environments or folds of 4)."""
+    from fuzzyevo.report.generalization_report import Options, generalization_report
+    from fuzzyevo.world.environment_files import (
+        EnvironmentFile,
+        environment_set,
+        format_environment_file,
+    )
+
+    task = get_task("ca-gs-ra")
+    for dims in (2, 3):
+        chosen = environment_set(task_environments(task, dims)[:20], "test")
+        text = format_environment_file(EnvironmentFile(chosen))
+        (tmp_path / f"e{dims}.json").write_text(text)
+    blocks = "".join(
+        f'[[block]]\ntasks = ["ca-gs-ra"]\ndims = [{d}]\ncontrollers = ["full"]\n'
+        f'seeds = 2\nenvironments = "e{d}.json"\n'
+        for d in (2, 3)
+    )
+    experiment = f'name = "sets"\n[ge]\npopulation = 6\ngenerations = 2\n{blocks}'
+    (tmp_path / "sets.toml").write_text(experiment)
+    db = tmp_path / "sets.db"
+    parsed = parse_experiment(experiment, str(tmp_path / "sets.toml"), directory=tmp_path)
+    run_experiment(parsed, str(db), workers=1)
+    (runs,) = cohorts(load(db), "ca-gs-ra").values()
+    assert len(runs) == 4
+    matrix = replay_matrix([r for r in runs if r.dims == 2])
+    assert matrix.fitness.shape == (2, 20) and matrix.tested().sum(axis=1).tolist() == [2, 2]
+    options = Options(resampled_seeds=(1,), figures=False)
+    path = generalization_report(db, tmp_path / "out", options, progress=lambda _: None)
+    text = path.read_text()
+    assert "the runs' 2D, embedded" in text and "16 of 20 per run" in text

@@ -80,20 +80,21 @@ def _rates(outcome: np.ndarray) -> tuple[str, str, str]:
 def embedding_table(
     matrices: Mapping[int, EnvironmentMatrix],
     resampled: Mapping[int, list[Environment]] | None = None,
+    own: str = "standard",
 ) -> tuple[Table, float, dict[str, EnvironmentMatrix]]:
     """The composites of each dims in each environment set they can be put in (by the
-    set's name: also returned); and the correlation over the 40 standard 2D
-    environments of the 2D and the 3D composites' collision shares there."""
+    set's name: also returned; ``own`` names the runs' own sets); and the correlation
+    over the runs' own 2D environments of the 2D and the 3D composites' collision shares there."""
     two, three = matrices[2], matrices[3]
     runs2, runs3 = list(two.runs), list(three.runs)
     flat = [embedded(e) for e in two.environments]
     cases: list[tuple[str, str, EnvironmentMatrix]] = [
-        ("2D", "standard 2D", two),
-        ("3D", "standard 3D", three),
-        ("3D", "standard 2D, embedded", replay_matrix(runs3, environments=flat)),
+        ("2D", f"{own} 2D", two),
+        ("3D", f"{own} 3D", three),
+        ("3D", f"{own} 2D, embedded", replay_matrix(runs3, environments=flat)),
         (
             "3D",
-            "standard 2D, embedded, hazards removed",
+            f"{own} 2D, embedded, hazards removed",
             replay_matrix(runs3, environments=[without_hazards(e) for e in flat]),
         ),
     ]
@@ -129,7 +130,8 @@ def embedding_table(
         ("composites", "environments", "runs", "goal", "collision", "timeout", "mean fitness"),
         tuple(rows),
         "Embedded: the 2D environment as a 3D one in the plane z = 0, the agent starting "
-        f"level. Over the 40 standard 2D environments the 2D and the 3D composites' "
+        f"level. Over the {len(two.environments)} {own} 2D environments the 2D and the 3D "
+        "composites' "
         f"collision shares correlate with r = {r:.2f}.",
     )
     return table, r, {f"{dims} in {where}": m for dims, where, m in cases}

@@ -2,10 +2,11 @@
 run's Best-of-Run replayed in all environments of its task and dims, and the loss
 attributed to the environments of its testing fold.
 
-A run validates on fold ``seed + 1`` and tests on fold ``seed + 2`` (mod 10), four
-environments each. Its *generalization loss* is ``validation - test``, the mean over
-its four testing environments of ``validation - fitness(e)``; the share of it that
-comes from testing environment ``e`` is the term ``(validation - fitness(e)) / 4``.
+A run validates on fold ``seed + 1`` and tests on fold ``seed + 2`` (mod 10), ``k``
+environments each (4 in the standard sets: a tenth of the set). Its *generalization
+loss* is ``validation - test``, the mean over its ``k`` testing environments of
+``validation - fitness(e)``; the share of it that comes from testing environment
+``e`` is the term ``(validation - fitness(e)) / k``.
 Summed over the runs that test on ``e``, this says which environments carry the
 loss (:func:`environment_losses`).
 
@@ -128,7 +129,10 @@ def replay_matrix(
     if {(s.task, s.dims, s.world, s.environments) for s in specs} != {
         (first.task, first.dims, first.world, first.environments)
     }:
-        raise ReportError("the runs of one matrix must share task, dims, world and environments")
+        raise ReportError(
+            "the runs of one matrix must share task, dims, world and environments (choose "
+            "an experiment with --experiment, or a cohort with --cohort)"
+        )
     everything = task_environments(
         get_task(first.task), first.dims, first.world, first.environments
     )

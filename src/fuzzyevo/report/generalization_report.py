@@ -52,6 +52,7 @@ def _comparisons(
     tilt: hypotheses.Family,
     family_b: hypotheses.Family,
     count: int,
+    own: str,
 ) -> list[tuple[str, ...]]:
     """The rows of the comparisons table: each hypothesis against its control."""
     share, row = hypotheses.run_shares, hypotheses.paired_row
@@ -69,7 +70,7 @@ def _comparisons(
             )
         )
     for where, control in (
-        ("standard 2D", "standard 3D"),
+        (f"{own} 2D", f"{own} 3D"),
         (f"{count} resampled 2D", f"{count} resampled 3D"),
     ):
         flat = placed[f"3D in {where}, embedded"].outcome
@@ -193,7 +194,8 @@ def generalization_report(
         for d in (2, 3)
     }
     progress(f"embedding, and {len(resampled[2])} resampled environments per dims")
-    embedding, correlation, placed = hypotheses.embedding_table(composites, resampled)
+    own = "the runs'" if "environments" in runs[0].spec else "standard"
+    embedding, correlation, placed = hypotheses.embedding_table(composites, resampled, own)
     progress("hypothesis (a): pushed into an obstacle")
 
     def family(items, d: int) -> hypotheses.FamilyResult:
@@ -209,7 +211,7 @@ def generalization_report(
     constants = hypotheses.constant_table(params, standard, options.task)
     frees = {d: c.no_hazards for d, c in cases.items()}
     comparisons = hypotheses.comparisons_table(
-        _comparisons(cases, placed, family_a, tilt, family_b, len(resampled[2]))
+        _comparisons(cases, placed, family_a, tilt, family_b, len(resampled[2]), own)
     )
     tables = [
         study.runs_table(matrices),
@@ -243,8 +245,8 @@ def generalization_report(
         study.feature_table(cases),
         study.distribution_table(
             {
-                "standard 2D": standard[2],
-                "standard 3D": standard[3],
+                f"{own} 2D": standard[2],
+                f"{own} 3D": standard[3],
                 f"{len(resampled[2])} resampled 2D": resampled[2],
                 f"{len(resampled[3])} resampled 3D": resampled[3],
             },

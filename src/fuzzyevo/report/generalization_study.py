@@ -55,8 +55,11 @@ def number(x: float, digits: int = 1) -> str:
 
 
 def cohorts(data: ReportData, task: str) -> dict[str, list[Run]]:
-    """The task's runs by cohort (its key: the JSON of what the runs share), largest
-    first."""
+    """The task's runs by cohort, largest first. A cohort's runs agree in everything
+    but dims, controller and seed; an environment set of their own (a file's or a
+    generator's, stored whole in the spec) counts by its size only, since a 2D and a
+    3D set are different sets (a cohort's runs of one dims must still share one: the
+    replay refuses otherwise). The key is the JSON of what they share."""
     groups: dict[str, list[Run]] = {}
     for run in data.runs:
         if run.task != task:
@@ -64,8 +67,15 @@ def cohorts(data: ReportData, task: str) -> dict[str, list[Run]]:
         if not run.spec:
             raise ReportError(f"run {run.id} has no stored specification to replay")
         shared = {k: v for k, v in run.spec.items() if k not in ("dims", "controller", "seed")}
+        if "environments" in shared:
+            shared["environments"] = {"count": len(shared["environments"]["environments"])}
         groups.setdefault(json.dumps(shared, sort_keys=True), []).append(run)
     return dict(sorted(groups.items(), key=lambda item: -len(item[1])))
+
+
+def _unseen_count(matrices: Mapping[int, EnvironmentMatrix]) -> str:
+    counts = {f"{int(m.unseen()[0].sum())} of {len(m.environments)}" for m in matrices.values()}
+    return ", ".join(sorted(counts))
 
 
 def composites(matrix: EnvironmentMatrix) -> EnvironmentMatrix:
@@ -118,7 +128,7 @@ def runs_table(matrices: dict[int, EnvironmentMatrix]) -> Table:
         ),
         tuple(rows),
         "Unseen: every environment outside the run's training and validation folds "
-        "(32 of 40 per run), the run's Best-of-Run replayed there.",
+        f"({_unseen_count(matrices)} per run), the run's Best-of-Run replayed there.",
     )  # fmt: skip
 
 
@@ -181,7 +191,8 @@ def losing_environments(matrix: EnvironmentMatrix, top: int = 8) -> Table:
             "share of all loss", "unseen: goal", "collision", "timeout", *shown,
         ),
         tuple(rows),
-        f"Loss carried: the sum, over the runs testing on it, of (validation - fitness) / 4. "
+        "Loss carried: the sum, over the runs testing on it, of (validation - fitness) / "
+        f"{len(m.environments) // 10} (the fold's size). "
         f"The first four carry {percent(share)} of the loss of all "
         f"{len(m.runs)} composite runs.",
     )  # fmt: skip
@@ -352,7 +363,7 @@ def feature_table(cases: dict[int, Counterfactuals]) -> Table:
         header += [f"{dims}D collisions", f"{dims}D timeouts"]
     return Table(
         "Which geometry goes with the failures the hazards cause (rank correlation over "
-        "the 40 environments)",
+        "the environments)",
         tuple(header),
         tuple(rows),
         "Each cell: Spearman's rho (and its p) with the share of the composites' unseen "
