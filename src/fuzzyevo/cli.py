@@ -347,6 +347,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # the learners an experiment file may name (ppo, sac); registering imports no torch
+    import fuzzyevo.rl  # noqa: F401
+
     try:
         args = build_parser().parse_args(argv)
         return int(args.handler(args))

@@ -17,13 +17,15 @@ from concurrent.futures.process import BrokenProcessPool
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.evolution import RunState
+from fuzzyevo.experiment.learners import RLOutcome, RLSpec, RLState
 from fuzzyevo.experiment.parameters import RunSpec
-from fuzzyevo.experiment.tasks import TaskOutcome, advance_run, set_kernel_threads
+from fuzzyevo.experiment.tasks import TaskOutcome, set_kernel_threads, task_function
 
-#: The arguments of :func:`advance_run` but the threads: (run_id, spec, state, generations).
-Job = tuple[int, RunSpec, RunState | None, int]
+#: The arguments of :func:`advance_run` (or a learner's ``advance``) but the threads:
+#: (run_id, spec, state, generations or evaluation intervals).
+Job = tuple[int, RunSpec | RLSpec, RunState | RLState | None, int]
 #: A finished job: what its task returned, or the exception it raised.
-Finished = tuple[Job, TaskOutcome | Exception]
+Finished = tuple[Job, TaskOutcome | RLOutcome | Exception]
 
 
 class ExecutorError(FuzzyevoError):
@@ -82,7 +84,7 @@ class InlineExecutor:
         while self.queue:
             job = self.queue.pop(0)
             try:
-                outcome = advance_run(*job, self.threads)
+                outcome = task_function(job[1])(*job, self.threads)
             except Exception as error:  # a failing run must not stop the grid
                 yield job, error
                 continue
@@ -124,7 +126,7 @@ class ProcessExecutor:
 
     def submit(self, job: Job) -> None:
         try:
-            self.futures[self.pool.submit(advance_run, *job, 1)] = job
+            self.futures[self.pool.submit(task_function(job[1]), *job, 1)] = job
         except BrokenProcessPool:
             self._recover([job])
 
@@ -165,7 +167,7 @@ class ProcessExecutor:
             else:
                 lost.append(job)
         for job in lost:
-            self.futures[self.pool.submit(advance_run, *job, 1)] = job
+            self.futures[self.pool.submit(task_function(job[1]), *job, 1)] = job
 
     def shutdown(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -192,7 +194,7 @@ class DaskExecutor:
         self.description = f"Dask scheduler {address}, {threads} worker thread(s) at the start"
 
     def submit(self, job: Job) -> None:
-        future = self.client.submit(advance_run, *job, 1, pure=False, retries=2)
+        future = self.client.submit(task_function(job[1]), *job, 1, pure=False, retries=2)
         self.futures[future] = job
 
     def completed(self) -> Iterator[Finished]:

@@ -54,6 +54,7 @@ from fuzzyevo.behaviors.tasks import (
 from fuzzyevo.errors import ExperimentError, FuzzyevoError
 from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
 from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
+from fuzzyevo.experiment.learners import RLSpec, learners
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.experiment.reuse import (
     Planned,
@@ -61,6 +62,7 @@ from fuzzyevo.experiment.reuse import (
     check_dependencies,
     resolve_runs,
 )
+from fuzzyevo.experiment.rl_blocks import RL_KEYS, is_learner_block, learner_specs
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
 from fuzzyevo.world.presets import world_preset
@@ -76,15 +78,19 @@ class Experiment:
     skipped: tuple[str, ...]  # combinations left out, for the report
     planned: tuple[Planned, ...] = ()
     block_runs: tuple[tuple[str, tuple[RunSpec, ...]], ...] = ()  # named blocks' own runs
+    learner_runs: tuple[RLSpec, ...] = ()  # learner blocks' runs (experiment/rl_blocks.py)
 
     @property
     def run_count(self) -> int:
-        return len(self.specs) + len(self.planned)
+        return len(self.specs) + len(self.planned) + len(self.learner_runs)
 
-    def resolve(self, finished: dict[str, str]) -> list[RunSpec]:
+    def resolve(self, finished: dict[str, str]) -> list[RunSpec | RLSpec]:
         """Every run that can be specified now: those that need nothing, and those whose
         primitives' runs are in ``finished`` (spec key -> Best-of-Run ruleset text)."""
-        return resolve_runs(self.specs, self.planned, self.block_runs, finished)
+        return [
+            *resolve_runs(self.specs, self.planned, self.block_runs, finished),
+            *self.learner_runs,
+        ]
 
 
 def _fail(source: str, where: str, message: str) -> ExperimentError:
@@ -198,6 +204,7 @@ def parse_experiment(
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
     specs: list[RunSpec] = []
+    learner_runs: list[RLSpec] = []
     planned: list[Planned] = []
     skipped: list[str] = []
     seen: set[str] = set()
@@ -221,7 +228,8 @@ def parse_experiment(
             where,
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
-            | {"hierarchy", "primitives", *CHOICE_KEYS},
+            | {"hierarchy", "primitives", *CHOICE_KEYS}
+            | RL_KEYS,
         )
         block_name = block.get("name", where)
         block_choice = parse_choice(block, where, directory, choice, fail)
@@ -234,9 +242,31 @@ def parse_experiment(
             source,
             f"{where}.controllers",
             block["controllers"],
-            CONTROLLERS,
+            (*CONTROLLERS, *sorted(learners())),
         )
         seeds = _seeds(source, f"{where}.seeds", block["seeds"])
+        if is_learner_block(controllers):
+            block_world = _world(source, f"{where}.world", block.get("world", {}), world)
+            for spec in learner_specs(
+                block,
+                where,
+                tasks,
+                dims,
+                controllers,
+                seeds,
+                block_world,
+                block_choice,
+                resolver,
+                fail,
+            ):
+                if spec.key() in seen:
+                    raise _fail(source, where, f"run {spec.label} appears twice")
+                seen.add(spec.key())
+                learner_runs.append(spec)
+            continue
+        for key in RL_KEYS:
+            if key in block:
+                raise _fail(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
         block_ge = _params(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
         block_world = _world(source, f"{where}.world", block.get("world", {}), world)
         skips = block.get("skip", [])
@@ -296,6 +326,7 @@ def parse_experiment(
         tuple(skipped),
         tuple(planned),
         tuple((k, tuple(v)) for k, v in block_runs.items()),
+        tuple(learner_runs),
     )
 
 

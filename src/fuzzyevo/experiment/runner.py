@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from fuzzyevo.experiment.executors import machine, make_executor
 from fuzzyevo.experiment.grid import Experiment
+from fuzzyevo.experiment.learners import RLOutcome, RLSpec
 from fuzzyevo.experiment.store import Store
 
 
@@ -60,11 +61,11 @@ def run_experiment(
     executor = make_executor(workers, scheduler)  # bad arguments fail before the database
     try:
         if not experiment.planned:
-            return _run(experiment, list(experiment.specs), db_path, executor, on_progress, started)
+            specs = [*experiment.specs, *experiment.learner_runs]
+            return _run(experiment, specs, db_path, executor, on_progress, started)
         # Blocks that reuse other blocks' Best-of-Run rulesets: run what can be specified,
         # then what that made possible, until nothing more can be.
         finished_now = 0
-        specs: list = []
         with Store(db_path) as store:
             done_before = len(store.finished_rulesets(experiment.name))
         while True:
@@ -90,17 +91,28 @@ def run_experiment(
         executor.shutdown()
 
 
+def _units(spec) -> int:
+    """A run's units of work for the progress: generations, or evaluation intervals."""
+    return spec.rl.evaluations if isinstance(spec, RLSpec) else spec.ge.generations
+
+
+def _done(spec, state) -> int:
+    if state is None:
+        return 0
+    return state.evaluations if isinstance(spec, RLSpec) else state.generation
+
+
 def _run(
     experiment: Experiment, specs: list, db_path: str, executor, on_progress, started: float
 ) -> GridSummary:
     with Store(db_path) as store:
         store.register(experiment.name, experiment.source, experiment.config, specs)
-        pending = store.pending(experiment.name)
+        pending = [*store.pending(experiment.name), *store.pending_learners(experiment.name)]
         total = len(specs)
         already = total - len(pending)
-        generations_total = sum(s.ge.generations for s in specs)
-        generations_done = sum(s.ge.generations for s in specs) - sum(
-            spec.ge.generations - (state.generation if state else 0) for _, spec, state in pending
+        generations_total = sum(_units(s) for s in specs)
+        generations_done = generations_total - sum(
+            _units(spec) - _done(spec, state) for _, spec, state in pending
         )
         progress = Progress(
             total, already, 0, float("-inf"), generations_done, generations_total, started
@@ -108,20 +120,21 @@ def _run(
         if not pending:
             return GridSummary(total, 0, already, 0.0, False, 0, ())
         session = store.open_session(experiment.name, executor.description, machine())
-        by_run = {run_id: spec for run_id, spec, _ in pending}
         finished = 0
         interrupted = False
         queue = list(pending)
         failures: list[str] = []
-        states = {run_id: state for run_id, _, state in pending}
+
+        def piece(spec) -> int:
+            return 1 if isinstance(spec, RLSpec) else spec.ge.generations_per_task
 
         def launch() -> None:
             # Only a few runs at a time: each one finishes soon and leaves the queue,
             # rather than all of them advancing in turn and none finishing until the end.
             while queue and progress.running < executor.capacity:
-                run_id, spec, _state = queue.pop(0)
-                store.count_attempt(run_id)
-                executor.submit((run_id, spec, states[run_id], spec.ge.generations_per_task))
+                run_id, spec, state = queue.pop(0)
+                store.count_attempt(run_id, learner=isinstance(spec, RLSpec))
+                executor.submit((run_id, spec, state, piece(spec)))
                 progress.running += 1
 
         try:
@@ -129,30 +142,49 @@ def _run(
             if on_progress:
                 on_progress(progress)
             for job, outcome in executor.completed():
+                spec = job[1]
                 if isinstance(outcome, BaseException):
-                    store.mark_failed(job[0], f"{type(outcome).__name__}: {outcome}")
-                    failures.append(f"{job[1].label}: {type(outcome).__name__}: {outcome}")
+                    store.mark_failed(
+                        job[0],
+                        f"{type(outcome).__name__}: {outcome}",
+                        learner=isinstance(spec, RLSpec),
+                    )
+                    failures.append(f"{spec.label}: {type(outcome).__name__}: {outcome}")
                     progress.running -= 1
                     launch()
                     continue
-                spec = by_run[outcome.run_id]
-                store.save_progress(outcome.run_id, outcome.state, outcome.records, outcome.seconds)
-                states[outcome.run_id] = outcome.state
+                if isinstance(outcome, RLOutcome):
+                    store.save_learner_progress(
+                        outcome.run_id,
+                        outcome.state,
+                        outcome.records,
+                        outcome.seconds,
+                        outcome.versions,
+                    )
+                    for point in outcome.records:
+                        progress.best_validation = max(progress.best_validation, point.validation)
+                else:
+                    store.save_progress(
+                        outcome.run_id, outcome.state, outcome.records, outcome.seconds
+                    )
+                    for record in outcome.records:
+                        progress.best_validation = max(
+                            progress.best_validation, record.bog_validation
+                        )
                 progress.generations_done += len(outcome.records)
                 progress.generations_this_session += len(outcome.records)
-                for record in outcome.records:
-                    progress.best_validation = max(progress.best_validation, record.bog_validation)
                 if outcome.result is not None:
-                    store.save_result(outcome.run_id, outcome.result, 0.0)
+                    if isinstance(outcome, RLOutcome):
+                        store.save_learner_result(outcome.run_id, outcome.result)
+                    else:
+                        store.save_result(outcome.run_id, outcome.result, 0.0)
                     finished += 1
                     store.update_session(session, finished)
                     progress.done += 1
                     progress.running -= 1
                     launch()
                 else:
-                    executor.submit(
-                        (outcome.run_id, spec, outcome.state, spec.ge.generations_per_task)
-                    )
+                    executor.submit((outcome.run_id, spec, outcome.state, piece(spec)))
                 if on_progress:
                     on_progress(progress)
         except KeyboardInterrupt:

@@ -7,7 +7,9 @@ last stored generation), ``sessions`` (each time a grid was run: wall time, work
 machine), ``replays`` (the best Best-of-Run rulesets replayed in their test
 environments, with the paths, for the report), ``initial_populations`` (each run's
 generation 0 validated whole), ``baselines`` (controllers that are not evolved,
-scored per seed with the runs' folds: :mod:`fuzzyevo.experiment.baselines`). The
+scored per seed with the runs' folds: :mod:`fuzzyevo.experiment.baselines`),
+``rl_runs`` / ``rl_curves`` / ``rl_checkpoints`` (learner runs, their learning curves
+and their last checkpoint with the model's bytes: :mod:`fuzzyevo.experiment.learners`). The
 file is in WAL mode and every change is one transaction, so killing the process at
 any moment loses at most the work that was not yet committed and never corrupts the
 file; opening it again resumes.
@@ -26,13 +28,14 @@ from typing import TYPE_CHECKING
 from fuzzyevo import __version__
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.evolution import GenerationRecord, RunResult, RunState
+from fuzzyevo.experiment.learners import RLRecord, RLResult, RLSpec, RLState
 from fuzzyevo.experiment.parameters import RunSpec
 
 if TYPE_CHECKING:  # baselines simulate; the store only stores their rows
     from fuzzyevo.experiment.baselines import BaselineResult
 
 APPLICATION = "fuzzyevo"
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 
 SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -61,7 +64,7 @@ CREATE TABLE checkpoints (
     state TEXT NOT NULL);
 """
 
-# Versions 2, 3 and 4 added these tables (only tables): an older file is upgraded in
+# Versions 2, 3, 4 and 5 added these tables (only tables): an older file is upgraded in
 # place on opening, and keeps everything it holds.
 ADDED_TABLES = """
 CREATE TABLE IF NOT EXISTS sessions (
@@ -83,6 +86,26 @@ CREATE TABLE IF NOT EXISTS baselines (
     description TEXT NOT NULL, training REAL NOT NULL, validation REAL NOT NULL,
     test REAL NOT NULL, test_per_env TEXT NOT NULL, test_goal_share REAL NOT NULL,
     PRIMARY KEY (experiment_id, task, dims, kind, seed));
+CREATE TABLE IF NOT EXISTS rl_runs (
+    id INTEGER PRIMARY KEY, experiment_id INTEGER NOT NULL REFERENCES experiments(id),
+    spec_key TEXT NOT NULL, task TEXT NOT NULL, dims INTEGER NOT NULL,
+    algorithm TEXT NOT NULL, action TEXT NOT NULL, seed INTEGER NOT NULL, spec TEXT NOT NULL,
+    train_fold INTEGER NOT NULL, validation_fold INTEGER NOT NULL, test_fold INTEGER NOT NULL,
+    budget INTEGER NOT NULL,
+    status TEXT NOT NULL DEFAULT 'pending', attempts INTEGER NOT NULL DEFAULT 0,
+    started REAL, finished REAL, seconds REAL NOT NULL DEFAULT 0, package_version TEXT,
+    versions TEXT, bor_evaluation INTEGER, bor_agent_steps INTEGER, bor_validation REAL,
+    bor_validation_per_env TEXT, bor_test REAL, bor_test_per_env TEXT, bor_model BLOB,
+    error TEXT,
+    UNIQUE (experiment_id, spec_key));
+CREATE TABLE IF NOT EXISTS rl_curves (
+    run_id INTEGER NOT NULL REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
+    agent_steps INTEGER NOT NULL, validation REAL NOT NULL, validation_per_env TEXT NOT NULL,
+    training_return REAL, episodes INTEGER NOT NULL, seconds REAL NOT NULL,
+    PRIMARY KEY (run_id, evaluation));
+CREATE TABLE IF NOT EXISTS rl_checkpoints (
+    run_id INTEGER PRIMARY KEY REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
+    state TEXT NOT NULL, model BLOB NOT NULL, best_model BLOB NOT NULL, buffer BLOB);
 """
 SCHEMA = SCHEMA_V1 + ADDED_TABLES
 
@@ -96,6 +119,9 @@ TABLES = (
     "replays",
     "initial_populations",
     "baselines",
+    "rl_runs",
+    "rl_curves",
+    "rl_checkpoints",
 )
 
 
@@ -116,7 +142,27 @@ COST_COLUMNS = {
     "initial_populations": frozenset({"run_id"}),
     # last, so the digests of the tables before it read as they did before it existed
     "baselines": frozenset({"experiment_id"}),
+    # learner runs; only when a database has some (:data:`ONLY_WHEN_FILLED`). The model
+    # bytes are left out (a zip, with its own timestamps); the curve is the result.
+    "rl_runs": frozenset(
+        {
+            "id",
+            "experiment_id",
+            "attempts",
+            "started",
+            "finished",
+            "seconds",
+            "package_version",
+            "versions",
+            "bor_model",
+        }
+    ),
+    "rl_curves": frozenset({"run_id", "seconds"}),
 }
+
+#: Tables that count in :func:`results_digest` only when they hold rows, so that a
+#: database without learner runs has the digests it had before they existed.
+ONLY_WHEN_FILLED = frozenset({"rl_runs", "rl_curves"})
 
 
 class StoreError(FuzzyevoError):
@@ -181,7 +227,7 @@ class Store:
             raise StoreError(
                 f"{self.path}: not a fuzzyevo results database (written by another program)"
             )
-        if meta.get("schema_version") in ("1", "2", "3"):
+        if meta.get("schema_version") in ("1", "2", "3", "4"):
             self._upgrade()
             return
         if meta.get("schema_version") != str(SCHEMA_VERSION):
@@ -258,8 +304,11 @@ class Store:
 
     # ------------------------------------------------------------ writing
 
-    def register(self, name: str, source: str, config: dict, specs: list[RunSpec]) -> None:
-        """Add the experiment and its runs (those already there are left as they are)."""
+    def register(
+        self, name: str, source: str, config: dict, specs: list[RunSpec] | list[RunSpec | RLSpec]
+    ) -> None:
+        """Add the experiment and its runs (those already there are left as they are;
+        learner runs go to ``rl_runs``)."""
         with self.transaction() as db:
             row = db.execute(
                 "SELECT id, config FROM experiments WHERE name = ?", (name,)
@@ -288,6 +337,28 @@ class Store:
                         *s.folds,
                     )
                     for s in specs
+                    if isinstance(s, RunSpec)
+                ],
+            )
+            db.executemany(
+                "INSERT OR IGNORE INTO rl_runs (experiment_id, spec_key, task, dims, algorithm, "
+                "action, seed, spec, train_fold, validation_fold, test_fold, budget) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        experiment,
+                        s.key(),
+                        s.task,
+                        s.dims,
+                        s.algorithm,
+                        s.action,
+                        s.seed,
+                        json.dumps(s.as_dict(), sort_keys=True),
+                        *s.folds,
+                        s.rl.budget,
+                    )
+                    for s in specs
+                    if isinstance(s, RLSpec)
                 ],
             )
 
@@ -317,6 +388,85 @@ class Store:
             )
             for run_id, spec, state in rows
         ]
+
+    def pending_learners(self, name: str) -> list[tuple[int, RLSpec, RLState | None]]:
+        """Learner runs of the experiment not finished yet, with their checkpoints."""
+        rows = self.connection.execute(
+            "SELECT r.id, r.spec, c.state, c.model, c.best_model, c.buffer FROM rl_runs r "
+            "JOIN experiments e ON r.experiment_id = e.id "
+            "LEFT JOIN rl_checkpoints c ON c.run_id = r.id "
+            "WHERE e.name = ? AND r.status != 'done' ORDER BY r.id",
+            (name,),
+        ).fetchall()
+        return [
+            (
+                run_id,
+                RLSpec.from_dict(json.loads(spec)),
+                None
+                if state is None
+                else RLState.from_json(json.loads(state), model, best, buffer),
+            )
+            for run_id, spec, state, model, best, buffer in rows
+        ]
+
+    def save_learner_progress(
+        self, run_id: int, state: RLState, records: list[RLRecord], seconds: float, versions: str
+    ) -> None:
+        """Learning-curve points and the checkpoint after them, in one transaction."""
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE rl_runs SET status = 'running', started = COALESCE(started, ?), "
+                "seconds = seconds + ?, package_version = ?, versions = ? WHERE id = ?",
+                (time.time(), seconds, __version__, versions, run_id),
+            )
+            db.executemany(
+                "INSERT OR REPLACE INTO rl_curves VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        run_id,
+                        r.evaluation,
+                        r.agent_steps,
+                        r.validation,
+                        json.dumps(list(r.validation_per_env)),
+                        r.training_return,
+                        r.episodes,
+                        r.seconds,
+                    )
+                    for r in records
+                ],
+            )
+            db.execute(
+                "INSERT OR REPLACE INTO rl_checkpoints VALUES (?, ?, ?, ?, ?, ?)",
+                (
+                    run_id,
+                    state.evaluations,
+                    json.dumps(state.to_json()),
+                    state.model,
+                    state.best_model,
+                    state.buffer,
+                ),
+            )
+
+    def save_learner_result(self, run_id: int, result: RLResult) -> None:
+        with self.transaction() as db:
+            db.execute(
+                "UPDATE rl_runs SET status = 'done', finished = ?, error = NULL, "
+                "bor_evaluation = ?, bor_agent_steps = ?, bor_validation = ?, "
+                "bor_validation_per_env = ?, bor_test = ?, bor_test_per_env = ?, bor_model = ? "
+                "WHERE id = ?",
+                (
+                    time.time(),
+                    result.bor_evaluation,
+                    result.bor_agent_steps,
+                    result.bor_validation,
+                    json.dumps(list(result.bor_validation_per_env)),
+                    result.bor_test,
+                    json.dumps(list(result.bor_test_per_env)),
+                    result.bor_model,
+                    run_id,
+                ),
+            )
+            db.execute("DELETE FROM rl_checkpoints WHERE run_id = ?", (run_id,))
 
     def save_progress(
         self, run_id: int, state: RunState, records: list[GenerationRecord], seconds: float
@@ -376,11 +526,14 @@ class Store:
             )
             db.execute("DELETE FROM checkpoints WHERE run_id = ?", (run_id,))
 
-    def mark_failed(self, run_id: int, message: str) -> None:
-        """The run's task raised: keep its checkpoint, record why; a new start retries it."""
+    def mark_failed(self, run_id: int, message: str, learner: bool = False) -> None:
+        """The run's task raised: keep its checkpoint, record why; a new start retries it
+        (``learner``: a learner run's id)."""
         with self.transaction() as db:
             db.execute(
-                "UPDATE runs SET status = 'failed', error = ? WHERE id = ?", (message, run_id)
+                f"UPDATE {'rl_runs' if learner else 'runs'} SET status = 'failed', error = ? "
+                "WHERE id = ?",
+                (message, run_id),
             )
 
     def open_session(self, experiment: str, workers: str, machine: dict) -> int:
@@ -458,9 +611,13 @@ class Store:
                 ],
             )
 
-    def count_attempt(self, run_id: int) -> None:
+    def count_attempt(self, run_id: int, learner: bool = False) -> None:
         with self.transaction() as db:
-            db.execute("UPDATE runs SET attempts = attempts + 1 WHERE id = ?", (run_id,))
+            db.execute(
+                f"UPDATE {'rl_runs' if learner else 'runs'} SET attempts = attempts + 1 "
+                "WHERE id = ?",
+                (run_id,),
+            )
 
     # ------------------------------------------------------------ reading
 
@@ -562,11 +719,12 @@ def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
                 if row[1] not in cost
             ]
             if not columns:  # a table an older version did not have: it holds nothing
-                tables[table] = []
+                if table not in ONLY_WHEN_FILLED:
+                    tables[table] = []
                 continue
             if table == "experiments":
                 sql = f"SELECT {', '.join(columns)} FROM experiments"
-            elif table in ("runs", "baselines"):
+            elif table in ("runs", "baselines", "rl_runs"):
                 chosen = ", ".join(f"r.{c}" for c in columns)
                 sql = (
                     f"SELECT e.name, {chosen} FROM {table} r "
@@ -574,11 +732,14 @@ def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
                 )
             else:
                 chosen = ", ".join(f"t.{c}" for c in columns)
+                owner = "rl_runs" if table.startswith("rl_") else "runs"
                 sql = (
-                    f"SELECT e.name, r.spec_key, {chosen} FROM {table} t JOIN runs r "
+                    f"SELECT e.name, r.spec_key, {chosen} FROM {table} t JOIN {owner} r "
                     "ON r.id = t.run_id JOIN experiments e ON e.id = r.experiment_id"
                 )
-            tables[table] = sorted(connection.execute(sql).fetchall(), key=repr)
+            rows = sorted(connection.execute(sql).fetchall(), key=repr)
+            if rows or table not in ONLY_WHEN_FILLED:
+                tables[table] = rows
         return tables
     except _sqlite3.Error as error:
         raise _explain(Path(path), error) from None

@@ -19,6 +19,7 @@ from fuzzyevo.experiment.evolution import (
     finish,
     start,
 )
+from fuzzyevo.experiment.learners import RLSpec, get_learner
 from fuzzyevo.experiment.parameters import RunSpec
 
 
@@ -52,3 +53,12 @@ def advance_run(
         else None
     )
     return TaskOutcome(run_id, state, records, result, time.perf_counter() - started, os.getpid())
+
+
+def task_function(spec: RunSpec | RLSpec):
+    """What advances a run of ``spec``: :func:`advance_run` for a GE run, the learner's
+    ``advance`` for a learner run (sent to a worker by reference: the worker imports
+    the learner's module itself)."""
+    if isinstance(spec, RLSpec):
+        return get_learner(spec.algorithm).advance
+    return advance_run

@@ -1,0 +1,235 @@
+"""PPO and SAC (stable-baselines3) on a task, one evaluation interval per call.
+
+:func:`advance` is the learners' ``advance`` (:mod:`fuzzyevo.experiment.learners`):
+from the run's last checkpoint (none: a new model), train ``eval_every`` agent-steps on
+the training fold's environments with ``n_envs`` agents per call (:class:`TaskVecEnv`),
+score the deterministic policy on each validation environment (the episode's return,
+which is the controller's fitness there), keep the model if its mean validation
+fitness beats the best so far, and once the budget is spent score that Best-of-Run
+on the testing fold.
+
+Every interval starts the same way, killed or not: the model (and SAC's replay
+buffer) loaded from the checkpoint's bytes, torch, numpy, Python's ``random`` and the
+environments seeded with :meth:`RLSpec.piece_seed`, every agent starting a new
+episode (an episode under way at an interval's end is dropped). So a run resumed
+after a kill equals the run never killed (on the same machine and library versions:
+torch's CPU arithmetic is deterministic on one thread).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from fuzzyevo.behaviors.tasks import get_task, task_environments
+from fuzzyevo.envs import TaskEnv
+from fuzzyevo.experiment.learners import RLOutcome, RLRecord, RLResult, RLSpec, RLState
+from fuzzyevo.rl.vec_env import TaskVecEnv
+from fuzzyevo.world.environments import Environment, fold_indices
+
+__all__ = ["advance", "evaluate", "versions"]
+
+
+def versions() -> str:
+    import stable_baselines3
+    import torch
+
+    return json.dumps(
+        {"torch": torch.__version__, "stable-baselines3": stable_baselines3.__version__}
+    )
+
+
+def _environments(spec: RLSpec) -> list[Environment]:
+    return list(task_environments(get_task(spec.task), spec.dims, spec.world, spec.environments))
+
+
+def _algorithm(name: str) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[name]
+
+
+def _new_model(spec: RLSpec, env: TaskVecEnv, seed: int) -> Any:
+    from fuzzyevo.rl import LEARNER_DEFAULTS
+
+    h = {**LEARNER_DEFAULTS[spec.algorithm], **dict(spec.rl.hyperparameters)}
+    width = int(h.pop("net_width"))
+    common = {
+        "policy_kwargs": {"net_arch": [width, width]},
+        "seed": seed,
+        "device": "cpu",
+        "verbose": 0,
+    }
+    if spec.algorithm == "ppo":
+        return _algorithm("ppo")(
+            "MlpPolicy",
+            env,
+            learning_rate=float(h["learning_rate"]),
+            n_steps=int(h["n_steps"]),
+            batch_size=int(h["batch_size"]),
+            n_epochs=int(h["n_epochs"]),
+            gamma=float(h["gamma"]),
+            gae_lambda=float(h["gae_lambda"]),
+            clip_range=float(h["clip_range"]),
+            ent_coef=float(h["ent_coef"]),
+            **common,
+        )
+    return _algorithm("sac")(
+        "MlpPolicy",
+        env,
+        learning_rate=float(h["learning_rate"]),
+        buffer_size=max(1, min(int(h["buffer_size"]), spec.rl.budget)),
+        batch_size=int(h["batch_size"]),
+        gamma=float(h["gamma"]),
+        tau=float(h["tau"]),
+        learning_starts=int(h["learning_starts"]),
+        train_freq=int(h["train_freq"]),
+        gradient_steps=int(h["gradient_steps"]),
+        **common,
+    )
+
+
+def _save(model: Any) -> bytes:
+    out = io.BytesIO()
+    model.save(out)
+    return out.getvalue()
+
+
+def _save_buffer(model: Any) -> bytes | None:
+    if not hasattr(model, "replay_buffer") or model.replay_buffer is None:
+        return None
+    out = io.BytesIO()
+    model.save_replay_buffer(out)
+    return out.getvalue()
+
+
+def load_model(spec: RLSpec, data: bytes, env: Any = None) -> Any:
+    """A stored model (a checkpoint's or a Best-of-Run's) on the CPU."""
+    return _algorithm(spec.algorithm).load(io.BytesIO(data), env=env, device="cpu")
+
+
+def evaluate(
+    model: Any, spec: RLSpec, environments: list[Environment], indices: list[int]
+) -> tuple[float, ...]:
+    """The deterministic policy's fitness in each of ``environments[indices]``: all the
+    episodes stepped together, one batched forward pass per step."""
+    envs = [
+        TaskEnv(
+            spec.task, spec.dims, world=spec.world, environments=environments, action=spec.action
+        )
+        for _ in indices
+    ]
+    observations = np.stack(
+        [env.reset(options={"environment": i})[0] for env, i in zip(envs, indices, strict=True)]
+    )
+    fitness: list[float | None] = [None] * len(envs)
+    while any(f is None for f in fitness):
+        actions, _ = model.predict(observations, deterministic=True)
+        for k, env in enumerate(envs):
+            if fitness[k] is not None:
+                continue
+            action = np.clip(np.asarray(actions[k], np.float64), env.action_low, 1.0)
+            observation, _, terminated, truncated, info = env.step(action)
+            observations[k] = observation
+            if terminated or truncated:
+                fitness[k] = float(info["fitness"])
+    return tuple(float(f) for f in fitness if f is not None)
+
+
+def advance(
+    run_id: int, spec: RLSpec, state: RLState | None, intervals: int = 1, threads: int = 1
+) -> RLOutcome:
+    """One evaluation interval of ``spec`` from ``state`` (the module says how; a job
+    is one interval whatever ``intervals`` says, since each is a checkpoint)."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    started = time.perf_counter()
+    torch.set_num_threads(1)  # one torch thread per worker, whatever ``threads`` says
+    evaluation = 0 if state is None else state.evaluations
+    seed = spec.piece_seed(evaluation)
+    set_random_seed(seed)
+    environments = _environments(spec)
+    train, validation, test = spec.folds
+    env = TaskVecEnv(
+        spec.rl.n_envs,
+        spec.task,
+        spec.dims,
+        fold=train,
+        seed=seed,
+        world=spec.world,
+        environments=environments,
+        action=spec.action,
+    )
+    if state is None:
+        model = _new_model(spec, env, seed)
+        done = 0
+    else:
+        model = load_model(spec, state.model, env)
+        if state.buffer is not None:
+            model.load_replay_buffer(io.BytesIO(state.buffer))
+        model.set_random_seed(seed)
+        done = state.agent_steps
+    steps = min(spec.rl.eval_every, spec.rl.budget - done)
+    env.returns.clear()
+    model.learn(steps, reset_num_timesteps=False, progress_bar=False)
+    agent_steps = int(model.num_timesteps)
+    per_env = evaluate(model, spec, environments, fold_indices(validation, len(environments)))
+    mean = float(np.mean(per_env))
+    returns = list(env.returns)
+    record = RLRecord(
+        evaluation,
+        agent_steps,
+        mean,
+        per_env,
+        float(np.mean(returns)) if returns else None,
+        len(returns),
+        0.0,
+    )
+    current = _save(model)
+    best = state if state is not None else None
+    if best is None or mean > best.best_validation:
+        best_fields = (current, evaluation, agent_steps, mean, per_env)
+    else:
+        best_fields = (
+            best.best_model,
+            best.best_evaluation,
+            best.best_agent_steps,
+            best.best_validation,
+            best.best_validation_per_env,
+        )
+    new_state = RLState(
+        evaluation + 1,
+        agent_steps,
+        current,
+        best_fields[0],
+        best_fields[1],
+        best_fields[2],
+        best_fields[3],
+        best_fields[4],
+        _save_buffer(model),
+    )
+    result = None
+    if agent_steps >= spec.rl.budget:
+        chosen = load_model(spec, new_state.best_model)
+        tested = evaluate(chosen, spec, environments, fold_indices(test, len(environments)))
+        result = RLResult(
+            new_state.best_evaluation,
+            new_state.best_agent_steps,
+            new_state.best_validation,
+            new_state.best_validation_per_env,
+            float(np.mean(tested)),
+            tested,
+            new_state.best_model,
+        )
+    seconds = time.perf_counter() - started
+    record = replace(record, seconds=seconds)
+    assert math.isfinite(mean)
+    return RLOutcome(run_id, new_state, [record], result, seconds, os.getpid(), versions())
