@@ -282,3 +282,66 @@ def unsurveyed_runs(store: Store, experiment: str) -> list[RunSpecRow]:
         (experiment,),
     )
     return [RunSpecRow(*row) for row in rows]
+
+
+# ------------------------------------------------------------ learner runs (the report)
+
+
+class LearnerRunRow(NamedTuple):
+    """A learner run as the report reads it (finished or not)."""
+
+    id: int
+    task: str
+    dims: int
+    algorithm: str
+    action: str
+    seed: int
+    budget: int
+    status: str
+    seconds: float
+    bor_agent_steps: int | None
+    bor_validation: float | None
+    bor_test: float | None
+    bor_test_per_env: str | None  # JSON list
+    versions: str | None  # JSON
+
+
+class LearnerCurvePoint(NamedTuple):
+    """One evaluation of a learner run's deterministic policy on its validation fold."""
+
+    run_id: int
+    agent_steps: int
+    validation: float
+    seconds: float
+
+
+def learner_runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> list[LearnerRunRow]:
+    """The experiments' learner runs, by id (none before schema version 5)."""
+    rows = _rows(
+        db,
+        "rl_runs",
+        "SELECT id, task, dims, algorithm, action, seed, budget, status, seconds, "
+        "bor_agent_steps, bor_validation, bor_test, bor_test_per_env, versions FROM rl_runs "
+        f"WHERE experiment_id IN ({_marks(experiment_ids)}) ORDER BY id",
+        experiment_ids,
+    )
+    return [LearnerRunRow(*row) for row in rows]
+
+
+def learner_curves(
+    db: sqlite3.Connection, experiment_ids: tuple[int, ...]
+) -> list[LearnerCurvePoint]:
+    """Every learning-curve point of the experiments' learner runs, by run and evaluation."""
+    rows = _rows(
+        db,
+        "rl_curves",
+        "SELECT c.run_id, c.agent_steps, c.validation, c.seconds FROM rl_curves c "
+        "JOIN rl_runs r ON c.run_id = r.id "
+        f"WHERE r.experiment_id IN ({_marks(experiment_ids)}) ORDER BY c.run_id, c.evaluation",
+        experiment_ids,
+    )
+    return [LearnerCurvePoint(*row) for row in rows]
+
+
+def has_learner_runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> bool:
+    return bool(learner_runs(db, experiment_ids))

@@ -153,6 +153,24 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
     return "\n".join(out) + "\n"
 
 
+def _learner_section(database: str | Path, experiment: str | None, figures: Path) -> str | None:
+    """The reinforcement-learning section (``report.rl``), if the experiment has
+    learner runs."""
+    from fuzzyevo.experiment import queries
+    from fuzzyevo.report.data import choose_experiment
+    from fuzzyevo.report.rl import rl_section
+
+    chosen = choose_experiment(database, experiment)
+    db = queries.connect_read_only(Path(database))
+    try:
+        ids = tuple(e.id for e in queries.experiments(db) if e.name == chosen)
+        return rl_section(db, ids, figures)
+    except queries.DatabaseError as error:
+        raise ReportError(f"{database}: cannot read ({error})") from None
+    finally:
+        db.close()
+
+
 def write_report(database: str | Path, out: str | Path, experiment: str | None = None) -> Path:
     data = load(database, experiment)
     if not data.runs:
@@ -174,6 +192,9 @@ def write_report(database: str | Path, out: str | Path, experiment: str | None =
             groups = group_runs(data.runs)
             figures = group_figures(data, groups, scratch / "figures")
             text = render_generic(data, groups, figures)
+        learners = _learner_section(database, experiment, scratch / "figures")
+        if learners:
+            text = text.rstrip("\n") + "\n\n" + learners
         (scratch / "report.md").write_text(text, encoding="utf-8")
         if (out / "figures").exists():
             shutil.rmtree(out / "figures")

@@ -267,3 +267,33 @@ def fisher_exact(
     table = np.array([[hits_a, n_a - hits_a], [hits_b, n_b - hits_b]])
     result = stats.fisher_exact(table, alternative=alternative)
     return float(result.statistic), float(result.pvalue)
+
+
+def iqm(values: Values) -> float:
+    """The interquartile mean: the mean of the values left after dropping the lowest
+    and the highest ``floor(n / 4)`` (scipy's ``trim_mean(x, 0.25)``; Agarwal et al.
+    2021, rliable's aggregate)."""
+    x = np.sort(np.asarray(values, dtype=float))
+    cut = len(x) // 4
+    return float(np.mean(x[cut : len(x) - cut]))
+
+
+def stratified_bootstrap(
+    strata: Sequence[Values],
+    statistic=iqm,
+    rng: np.random.Generator | None = None,
+    resamples: int = 10_000,
+    confidence: float = 0.95,
+) -> tuple[float, float, float]:
+    """``statistic`` of all the values pooled, and its percentile bootstrap confidence
+    interval, resampling with replacement within each stratum (a task: each keeps its
+    number of runs, as rliable does). Returns (point, low, high)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    arrays = [np.asarray(s, dtype=float) for s in strata]
+    point = statistic(np.concatenate(arrays))
+    samples = np.empty(resamples)
+    for b in range(resamples):
+        samples[b] = statistic(np.concatenate([a[rng.integers(0, len(a), len(a))] for a in arrays]))
+    tail = (1 - confidence) / 2
+    low, high = np.quantile(samples, [tail, 1 - tail])
+    return point, float(low), float(high)

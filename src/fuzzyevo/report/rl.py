@@ -1,0 +1,252 @@
+"""The report's section on learner runs (reinforcement learning) against GE.
+
+Read from the database through :mod:`fuzzyevo.experiment.queries` only: the learner
+runs' learning curves (the deterministic policy's mean validation fitness after each
+evaluation interval, against the training agent-steps consumed) and the GE runs'
+(each generation's Best-of-Generation validation fitness, against the cumulative
+agent-steps the run simulated: ``generations.simulated_steps``, the training
+episodes of the distinct phenotypes not seen before in the run and the BoG's
+validation episodes). Both are drawn on one logarithmic agent-steps axis, each
+configuration's mean only where every one of its runs has reached that many
+agent-steps (no curve is extended past its budget). Then the Best-of-Run testing
+fitness per configuration (the interquartile mean, IQM, with a stratified bootstrap
+95% interval: runs resampled within each task, 10,000 times, with a seeded
+generator), the agent-steps each configuration's runs needed to first put an
+effective controller on the validation fold, and the wall time the runs took.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fuzzyevo.experiment import queries
+from fuzzyevo.report.statistics import EFFECTIVE, stratified_bootstrap
+
+#: GE configurations before the learners', in this order.
+GE_ORDER = ("monolithic", "full", "large", "medium", "small")
+COLORS = {
+    "GE monolithic": "tab:red",
+    "GE full": "tab:blue",
+    "GE large": "tab:green",
+    "GE medium": "tab:purple",
+    "GE small": "tab:orange",
+    "PPO motor": "tab:brown",
+    "PPO doa": "tab:pink",
+    "SAC motor": "tab:gray",
+    "SAC doa": "tab:olive",
+}
+
+
+@dataclass(frozen=True)
+class Curve:
+    seed: int
+    steps: np.ndarray  # agent-steps consumed at each point (increasing)
+    validation: np.ndarray  # the evaluated controller's mean validation fitness
+    test: float  # the Best-of-Run's mean testing fitness
+    seconds: float
+
+
+@dataclass(frozen=True)
+class Configuration:
+    name: str  # "GE monolithic", "PPO doa"
+    task: str
+    dims: int
+    curves: tuple[Curve, ...]
+
+    @property
+    def budget(self) -> int:
+        return int(min(c.steps[-1] for c in self.curves))
+
+
+def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> list[Configuration]:
+    """The finished runs of the experiments, GE's and the learners', by configuration."""
+    found: dict[tuple[str, int, str], list[Curve]] = {}
+    points: dict[int, list[tuple[float, float]]] = {}
+    for run_id, _training, validation, steps in queries.curves(db, experiment_ids):
+        points.setdefault(run_id, []).append((steps, validation))
+    for row in queries.runs(db, experiment_ids):
+        if row.status != "done" or row.controller not in GE_ORDER or row.id not in points:
+            continue
+        steps, validation = np.array(points[row.id], dtype=float).T
+        assert row.bor_test is not None
+        found.setdefault((row.task, row.dims, f"GE {row.controller}"), []).append(
+            Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds)
+        )
+    learned: dict[int, list[tuple[float, float]]] = {}
+    for run_id, agent_steps, validation, _seconds in queries.learner_curves(db, experiment_ids):
+        learned.setdefault(run_id, []).append((agent_steps, validation))
+    for lrow in queries.learner_runs(db, experiment_ids):
+        if lrow.status != "done" or lrow.id not in learned:
+            continue
+        steps, validation = np.array(learned[lrow.id], dtype=float).T
+        assert lrow.bor_test is not None
+        name = f"{lrow.algorithm.upper()} {lrow.action}"
+        found.setdefault((lrow.task, lrow.dims, name), []).append(
+            Curve(lrow.seed, steps, validation, lrow.bor_test, lrow.seconds)
+        )
+    order = [f"GE {c}" for c in GE_ORDER] + ["PPO motor", "PPO doa", "SAC motor", "SAC doa"]
+
+    def rank(key: tuple[str, int, str]) -> tuple:
+        return (key[0], key[1], order.index(key[2]) if key[2] in order else len(order), key[2])
+
+    return [
+        Configuration(name, task, dims, tuple(sorted(curves, key=lambda c: c.seed)))
+        for (task, dims, name), curves in sorted(found.items(), key=lambda kv: rank(kv[0]))
+    ]
+
+
+def value_at(curve: Curve, steps: np.ndarray, best: bool = False) -> np.ndarray:
+    """The curve's value at each of ``steps`` (that of its last point at or before it:
+    NaN before its first point and after its last); ``best``: the best so far."""
+    values = np.maximum.accumulate(curve.validation) if best else curve.validation
+    index = np.searchsorted(curve.steps, steps, side="right") - 1
+    out = np.where(index >= 0, values[np.clip(index, 0, None)], np.nan)
+    return np.where(steps > curve.steps[-1], np.nan, out)
+
+
+def mean_curve(config: Configuration, steps: np.ndarray, best: bool = False) -> np.ndarray:
+    """The runs' mean at each of ``steps``; NaN where some run has no value there."""
+    return np.stack([value_at(c, steps, best) for c in config.curves]).mean(axis=0)
+
+
+def first_effective(curve: Curve, level: float = EFFECTIVE) -> float | None:
+    """The agent-steps at which the curve first reaches ``level`` (None: never)."""
+    reached = np.flatnonzero(curve.validation >= level)
+    return float(curve.steps[reached[0]]) if len(reached) else None
+
+
+def learning_figure(configs: list[Configuration], directory: Path, stem: str) -> str:
+    """Mean validation fitness (left) and best so far (right) against agent-steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory.mkdir(parents=True, exist_ok=True)
+    low = min(c.steps[0] for config in configs for c in config.curves)
+    high = max(max(c.steps[-1] for c in config.curves) for config in configs)
+    grid = np.geomspace(max(low, 1.0), high, 400)
+    figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for ax, best, title in (
+        (axes[0], False, "evaluated controller"),
+        (axes[1], True, "best so far (the model selection)"),
+    ):
+        for config in configs:
+            ax.plot(
+                grid,
+                mean_curve(config, grid, best),
+                label=f"{config.name} ({len(config.curves)} runs)",
+                color=COLORS.get(config.name),
+                linestyle="-" if config.name.startswith("GE") else "--",
+            )
+        ax.axhline(140.0, color="black", linestyle=":", linewidth=0.8)
+        ax.set_xscale("log")
+        ax.set_xlabel("agent-steps consumed")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("mean validation fitness")
+    axes[1].legend(fontsize=8, loc="lower right")
+    figure.tight_layout()
+    for suffix in ("png", "pdf"):
+        figure.savefig(directory / f"{stem}.{suffix}", dpi=120)
+    plt.close(figure)
+    return f"{stem}.png"
+
+
+def _number(value: float) -> str:
+    return f"{value:,.0f}" if abs(value) >= 1000 else f"{value:.1f}"
+
+
+def rl_section(
+    db: queries.Connection, experiment_ids: tuple[int, ...], figures: Path
+) -> str | None:
+    """The section's markdown (None when the experiments have no learner runs)."""
+    if not queries.has_learner_runs(db, experiment_ids):
+        return None
+    configs = configurations(db, experiment_ids)
+    learners = [c for c in configs if not c.name.startswith("GE")]
+    if not learners:
+        return "## Reinforcement learning\n\nNo learner run has finished yet.\n"
+    versions = sorted({r.versions for r in queries.learner_runs(db, experiment_ids) if r.versions})
+    rng = np.random.default_rng(20261214)
+    out = ["## Reinforcement learning against GE", ""]
+    out += [
+        "The same protocol as the GE runs (paper, section 6): the runs of seed s train on "
+        "fold s mod 10, select on fold (s + 1) mod 10 and are scored on fold (s + 2) mod 10. "
+        "A learner's controller is evaluated (deterministic policy, every validation "
+        "environment) every `eval_every` training agent-steps; its Best of Run is the "
+        "evaluated model with the best mean validation fitness, scored once on the testing "
+        "fold. GE's axis is the agent-steps each run simulated (training episodes of "
+        "phenotypes new to the run, and the BoG's validation episodes); the learners' is "
+        "their training agent-steps (their validation episodes are not counted).",
+        "",
+    ]
+    for task, dims in sorted({(c.task, c.dims) for c in configs}):
+        group = [c for c in configs if (c.task, c.dims) == (task, dims)]
+        stem = f"rl_learning_{task}_{dims}d"
+        name = learning_figure(group, figures, stem)
+        out += [f"### {task.upper()} {dims}D", "", f"![learning curves](figures/{name})", ""]
+        out += [
+            "Each configuration's mean over its runs, drawn only where every run has "
+            "reached that many agent-steps; dotted: the paper's effective level (140).",
+            "",
+        ]
+        common = sorted({c.budget for c in group})
+        head = " | ".join(f"best at {_number(b)}" for b in common)
+        out += [
+            f"| configuration | runs | budget (agent-steps) | IQM BoR test [95% CI] | {head} |",
+            "|---|---|---|---|" + "---|" * len(common),
+        ]
+        for config in group:
+            point, lo, hi = stratified_bootstrap([[c.test for c in config.curves]], rng=rng)
+            at = [mean_curve(config, np.array([float(b)]), best=True)[0] for b in common]
+            cells = " | ".join("—" if np.isnan(v) else f"{v:.1f}" for v in at)
+            out.append(
+                f"| {config.name} | {len(config.curves)} | {_number(config.budget)} | "
+                f"{point:.1f} [{lo:.1f}, {hi:.1f}] | {cells} |"
+            )
+        out += [
+            "",
+            "*IQM BoR test*: the interquartile mean of the runs' Best-of-Run mean testing "
+            "fitness, with a stratified percentile bootstrap 95% interval (10,000 resamples "
+            "of the runs within the task). *best at N*: the mean over runs of the best "
+            "validation fitness reached within N agent-steps (— : some run had not been "
+            "evaluated by then; GE's first generation alone costs about "
+            f"{_number(_first_points(group))} agent-steps).",
+            "",
+            f"| configuration | runs reaching {EFFECTIVE:.0f} on validation | "
+            "median agent-steps to reach it | seconds per run (mean) | "
+            "agent-steps per second |",
+            "|---|---|---|---|---|",
+        ]
+        for config in group:
+            reached = [s for c in config.curves if (s := first_effective(c)) is not None]
+            median = _number(float(np.median(reached))) if reached else "never"
+            seconds = float(np.mean([c.seconds for c in config.curves]))
+            rate = sum(c.steps[-1] for c in config.curves) / sum(c.seconds for c in config.curves)
+            out.append(
+                f"| {config.name} | {len(reached)} of {len(config.curves)} | {median} | "
+                f"{seconds:.1f} | {_number(rate)} |"
+            )
+        out += [
+            "",
+            f"The effective level is the report's ({EFFECTIVE:.0f}: the paper's ~140 less "
+            "room for noise). Seconds per run are the runs' own time on one core (a learner's "
+            "includes its evaluations and checkpoints); agent-steps per second divide the "
+            "agent-steps of the axis by them.",
+            "",
+        ]
+    if versions:
+        libraries = ", ".join(f"{k} {v}" for k, v in sorted(json.loads(versions[-1]).items()))
+        out += [f"Learner libraries: {libraries}.", ""]
+    return "\n".join(out)
+
+
+def _first_points(configs: list[Configuration]) -> float:
+    """GE's mean agent-steps of generation 0 (the first point of its curves)."""
+    ge = [c.steps[0] for config in configs if config.name.startswith("GE") for c in config.curves]
+    return float(np.mean(ge)) if ge else float("nan")
