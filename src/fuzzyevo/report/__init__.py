@@ -164,6 +164,8 @@ def _learner_section(database: str | Path, experiment: str | None, figures: Path
     db = queries.connect_read_only(Path(database))
     try:
         ids = tuple(e.id for e in queries.experiments(db) if e.name == chosen)
+        if not any(r.status == "done" for r in queries.learner_runs(db, ids)):
+            return None
         return rl_section(db, ids, figures)
     except queries.DatabaseError as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
@@ -173,8 +175,6 @@ def _learner_section(database: str | Path, experiment: str | None, figures: Path
 
 def write_report(database: str | Path, out: str | Path, experiment: str | None = None) -> Path:
     data = load(database, experiment)
-    if not data.runs:
-        raise ReportError(f"{database}: no finished runs to report on")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -185,14 +185,19 @@ def write_report(database: str | Path, out: str | Path, experiment: str | None =
     scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
     target = out / "report.md"
     try:
-        if reproduces_paper(data.runs):
+        learners = _learner_section(database, experiment, scratch / "figures")
+        if not data.runs and learners is None:
+            raise ReportError(f"{database}: no finished runs to report on")
+        if not data.runs:  # learner runs only
+            (scratch / "figures").mkdir(exist_ok=True)
+            text = "# fuzzyevo report\n\n" + provenance(data)
+        elif reproduces_paper(data.runs):
             figures = _figures(data, scratch / "figures")
             text = render(data, figures)
         else:
             groups = group_runs(data.runs)
             figures = group_figures(data, groups, scratch / "figures")
             text = render_generic(data, groups, figures)
-        learners = _learner_section(database, experiment, scratch / "figures")
         if learners:
             text = text.rstrip("\n") + "\n\n" + learners
         (scratch / "report.md").write_text(text, encoding="utf-8")

@@ -1,0 +1,100 @@
+"""What an agent-step costs a learner: ``python -m fuzzyevo.rl.throughput``.
+
+Three rates on one torch thread, in agent-steps per second of wall time: the vector
+environment alone (:class:`TaskVecEnv`, uniform random actions from a seeded
+generator, ``n_envs`` agents per call), and PPO's and SAC's ``learn`` on it with the
+hyperparameters of :data:`fuzzyevo.rl.LEARNER_DEFAULTS` (their rollouts, gradient
+steps and replay included; no evaluation, no checkpoint). Each is timed for about
+``--seconds`` after a short warm-up (numba's compilation and sb3's set-up are not
+counted). On a shared machine the numbers move with the load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from fuzzyevo.experiment.learners import RLParams, RLSpec
+
+
+def environment_rate(spec: RLSpec, seconds: float) -> float:
+    from fuzzyevo.rl.learn import _environments
+    from fuzzyevo.rl.vec_env import TaskVecEnv
+
+    env = TaskVecEnv(
+        spec.rl.n_envs,
+        spec.task,
+        spec.dims,
+        fold=spec.folds[0],
+        seed=0,
+        world=spec.world,
+        environments=_environments(spec),
+        action=spec.action,
+    )
+    rng = np.random.default_rng(0)
+    low = env.vector.one.action_low
+    env.reset()
+    shape = (env.num_envs, *env.action_space.shape)
+    env.step(rng.uniform(low, 1.0, shape))  # warm-up
+    steps, started = 0, time.perf_counter()
+    while time.perf_counter() - started < seconds:
+        env.step(rng.uniform(low, 1.0, shape))
+        steps += env.num_envs
+    return steps / (time.perf_counter() - started)
+
+
+def learning_rate(spec: RLSpec, seconds: float) -> float:
+    import torch
+
+    from fuzzyevo.rl.learn import _environments, _new_model
+    from fuzzyevo.rl.vec_env import TaskVecEnv
+
+    torch.set_num_threads(1)
+    env = TaskVecEnv(
+        spec.rl.n_envs,
+        spec.task,
+        spec.dims,
+        fold=spec.folds[0],
+        seed=0,
+        world=spec.world,
+        environments=_environments(spec),
+        action=spec.action,
+    )
+    model = _new_model(spec, env, 0)
+    chunk = 2048 if spec.algorithm == "ppo" else 512
+    model.learn(chunk * 2)  # warm-up (and SAC's learning_starts)
+    steps, started = 0, time.perf_counter()
+    while time.perf_counter() - started < seconds:
+        before = model.num_timesteps
+        model.learn(chunk, reset_num_timesteps=False)
+        steps += model.num_timesteps - before
+    return steps / (time.perf_counter() - started)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m fuzzyevo.rl.throughput")
+    parser.add_argument("--task", default="ca-gs-ra")
+    parser.add_argument("--dims", type=int, default=2)
+    parser.add_argument("--n-envs", type=int, default=16)
+    parser.add_argument("--seconds", type=float, default=10.0)
+    args = parser.parse_args(argv)
+    if args.seconds <= 0 or args.n_envs < 1:
+        parser.error("--seconds must be above 0 and --n-envs at least 1")
+    params = RLParams(budget=10**9, eval_every=10**9, n_envs=args.n_envs)
+    print(f"{args.task} {args.dims}D, {args.n_envs} agents per call, one torch thread")
+    print("what                    action  agent-steps/s")
+    for action in ("motor", "doa"):
+        spec = RLSpec(args.task, args.dims, "ppo", action, 0, params)
+        print(f"environment alone       {action:6}  {environment_rate(spec, args.seconds):13,.0f}")
+    for algorithm in ("ppo", "sac"):
+        for action in ("motor", "doa"):
+            spec = RLSpec(args.task, args.dims, algorithm, action, 0, params)
+            rate = learning_rate(spec, args.seconds)
+            print(f"{algorithm.upper()} learning{'':12}{action:6}  {rate:13,.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

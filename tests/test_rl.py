@@ -1,0 +1,195 @@
+"""The RL baselines (issue 14): sb3's VecEnv over TaskVectorEnv, learner blocks in
+experiment files, a tiny PPO run through the CLI, store and report (the CI run), a
+run resumed after a kill equal to one never killed, and bad input."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from fuzzyevo.cli import main
+from fuzzyevo.envs import TaskVectorEnv
+from fuzzyevo.experiment.grid import parse_experiment
+from fuzzyevo.experiment.runner import run_experiment
+from fuzzyevo.experiment.store import Store, results_digest
+from fuzzyevo.rl.vec_env import TaskVecEnv
+
+TINY = """
+name = "rl-tiny"
+[[block]]
+tasks = ["ca-gs-ra"]
+dims = [2]
+controllers = ["ppo"]
+actions = ["motor", "doa"]
+seeds = 1
+[block.rl]
+budget = 1024
+eval_every = 512
+n_envs = 8
+[block.rl.ppo]
+n_steps = 64
+batch_size = 128
+n_epochs = 1
+"""
+
+
+def test_adapter_is_the_vector_environment_in_sb3_terms():
+    # a short step limit, so that episodes end by truncation as well as by collisions
+    kwargs = {"world_params": {"max_steps": 150}}
+    ours = TaskVecEnv(6, "ca-gs-ra", 2, fold=3, seed=11, **kwargs)
+    reference = TaskVectorEnv(6, "ca-gs-ra", 2, **kwargs)
+    observations = ours.reset()
+    expected, info = reference.reset(seed=11, options={"fold": 3})
+    np.testing.assert_array_equal(observations, expected)
+    assert set(info["environment"]) <= {12, 13, 14, 15}  # fold 3's
+    rng = np.random.default_rng(0)
+    truncations = terminations = 0
+    for _ in range(600):
+        actions = rng.uniform(-1, 1, (6, 2))
+        actions[:, 1] = 1.0  # full speed: some agents hit an obstacle
+        ours.step_async(actions)
+        obs, rewards, dones, infos = ours.step_wait()
+        e_obs, e_rewards, term, trunc, e_info = reference.step(actions)
+        np.testing.assert_array_equal(obs, e_obs)
+        np.testing.assert_allclose(rewards, e_rewards.astype(np.float32))
+        np.testing.assert_array_equal(dones, term | trunc)
+        for i in range(6):
+            if dones[i]:
+                np.testing.assert_array_equal(
+                    infos[i]["terminal_observation"], e_info["final_obs"][i]
+                )
+                assert infos[i]["TimeLimit.truncated"] == bool(trunc[i])
+                assert infos[i]["episode"]["r"] == e_info["final_info"][i]["fitness"]
+                truncations += int(trunc[i])
+                terminations += int(term[i])
+            else:
+                assert infos[i] == {}
+    assert truncations > 0 and terminations > 0
+    assert len(ours.returns) == truncations + terminations
+
+
+def test_learners_train_on_the_adapter():
+    from stable_baselines3 import PPO, SAC
+
+    env = TaskVecEnv(4, "ca-gs-ra", 2, fold=0, seed=0, action="doa")
+    PPO("MlpPolicy", env, n_steps=32, batch_size=64, n_epochs=1, seed=0).learn(256)
+    SAC("MlpPolicy", env, learning_starts=32, batch_size=32, seed=0).learn(128)
+    assert env.returns is not None
+
+
+def _write(tmp_path: Path, text: str, name: str = "rl.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_tiny_ppo_run_through_the_cli_the_store_and_the_report(tmp_path, capsys):
+    """The CI run: an experiment file, ``fuzzyevo run``, the store, ``fuzzyevo report``."""
+    experiment = _write(tmp_path, TINY)
+    db = tmp_path / "results.db"
+    assert main(["run", str(experiment), "--db", str(db), "--workers", "1", "--quiet"]) == 0
+    assert "2 of 2 runs finished" in capsys.readouterr().out
+    with sqlite3.connect(db) as connection:
+        runs = connection.execute(
+            "SELECT id, action, status, train_fold, validation_fold, test_fold, bor_test, "
+            "bor_test_per_env, length(bor_model) FROM rl_runs ORDER BY id"
+        ).fetchall()
+        curve = connection.execute(
+            "SELECT run_id, evaluation, agent_steps FROM rl_curves ORDER BY run_id, evaluation"
+        ).fetchall()
+        left = connection.execute("SELECT count(*) FROM rl_checkpoints").fetchone()[0]
+    assert [r[1:6] for r in runs] == [("motor", "done", 0, 1, 2), ("doa", "done", 0, 1, 2)]
+    assert all(r[8] > 1000 for r in runs) and left == 0
+    for run_id, *_ in runs:
+        points = [c for c in curve if c[0] == run_id]
+        assert [p[1] for p in points] == [0, 1] and [p[2] for p in points] == [512, 1024]
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    assert "## Reinforcement learning against GE" in report and "| PPO doa | 1 |" in report
+
+
+def test_the_report_has_the_learner_section(tmp_path):
+    text = TINY.replace(
+        'name = "rl-tiny"', 'name = "rl-tiny"\n[ge]\npopulation = 6\ngenerations = 2'
+    )
+    text += (
+        '\n[[block]]\ntasks = ["ca-gs-ra"]\ndims = [2]\ncontrollers = ["monolithic"]\nseeds = 1\n'
+    )
+    db = tmp_path / "results.db"
+    assert main(["run", str(_write(tmp_path, text)), "--db", str(db), "--quiet"]) == 0
+    assert main(["report", str(db), "--out", str(tmp_path / "report")]) == 0
+    report = (tmp_path / "report" / "report.md").read_text()
+    assert "## Reinforcement learning against GE" in report
+    assert "| PPO motor | 1 | 1,024 |" in report and "| GE monolithic | 1 |" in report
+    assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d.png").exists()
+
+
+def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
+    experiment = parse_experiment(TINY.replace('actions = ["motor", "doa"]', 'actions = ["doa"]'))
+    whole = tmp_path / "whole.db"
+    run_experiment(experiment, str(whole), workers=1)
+    original = Store.save_learner_progress
+    calls = []
+
+    def killed(self, *args, **kwargs):  # the kill comes after the first checkpoint
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Store, "save_learner_progress", killed)
+    parts = tmp_path / "parts.db"
+    assert run_experiment(experiment, str(parts), workers=1).interrupted
+    with sqlite3.connect(parts) as connection:
+        assert connection.execute("SELECT count(*) FROM rl_curves").fetchone()[0] == 1
+        assert connection.execute("SELECT count(*) FROM rl_checkpoints").fetchone()[0] == 1
+    monkeypatch.setattr(Store, "save_learner_progress", original)
+    assert run_experiment(experiment, str(parts), workers=1).finished_now == 1
+    # every interval starts from a checkpoint and its own seed, killed or not: the
+    # curves and the Best of Run are the same to the bit
+    assert results_digest(parts) == results_digest(whole)
+    assert "rl_curves" in results_digest(whole)
+
+
+@pytest.mark.parametrize(
+    ("change", "where", "says"),
+    [
+        (('controllers = ["ppo"]', 'controllers = ["dqn"]'), "block[0].controllers", "'dqn'"),
+        (
+            ('controllers = ["ppo"]', 'controllers = ["ppo", "full"]'),
+            "block[0].controllers",
+            "learner",
+        ),
+        (('actions = ["motor", "doa"]', 'actions = ["pixels"]'), "block[0].actions", "'pixels'"),
+        (("budget = 1024", "budget = 0"), "block[0].rl.budget", ">= 1"),
+        (("budget = 1024", "budget = -5"), "block[0].rl.budget", ">= 1"),
+        (("eval_every = 512", "eval_every = 1.5"), "block[0].rl.eval_every", "whole"),
+        (("n_steps = 64", "n_step = 64"), "block[0].rl.ppo", "'n_step'"),
+        (("[block.rl]", "ge = { population = 5 }\n[block.rl]"), "block[0].ge", "GE blocks"),
+    ],
+)
+def test_bad_learner_blocks_are_one_line_naming_the_file_and_key(
+    tmp_path, capsys, change, where, says
+):
+    old, new = change
+    assert old in TINY
+    path = _write(tmp_path, TINY.replace(old, new), "bad.toml")
+    assert main(["run", str(path), "--db", str(tmp_path / "x.db"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert str(path) in err and where in err and says in err, err
+    assert not (tmp_path / "x.db").exists()
+
+
+def test_rl_keys_in_a_ge_block_are_refused(tmp_path, capsys):
+    text = TINY.replace('controllers = ["ppo"]', 'controllers = ["full"]')
+    path = _write(tmp_path, text, "bad.toml")
+    assert main(["run", str(path), "--db", str(tmp_path / "x.db")]) == 2
+    err = capsys.readouterr().err
+    assert "block[0]." in err and "learner blocks" in err
