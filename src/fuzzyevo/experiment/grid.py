@@ -247,7 +247,7 @@ def parse_experiment(
         seeds = _seeds(source, f"{where}.seeds", block["seeds"])
         if is_learner_block(controllers):
             block_world = _world(source, f"{where}.world", block.get("world", {}), world)
-            for spec in learner_specs(
+            for learner_spec in learner_specs(
                 block,
                 where,
                 tasks,
@@ -259,10 +259,10 @@ def parse_experiment(
                 resolver,
                 fail,
             ):
-                if spec.key() in seen:
-                    raise _fail(source, where, f"run {spec.label} appears twice")
-                seen.add(spec.key())
-                learner_runs.append(spec)
+                if learner_spec.key() in seen:
+                    raise _fail(source, where, f"run {learner_spec.label} appears twice")
+                seen.add(learner_spec.key())
+                learner_runs.append(learner_spec)
             continue
         for key in RL_KEYS:
             if key in block:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from fuzzyevo.experiment.executors import machine, make_executor
 from fuzzyevo.experiment.grid import Experiment
 from fuzzyevo.experiment.learners import RLOutcome, RLSpec
+from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.experiment.store import Store
 
 
@@ -60,6 +61,7 @@ def run_experiment(
     started = time.time()
     executor = make_executor(workers, scheduler)  # bad arguments fail before the database
     try:
+        specs: list[RunSpec | RLSpec]
         if not experiment.planned:
             specs = [*experiment.specs, *experiment.learner_runs]
             return _run(experiment, specs, db_path, executor, on_progress, started)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from fuzzyevo.experiment.evolution import (
@@ -19,7 +20,7 @@ from fuzzyevo.experiment.evolution import (
     finish,
     start,
 )
-from fuzzyevo.experiment.learners import RLSpec, get_learner
+from fuzzyevo.experiment.learners import RLOutcome, RLSpec, get_learner
 from fuzzyevo.experiment.parameters import RunSpec
 
 
@@ -55,7 +56,7 @@ def advance_run(
     return TaskOutcome(run_id, state, records, result, time.perf_counter() - started, os.getpid())
 
 
-def task_function(spec: RunSpec | RLSpec):
+def task_function(spec: RunSpec | RLSpec) -> Callable[..., TaskOutcome | RLOutcome]:
     """What advances a run of ``spec``: :func:`advance_run` for a GE run, the learner's
     ``advance`` for a learner run (sent to a worker by reference: the worker imports
     the learner's module itself)."""

@@ -36,7 +36,7 @@ def environment_rate(spec: RLSpec, seconds: float) -> float:
     rng = np.random.default_rng(0)
     low = env.vector.one.action_low
     env.reset()
-    shape = (env.num_envs, *env.action_space.shape)
+    shape = (env.num_envs, len(env.vector.one.action_names))
     env.step(rng.uniform(low, 1.0, shape))  # warm-up
     steps, started = 0, time.perf_counter()
     while time.perf_counter() - started < seconds:
