@@ -293,6 +293,8 @@ def test_export_csv_and_the_evolve_command(tmp_path, reference_db, capsys):
         "initial_populations.csv",
         "meta.csv",
         "replays.csv",
+        "rl_curves.csv",
+        "rl_runs.csv",
         "runs.csv",
         "sessions.csv",
     ]

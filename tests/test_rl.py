@@ -193,3 +193,71 @@ def test_rl_keys_in_a_ge_block_are_refused(tmp_path, capsys):
     assert main(["run", str(path), "--db", str(tmp_path / "x.db")]) == 2
     err = capsys.readouterr().err
     assert "block[0]." in err and "learner blocks" in err
+
+
+# ------------------------------------------------------------ docs/rl-comparison
+
+REPO = Path(__file__).resolve().parents[1]
+DOCS = REPO / "docs" / "rl-comparison" / "README.md"
+
+
+def _doc_commands() -> list[str]:
+    import re
+
+    text = DOCS.read_text(encoding="utf-8")
+    lines = []
+    for body in re.findall(r"^```sh\n(.*?)^```", text, re.MULTILINE | re.DOTALL):
+        lines += [line.strip() for line in body.splitlines() if line.strip()]
+    return lines
+
+
+def tiny_variant(text: str) -> str:
+    """experiments/rl.toml with every budget cut to a few hundred agent-steps."""
+    import re
+
+    for pattern, value in (
+        (r"budget = \d+", "budget = 1024"),
+        (r"eval_every = \d+", "eval_every = 512"),
+        (r"n_envs = \d+", "n_envs = 8"),
+        (r"seeds = \d+", "seeds = 1"),
+        (r"population = \d+", "population = 6"),
+        (r"generations = \d+", "generations = 2"),
+    ):
+        text, count = re.subn(pattern, value, text)
+        assert count, pattern
+    return text
+
+
+def test_the_comparison_commands_run(tmp_path, monkeypatch, capsys):
+    """Every command of docs/rl-comparison/README.md, on a tiny variant of the study."""
+    from fuzzyevo.rl import throughput
+
+    commands = _doc_commands()
+    assert commands, "the README gives its commands in sh blocks"
+    (tmp_path / "experiments").mkdir()
+    study = (REPO / "experiments" / "rl.toml").read_text(encoding="utf-8")
+    (tmp_path / "experiments" / "rl.toml").write_text(tiny_variant(study), encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    for command in commands:
+        words = command.split()
+        if words[:2] == ["fuzzyevo", "run"]:
+            assert words[2:] == [
+                "experiments/rl.toml",
+                "--db",
+                "results/rl/results.db",
+                "--workers",
+                "1",
+            ]
+            assert main([*words[1:], "--quiet"]) == 0
+        elif words[:2] == ["fuzzyevo", "report"]:
+            assert main(words[1:]) == 0
+            report = (tmp_path / words[-1] / "report.md").read_text()
+            assert "| SAC doa | 1 |" in report and "| GE small | 1 |" in report
+        elif words[:3] == ["python", "-m", "fuzzyevo.rl.throughput"]:
+            assert throughput.main([*words[3:-1], "0.2"]) == 0 and words[-2] == "--seconds"
+            assert "SAC learning" in capsys.readouterr().out
+        else:
+            raise AssertionError(f"no test runs {command!r}")
+    # the installation the README names is the CI's
+    ci = (REPO / ".ci" / "run").read_text(encoding="utf-8")
+    assert "pip install torch==2.13.0" in ci and '".[test,rl]"' in ci

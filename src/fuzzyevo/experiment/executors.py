@@ -28,6 +28,11 @@ Job = tuple[int, RunSpec | RLSpec, RunState | RLState | None, int]
 Finished = tuple[Job, TaskOutcome | RLOutcome | Exception]
 
 
+def _function(job: Job):
+    """What runs ``job``: :func:`~fuzzyevo.experiment.tasks.task_function` of its spec."""
+    return task_function(job[1] if len(job) > 1 else None)
+
+
 class ExecutorError(FuzzyevoError):
     """The executor cannot run (a Dask scheduler that does not answer, ...)."""
 
@@ -84,7 +89,7 @@ class InlineExecutor:
         while self.queue:
             job = self.queue.pop(0)
             try:
-                outcome = task_function(job[1])(*job, self.threads)
+                outcome = _function(job)(*job, self.threads)
             except Exception as error:  # a failing run must not stop the grid
                 yield job, error
                 continue
@@ -126,7 +131,7 @@ class ProcessExecutor:
 
     def submit(self, job: Job) -> None:
         try:
-            self.futures[self.pool.submit(task_function(job[1]), *job, 1)] = job
+            self.futures[self.pool.submit(_function(job), *job, 1)] = job
         except BrokenProcessPool:
             self._recover([job])
 
@@ -167,7 +172,7 @@ class ProcessExecutor:
             else:
                 lost.append(job)
         for job in lost:
-            self.futures[self.pool.submit(task_function(job[1]), *job, 1)] = job
+            self.futures[self.pool.submit(_function(job), *job, 1)] = job
 
     def shutdown(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -194,7 +199,7 @@ class DaskExecutor:
         self.description = f"Dask scheduler {address}, {threads} worker thread(s) at the start"
 
     def submit(self, job: Job) -> None:
-        future = self.client.submit(task_function(job[1]), *job, 1, pure=False, retries=2)
+        future = self.client.submit(_function(job), *job, 1, pure=False, retries=2)
         self.futures[future] = job
 
     def completed(self) -> Iterator[Finished]:

@@ -676,7 +676,8 @@ class Store:
             raise _explain(self.path, error) from None
 
     def export_csv(self, directory: str | Path) -> list[Path]:
-        """Every table as ``DIR/<table>.csv`` (each written whole, then renamed)."""
+        """Every table as ``DIR/<table>.csv`` (each written whole, then renamed), but the
+        bytes of learner models (the Best-of-Run's, the checkpoints'): they are no text."""
         import csv
 
         directory = Path(directory)
@@ -686,7 +687,13 @@ class Store:
             raise StoreError(f"{directory}: cannot create ({error.strerror})") from None
         written = []
         for table in TABLES:
-            cursor = self.connection.execute(f"SELECT * FROM {table}")
+            if table == "rl_checkpoints":
+                continue
+            columns = "*"
+            if table == "rl_runs":
+                names = [r[1] for r in self.connection.execute("PRAGMA table_info(rl_runs)")]
+                columns = ", ".join(n for n in names if n != "bor_model")
+            cursor = self.connection.execute(f"SELECT {columns} FROM {table}")
             header = [d[0] for d in cursor.description]
             target = directory / f"{table}.csv"
             temporary = directory / f".{table}.csv.tmp"

@@ -56,7 +56,7 @@ def advance_run(
     return TaskOutcome(run_id, state, records, result, time.perf_counter() - started, os.getpid())
 
 
-def task_function(spec: RunSpec | RLSpec) -> Callable[..., TaskOutcome | RLOutcome]:
+def task_function(spec: RunSpec | RLSpec | None) -> Callable[..., TaskOutcome | RLOutcome]:
     """What advances a run of ``spec``: :func:`advance_run` for a GE run, the learner's
     ``advance`` for a learner run (sent to a worker by reference: the worker imports
     the learner's module itself)."""
