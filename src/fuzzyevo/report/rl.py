@@ -195,7 +195,12 @@ def rl_section(
             "reached that many agent-steps; dotted: the paper's effective level (140).",
             "",
         ]
-        common = sorted({c.budget for c in group})
+        # the learners' budgets, and the agent-steps every GE run has reached
+        ge_budgets = [c.budget for c in group if c.name.startswith("GE")]
+        common = sorted(
+            {c.budget for c in group if not c.name.startswith("GE")}
+            | ({min(ge_budgets)} if ge_budgets else set())
+        )
         head = " | ".join(f"best at {_number(b)}" for b in common)
         out += [
             f"| configuration | runs | budget (agent-steps) | IQM BoR test [95% CI] | {head} |",
