@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
@@ -28,7 +28,7 @@ Job = tuple[int, RunSpec | RLSpec, RunState | RLState | None, int]
 Finished = tuple[Job, TaskOutcome | RLOutcome | Exception]
 
 
-def _function(job: Job):
+def _function(job: Job) -> Callable[..., TaskOutcome | RLOutcome]:
     """What runs ``job``: :func:`~fuzzyevo.experiment.tasks.task_function` of its spec."""
     return task_function(job[1] if len(job) > 1 else None)
 
