@@ -52,6 +52,7 @@ class Learner:
 
 
 _LEARNERS: dict[str, Learner] = {}
+_LOADED: set[str] = set()  # the entry points imported (each registers what it has)
 
 
 def register_learner(learner: Learner) -> None:
@@ -61,7 +62,8 @@ def register_learner(learner: Learner) -> None:
 def learners() -> dict[str, Learner]:
     """Every registered learner (the entry points' modules imported on first use)."""
     for point in entry_points(group="fuzzyevo.learners"):
-        if point.name not in _LEARNERS:
+        if point.value not in _LOADED:
+            _LOADED.add(point.value)
             point.load()
     return dict(_LEARNERS)
 
