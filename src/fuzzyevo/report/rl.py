@@ -129,7 +129,9 @@ def learning_figure(configs: list[Configuration], directory: Path, stem: str) ->
     directory.mkdir(parents=True, exist_ok=True)
     low = min(c.steps[0] for config in configs for c in config.curves)
     high = max(max(c.steps[-1] for c in config.curves) for config in configs)
-    grid = np.geomspace(max(low, 1.0), high, 400)
+    # each run's points too, so that a curve is drawn to its very end
+    ends = [c.steps for config in configs for c in config.curves]
+    grid = np.unique(np.concatenate([np.geomspace(max(low, 1.0), high, 400), *ends]))
     figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
     for ax, best, title in (
         (axes[0], False, "evaluated controller"),
