@@ -58,6 +58,7 @@ from fuzzyevo.behaviors.tasks import (
 from fuzzyevo.errors import ExperimentError, FuzzyevoError
 from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
 from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
+from fuzzyevo.experiment.learners import RLSpec, learners
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.experiment.reuse import (
     Planned,
@@ -65,6 +66,7 @@ from fuzzyevo.experiment.reuse import (
     check_dependencies,
     resolve_runs,
 )
+from fuzzyevo.experiment.rl_blocks import RL_KEYS, is_learner_block, learner_specs
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
 from fuzzyevo.world.presets import world_preset
@@ -80,12 +82,13 @@ class Experiment:
     skipped: tuple[str, ...]  # combinations left out, for the report
     planned: tuple[Planned, ...] = ()
     block_runs: tuple[tuple[str, tuple[RunSpec, ...]], ...] = ()  # named blocks' own runs
+    learner_runs: tuple[RLSpec, ...] = ()  # learner blocks' runs (experiment/rl_blocks.py)
     # spec key -> the experiment its block stores it under, where a block names one
     stored_as: tuple[tuple[str, str], ...] = ()
 
     @property
     def run_count(self) -> int:
-        return len(self.specs) + len(self.planned)
+        return len(self.specs) + len(self.planned) + len(self.learner_runs)
 
     def parts(self) -> list[Experiment]:
         """The experiments the file's runs are stored as, in the order their blocks
@@ -95,6 +98,8 @@ class Experiment:
         part_of = dict(self.stored_as)
         every = [*self.specs, *(p.spec for p in self.planned)]
         order = list(dict.fromkeys(part_of.get(s.key(), self.name) for s in every))
+        if self.learner_runs and self.name not in order:  # learners stay in the file's
+            order.insert(0, self.name)
 
         def mine(spec: RunSpec, part: str) -> bool:
             return part_of.get(spec.key(), self.name) == part
@@ -110,15 +115,19 @@ class Experiment:
                     for block, runs in self.block_runs
                     if all(mine(s, part) for s in runs)
                 ),
+                learner_runs=self.learner_runs if part == self.name else (),
                 stored_as=(),
             )
             for part in order
         ]
 
-    def resolve(self, finished: dict[str, str]) -> list[RunSpec]:
+    def resolve(self, finished: dict[str, str]) -> list[RunSpec | RLSpec]:
         """Every run that can be specified now: those that need nothing, and those whose
         primitives' runs are in ``finished`` (spec key -> Best-of-Run ruleset text)."""
-        return resolve_runs(self.specs, self.planned, self.block_runs, finished)
+        return [
+            *resolve_runs(self.specs, self.planned, self.block_runs, finished),
+            *self.learner_runs,
+        ]
 
 
 def _fail(source: str, where: str, message: str) -> ExperimentError:
@@ -242,6 +251,7 @@ def experiment_from_data(
     if not isinstance(blocks, list) or not blocks:
         raise _fail(source, "block", "at least one [[block]] is required")
     specs: list[RunSpec] = []
+    learner_runs: list[RLSpec] = []
     planned: list[Planned] = []
     skipped: list[str] = []
     seen: set[str] = set()
@@ -266,7 +276,8 @@ def experiment_from_data(
             where,
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
-            | {"hierarchy", "primitives", "experiment", *CHOICE_KEYS},
+            | {"hierarchy", "primitives", "experiment", *CHOICE_KEYS}
+            | RL_KEYS,
         )
         block_name = block.get("name", where)
         stored_under = block.get("experiment", name)
@@ -288,9 +299,37 @@ def experiment_from_data(
             source,
             f"{where}.controllers",
             block["controllers"],
-            CONTROLLERS,
+            (*CONTROLLERS, *sorted(learners())),
         )
         seeds = _seeds(source, f"{where}.seeds", block["seeds"])
+        if is_learner_block(controllers):
+            if stored_under != name:
+                raise _fail(
+                    source,
+                    f"{where}.experiment",
+                    "a learner block is stored with the file's experiment",
+                )
+            block_world = _world(source, f"{where}.world", block.get("world", {}), world)
+            for learner_spec in learner_specs(
+                block,
+                where,
+                tasks,
+                dims,
+                controllers,
+                seeds,
+                block_world,
+                block_choice,
+                resolver,
+                fail,
+            ):
+                if learner_spec.key() in seen:
+                    raise _fail(source, where, f"run {learner_spec.label} appears twice")
+                seen.add(learner_spec.key())
+                learner_runs.append(learner_spec)
+            continue
+        for key in RL_KEYS:
+            if key in block:
+                raise _fail(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
         block_ge = _params(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
         block_world = _world(source, f"{where}.world", block.get("world", {}), world)
         skips = block.get("skip", [])
@@ -352,6 +391,7 @@ def experiment_from_data(
         tuple(skipped),
         tuple(planned),
         tuple((k, tuple(v)) for k, v in block_runs.items()),
+        tuple(learner_runs),
         tuple(stored_as.items()),
     )
 
