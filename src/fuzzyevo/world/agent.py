@@ -17,20 +17,18 @@ where the kernel's went and scores its fitness, to the bit (a test holds it).
 from __future__ import annotations
 
 import functools
-import math
 from typing import Any
 
 import numpy as np
 
 from fuzzyevo.jit import njit
 from fuzzyevo.world import sensors
-from fuzzyevo.world.episode import EnvArrays, _chain, _rebound, extra_sense
+from fuzzyevo.world.episode import EnvArrays, _chain, _rebound, extra_sense, start_pose
 from fuzzyevo.world.step import (
     COLLISION,
     GOAL,
     P_COLLISION_PENALTY,
     P_GOAL_REWARD,
-    P_INITIAL_SPEED,
     P_MAX_STEPS,
     RUNNING,
     TIMEOUT,
@@ -114,16 +112,18 @@ def agent_reset(
     """Put the agent at environment ``e``'s start, sense into ``row`` and score that
     state; returns the score's step term (Table 2's dense terms, negative)."""
     state[:] = 0.0
-    state[S_PX] = env.start[e, 0]
-    state[S_PY] = env.start[e, 1]
-    state[S_PZ] = env.start[e, 2]
-    state[S_YAW] = env.heading[e, 0]
-    state[S_PITCH] = env.heading[e, 1] if three else 0.0
-    state[S_CY] = math.cos(state[S_YAW])
-    state[S_SY] = math.sin(state[S_YAW])
-    state[S_CP] = math.cos(state[S_PITCH])
-    state[S_SP] = math.sin(state[S_PITCH])
-    state[S_SPEED] = params[P_INITIAL_SPEED]
+    (
+        state[S_PX],
+        state[S_PY],
+        state[S_PZ],
+        state[S_YAW],
+        state[S_PITCH],
+        state[S_CY],
+        state[S_SY],
+        state[S_CP],
+        state[S_SP],
+        state[S_SPEED],
+    ) = start_pose(env, e, three, params)
     distance, strength = _sense(row, state, three, e, env, params, wanted)
     state[S_SCORE] = add_step_reward(0.0, distance, strength, params)
     return add_step_reward(0.0, distance, strength, params)

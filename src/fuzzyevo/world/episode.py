@@ -99,6 +99,28 @@ def env_arrays(batch: EnvironmentBatch) -> EnvArrays:
 
 
 @njit(inline="always")
+def start_pose(
+    env: EnvArrays, e: int, three: bool, params: np.ndarray
+) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+    """An agent at environment ``e``'s start: position, yaw, pitch (0 in 2D), their
+    cosines and sines, and the initial speed (the batch loop's and one agent's)."""
+    yaw = env.heading[e, 0]
+    pitch = env.heading[e, 1] if three else 0.0
+    return (
+        env.start[e, 0],
+        env.start[e, 1],
+        env.start[e, 2],
+        yaw,
+        pitch,
+        math.cos(yaw),
+        math.sin(yaw),
+        math.cos(pitch),
+        math.sin(pitch),
+        params[P_INITIAL_SPEED],
+    )
+
+
+@njit(inline="always")
 def extra_sense(
     state: np.ndarray,
     three: bool,
@@ -240,16 +262,9 @@ def run_range(
     for i in range(n):
         a = lo + i
         e = agent_env[a]
-        px[i] = env.start[e, 0]
-        py[i] = env.start[e, 1]
-        pz[i] = env.start[e, 2]
-        yaw[i] = env.heading[e, 0]
-        pitch[i] = env.heading[e, 1] if three else 0.0
-        cy[i] = math.cos(yaw[i])
-        sy[i] = math.sin(yaw[i])
-        cp[i] = math.cos(pitch[i])
-        sp[i] = math.sin(pitch[i])
-        speed[i] = params[P_INITIAL_SPEED]
+        (px[i], py[i], pz[i], yaw[i], pitch[i], cy[i], sy[i], cp[i], sp[i], speed[i]) = start_pose(
+            env, e, three, params
+        )
         wanted[i] = fixed_reads | (reads[agent_ruleset[a]] if own_read else 0)
         outcome[a] = TIMEOUT
         steps_taken[a] = max_steps
