@@ -46,7 +46,8 @@ MAIN_JOB = (
     "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/fuzzyevo reproduce --quick"
 )
 TEST_JOB = (
-    'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/python -m pytest'
+    "python3 -m venv .venv && .venv/bin/pip install torch==2.13.0 && "
+    '.venv/bin/pip install -e ".[test,rl]" && .venv/bin/python -m pytest'
 )
 
 
@@ -185,15 +186,30 @@ def test_the_test_job_is_what_ci_runs():
 
 
 def _interrupted_after(command: list[str], seconds: float, cwd: Path) -> tuple[int, str, str]:
-    """Start a long command, let it work for ``seconds``, then press Ctrl-C."""
+    """Start a long command, let it work for ``seconds``, then press Ctrl-C.
+
+    The child takes SIGINT's default action whatever this process inherited (a job
+    started in the background of a non-interactive shell ignores SIGINT, and so would
+    its children), and it is killed, with its workers, if it does not stop."""
     process = subprocess.Popen(
-        command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        command,
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
-        process.wait(timeout=seconds)
-    except subprocess.TimeoutExpired:
-        process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=120)
+        try:
+            process.wait(timeout=seconds)
+        except subprocess.TimeoutExpired:
+            process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=300)
+    finally:
+        if process.poll() is None:  # never leave a grid running after a failed test
+            os.killpg(process.pid, signal.SIGKILL)
+            process.communicate()
     return process.returncode, out, err
 
 
