@@ -1,6 +1,7 @@
 """A study of several levels (blocks stored as experiments of one database) and the
 robustness report: the claims decided at each level by the same rules."""
 
+import dataclasses
 import sqlite3
 import subprocess
 import sys
@@ -24,7 +25,7 @@ experiment = "study-world-paper"
 tasks = ["ca-gs"]
 dims = [2]
 controllers = ["monolithic", "full", "small"]
-seeds = 2
+seeds = 3
 [[block]]
 experiment = "study-world-compact"
 tasks = ["ca-gs"]
@@ -39,7 +40,7 @@ def test_blocks_name_the_experiments_their_runs_are_stored_as():
     experiment = parse_experiment(STUDY, "study.toml")
     parts = experiment.parts()
     assert [p.name for p in parts] == ["study-world-paper", "study-world-compact"]
-    assert [len(p.specs) for p in parts] == [6, 6]
+    assert [len(p.specs) for p in parts] == [9, 6]
     assert {s.world.max_turn for s in parts[1].specs} == {0.25}
     plain = parse_experiment(STUDY.replace('experiment = "study-world-paper"', ""), "s.toml")
     assert [p.name for p in plain.parts()] == ["study", "study-world-compact"]
@@ -59,7 +60,7 @@ def test_a_study_runs_into_one_database_and_its_report_decides_each_level(tmp_pa
         check=False,
     )
     assert run.returncode == 0, run.stderr
-    assert "study-world-paper: 6 of 6 runs" in run.stdout
+    assert "study-world-paper: 9 of 9 runs" in run.stdout
     assert "study-world-compact: 6 of 6 runs" in run.stdout
     with sqlite3.connect(db) as connection:
         names = [n for (n,) in connection.execute("SELECT name FROM experiments ORDER BY id")]
@@ -73,20 +74,29 @@ def test_a_study_runs_into_one_database_and_its_report_decides_each_level(tmp_pa
     assert report.returncode == 0, report.stderr
     text = (tmp_path / "r" / "robustness.md").read_text()
     levels = check_levels(db)
-    assert [v.world for v in levels] == ["paper, max_steps=300", "compact, max_steps=300"]
+    assert [v.name for v in levels] == [
+        "study-world-paper",
+        "study-world-paper (seeds 0-1)",
+        "study-world-compact",
+    ]
+    assert [v.world for v in levels] == ["paper, max_steps=300"] * 2 + ["compact, max_steps=300"]
+    assert [(v.seeds, v.runs) for v in levels] == [(3, 9), (2, 6), (2, 6)]
     # the verdicts are check_claims' on each experiment alone (a slow, obvious route)
-    for level in levels:
-        alone = check_claims(load(db, level.name))
-        assert [c.verdict for c in level.claims] == [c.verdict for c in alone]
-        assert level.seeds == 2 and level.runs == 6
+    paper = load(db, "study-world-paper")
+    cut = dataclasses.replace(
+        paper,
+        runs=tuple(r for r in paper.runs if r.seed in (0, 1)),
+        baselines=tuple(b for b in paper.baselines if b.seed in (0, 1)),
+    )
+    assert {b.seed for b in paper.baselines} == {0, 1, 2}
+    for level, data in zip(levels, [paper, cut, load(db, "study-world-compact")], strict=True):
+        assert [c.verdict for c in level.claims] == [c.verdict for c in check_claims(data)]
     for k, claim in enumerate(levels[0].claims, start=1):
         row = next(line for line in text.splitlines() if line.startswith(f"| {k} | "))
         assert claim.verdict in row
-        same = levels[0].claims[k - 1].verdict == levels[1].claims[k - 1].verdict
+        same = len({v.claims[k - 1].verdict for v in levels}) == 1
         assert row.endswith("| yes |" if same else "| no |")
-    paper_mean = (
-        sum(r.bor_test for r in load(db, "study-world-paper").runs if r.controller == "full") / 2
-    )
+    paper_mean = sum(r.bor_test for r in paper.runs if r.controller == "full") / 3
     assert f"| ca-gs 2D full | {paper_mean:.1f} |" in text
     assert robustness_section(levels) in text
     bad = subprocess.run(

@@ -16,7 +16,7 @@ beside it.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -63,18 +63,27 @@ def world_label(world: WorldParams) -> str:
 
 def _describe(data: ReportData) -> tuple[str, str, int]:
     worlds = {world_label(WorldParams(**r.spec["world"])) for r in data.runs}
-    sets = {
-        (len(r.spec["environments"]["environments"]), r.spec["environments"]["sha256"][:8])
-        if "environments" in r.spec
-        else (40, "standard")
+    # a generated set is one per (task, dims): the level is their size, not a digest
+    counts = {
+        len(r.spec["environments"]["environments"]) if "environments" in r.spec else None
         for r in data.runs
     }
     world = worlds.pop() if len(worlds) == 1 else "mixed"
-    if len(sets) != 1:
+    if len(counts) != 1:
         return world, "mixed", 0
-    count, digest = sets.pop()
-    environments = "standard" if digest == "standard" else f"{count} generated ({digest})"
-    return world, environments, count // 10
+    count = counts.pop()
+    if count is None:
+        return world, "standard", 4
+    return world, f"{count} of its own per task and dims", count // 10
+
+
+def _seeds_below(data: ReportData, seeds: int) -> ReportData:
+    """``data`` with only the runs and baselines of seeds ``0 .. seeds - 1``."""
+    return replace(
+        data,
+        runs=tuple(r for r in data.runs if r.seed < seeds),
+        baselines=tuple(b for b in data.baselines if b.seed < seeds),
+    )
 
 
 def level_of(name: str, data: ReportData) -> Level:
@@ -102,15 +111,27 @@ def level_of(name: str, data: ReportData) -> Level:
 
 def check_levels(database: str | Path, names: Sequence[str] | None = None) -> list[Level]:
     """Every experiment of ``database`` (or ``names``, in that order) as a level; the
-    first is the base the others are compared with."""
+    first is the base the others are compared with.
+
+    When the base has more seeds than some other level, the base cut to that many
+    seeds (its lowest) is a level too, right after it: the control for sample size.
+    A verdict that moves between the base and its cut moves with the number of runs
+    alone, so the same move at another level need not be the factor's doing."""
     chosen = list(names) if names else experiment_names(database)
     levels = []
     for name in chosen:
         data = load(database, name)
         if not data.runs:
             raise ReportError(f"{database}: experiment {name!r} has no finished runs")
-        levels.append(level_of(name, data))
-    return levels
+        levels.append((name, data))
+    out = [level_of(name, data) for name, data in levels]
+    if len(out) > 1:
+        fewest = min(v.seeds for v in out[1:])
+        if fewest < out[0].seeds:
+            name, data = levels[0]
+            cut = level_of(f"{name} (seeds 0-{fewest - 1})", _seeds_below(data, fewest))
+            out.insert(1, cut)
+    return out
 
 
 def robustness_section(levels: Sequence[Level]) -> str:
@@ -128,7 +149,10 @@ def robustness_section(levels: Sequence[Level]) -> str:
         "",
         "Each verdict is decided at each level by the same rule as in a single "
         f"reproduction; the base level is `{base.name}`. *Holds across levels* means "
-        "the same verdict at every level.",
+        "the same verdict at every level. A level named with its seeds is the base "
+        "cut to the other levels' number of runs: where its verdict differs from the "
+        "base's, the number of runs alone moves that verdict, so a change at another "
+        "level does not show that its factor matters.",
         "",
     ]
     header = ("#", "claim", *(f"`{v.name}`" for v in levels), "holds across levels")
