@@ -33,6 +33,7 @@ from fuzzyevo.world.step import (
     RUNNING,
     TIMEOUT,
     act,
+    act_constants,
     add_step_reward,
     sense,
 )
@@ -181,7 +182,7 @@ def agent_step(
         env.obstacle_radii,
         env.obstacle_count,
         env.goal,
-        params,
+        act_constants(params),
     )
     state[S_STEPS] += 1.0
     terminal = 0.0

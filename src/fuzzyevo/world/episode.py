@@ -41,6 +41,7 @@ from fuzzyevo.world.step import (
     RUNNING,
     TIMEOUT,
     act,
+    act_constants,
     add_step_reward,
     sense,
 )
@@ -234,6 +235,7 @@ def run_range(
     # The controller's work list: the priority rules of the primitives that have them
     # (when some composite reads priorities), then every node in pre-order.
     item_node, n_priority = work_list(node_priority_ruleset)
+    constants = act_constants(params)  # the world's scalars, out of the step loop
     # the agents' state
     px = np.empty(n)
     py = np.empty(n)
@@ -425,7 +427,7 @@ def run_range(
                 obstacle_radii,
                 obstacle_count,
                 goal,
-                params,
+                constants,
             )
             if record:
                 trajectories[a, step + 1, 0] = px[i]

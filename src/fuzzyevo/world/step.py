@@ -332,6 +332,25 @@ RUNNING = -1
 
 
 @njit(inline="always")
+def act_constants(
+    params: np.ndarray,
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """The world parameters :func:`act` reads, as scalars: read once before a loop of
+    steps, not once per agent and step (the compiler cannot keep array loads out of
+    a loop that writes other arrays)."""
+    return (
+        params[P_MAX_TURN],
+        params[P_MIN_SPEED],
+        params[P_MAX_SPEED],
+        params[P_MAX_SPEED_CHANGE],
+        params[P_AGENT_RADIUS],
+        params[P_GOAL_RADIUS],
+        params[P_GOAL_REWARD],
+        params[P_COLLISION_PENALTY],
+    )
+
+
+@njit(inline="always")
 def act(
     three: bool,
     px: float,
@@ -353,7 +372,7 @@ def act(
     obstacle_radii: np.ndarray,
     obstacle_count: np.ndarray,
     goal: np.ndarray,
-    params: np.ndarray,
+    constants: tuple[float, float, float, float, float, float, float, float],
 ) -> tuple[float, float, float, float, float, float, float, float, float, float, float, int]:
     """Apply the motor commands (``turn``, ``lift`` (3D only) and ``faster``, each in
     [-1, 1]) and end the episode if it ends: the agent turns by ``-turn * max_turn``
@@ -365,7 +384,16 @@ def act(
     ``ended`` being COLLISION, GOAL or RUNNING (a timeout is the caller's: it counts
     the steps). The batch loop and the single agent (:mod:`fuzzyevo.world.agent`)
     both step with this, so their numbers are the same bits."""
-    max_turn = params[P_MAX_TURN]
+    (
+        max_turn,
+        min_speed,
+        max_speed,
+        speed_change,
+        agent_radius,
+        goal_radius,
+        goal_reward,
+        collision_penalty,
+    ) = constants
     # A heading that did not change keeps its cosine and sine (the same values: an
     # angle equal to the last, and not a zero whose sign may have flipped); agents
     # going straight are common.
@@ -380,20 +408,15 @@ def act(
             cp = math.cos(tilted)
             sp = math.sin(tilted)
         pitch = tilted
-    speed = min(
-        params[P_MAX_SPEED],
-        max(params[P_MIN_SPEED], speed + faster * params[P_MAX_SPEED_CHANGE]),
-    )
+    speed = min(max_speed, max(min_speed, speed + faster * speed_change))
     px += speed * cp * cy
     py += speed * cp * sy
     pz += speed * sp
     ended = RUNNING
-    if collided(
-        px, py, pz, e, obstacle_centers, obstacle_radii, obstacle_count, params[P_AGENT_RADIUS]
-    ):
-        score -= params[P_COLLISION_PENALTY]
+    if collided(px, py, pz, e, obstacle_centers, obstacle_radii, obstacle_count, agent_radius):
+        score -= collision_penalty
         ended = COLLISION
-    elif reached(px, py, pz, e, goal, params[P_GOAL_RADIUS]):
-        score += params[P_GOAL_REWARD]
+    elif reached(px, py, pz, e, goal, goal_radius):
+        score += goal_reward
         ended = GOAL
     return px, py, pz, yaw, pitch, cy, sy, cp, sp, speed, score, ended
