@@ -71,7 +71,6 @@ class FuzzyPolicy:
         spec = self.controller.tree_spec if kind == "hierarchy" else None
         self._n_doa = len(spec.nodes[0].children) if spec is not None else 0
         self.action_size = self._n_doa if output == "doa" else n_motor
-        self._no_doas = np.zeros((1, 0))
 
     def __call__(self, observation: Any) -> np.ndarray:
         values = np.asarray(observation, dtype=np.float64)

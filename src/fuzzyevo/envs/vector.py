@@ -115,12 +115,11 @@ class TaskVectorEnv(VectorEnv):
         if np.any(values < low) or np.any(values > 1.0):
             raise ValueError(f"the actions are in [{low:g}, 1]")
         if one.action == "doa":
-            states = self._rows.reshape(self.num_envs, -1)
             tree_commands(
                 one._pack,
                 one._tree,
                 -1,
-                states,
+                self._rows,
                 values,
                 self._commands,
                 np.zeros((self.num_envs, 0)),

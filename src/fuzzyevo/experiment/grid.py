@@ -220,16 +220,6 @@ def parse_experiment(
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
-    return experiment_from_data(data, source, world, directory)
-
-
-def experiment_from_data(
-    data: dict,
-    source: str = "<experiment>",
-    world: WorldParams | None = None,
-    directory: Path | None = None,
-) -> Experiment:
-    """The experiment of an experiment file's parsed TOML (see :func:`parse_experiment`)."""
     _check_keys(
         source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
     )
