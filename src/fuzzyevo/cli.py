@@ -88,6 +88,22 @@ def _hierarchy_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _fusion_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--fusion",
+        metavar="NAME",
+        help="fuse the primitives' outputs by this method instead of the hierarchy's "
+        "(center-of-sums, unit-area, threshold, winner-take-all, weighted-crisp, "
+        "first-primitive)",
+    )
+    p.add_argument(
+        "--fusion-cut",
+        type=float,
+        metavar="X",
+        help="the cut of --fusion threshold, in [0, 1]",
+    )
+
+
 def _environments_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--environments",
@@ -131,6 +147,7 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
         "primitive for --controller primitive)",
     )
     _hierarchy_arguments(p)
+    _fusion_arguments(p)
     p.add_argument(
         "--envs",
         help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
@@ -327,6 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)
     _hierarchy_arguments(p)
+    _fusion_arguments(p)
     p.add_argument("--db", help="also store the run in this results database (resumable)")
     p.add_argument(
         "--out",

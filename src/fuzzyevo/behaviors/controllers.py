@@ -26,8 +26,10 @@ from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.compiled import CompiledPack, Schema, compile_rulesets
 from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
+from fuzzyevo.fuzzy.unit_area import unit_area_sets
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.episode import TreeArrays
+from fuzzyevo.world.fusion import UNIT_AREA
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.recording import Recording, record_episodes
 from fuzzyevo.world.simulator import SimulationResult, simulate
@@ -184,7 +186,13 @@ class Controller:
         needs = self.needs_priorities(rulesets)
         fixed = self.fixed_rulesets(needs)
         pack = compile_rulesets([*fixed, *rulesets], self.schema(rulesets))
-        return pack, self.tree(needs), len(fixed)
+        tree = self.tree(needs)
+        if self.kind == "hierarchy" and tree.fusion == UNIT_AREA:
+            # the primitives' motor rules conclude unit-area sets; the composites'
+            # DOAs and the priorities keep their own Center of Sums
+            leaves = tree.node_ruleset[tree.node_composite == 0]
+            pack = unit_area_sets(pack, sorted({int(r) for r in leaves}))
+        return pack, tree, len(fixed)
 
     def record(
         self,

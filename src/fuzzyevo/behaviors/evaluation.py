@@ -27,6 +27,7 @@ from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
 from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
 from fuzzyevo.world.features import PRIORITIES
+from fuzzyevo.world.fusion import FUSIONS, FusionError
 from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.recording import Recording
@@ -257,10 +258,15 @@ def run_hierarchy(
     reference: str | Path | None,
     swaps: list[str] | None,
     argument: str = "--primitive",
+    fusion: str | None = None,
+    fusion_cut: float | None = None,
 ) -> Hierarchy | None:
     """The hierarchy a run uses: None for the task's own (nothing given), else the
-    file's (or the task's) with ``swaps`` applied."""
-    if reference is None and not swaps:
+    file's (or the task's) with ``swaps`` applied, fusing by ``fusion`` (``--fusion``,
+    with ``--fusion-cut``) when given."""
+    if fusion_cut is not None and fusion is None:
+        raise FuzzyevoError("--fusion-cut: needs --fusion threshold")
+    if reference is None and not swaps and fusion is None:
         return None
     task = get_task(task_name)
     if reference is not None:
@@ -268,8 +274,19 @@ def run_hierarchy(
     elif task.has_hierarchy:
         tree = task.default_hierarchy()
     else:
-        raise FuzzyevoError(f"{argument}: the {task.name} task has no hierarchy to change")
-    return swap_primitives(tree, swaps, dims, argument)
+        what = argument if swaps else "--fusion"
+        raise FuzzyevoError(f"{what}: the {task.name} task has no hierarchy to change")
+    tree = swap_primitives(tree, swaps, dims, argument)
+    if fusion is None:
+        return tree
+    try:
+        FUSIONS.get(fusion)  # an unknown name suggests the nearest one
+    except FusionError as error:
+        raise FuzzyevoError(f"--fusion: {error}") from None
+    try:
+        return tree.fused(fusion, fusion_cut)
+    except FusionError as error:
+        raise FuzzyevoError(f"--fusion-cut: {error}") from None
 
 
 def simulation_controller(

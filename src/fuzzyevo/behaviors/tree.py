@@ -6,6 +6,7 @@ are in ``behaviors/data/hierarchies/``::
     name = "ca-gs"
     root = "coordinate"
     # fusion = "center-of-sums"         # optional: how the primitives' outputs fuse
+    # fusion_cut = 0.25                 # the cut of fusion = "threshold" (only there)
 
     [nodes.coordinate]                  # a composite: it weighs its children
     children = ["collision-avoidance", "goal-seek"]
@@ -56,7 +57,7 @@ from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.control import TreeArrays
 from fuzzyevo.world.features import features, motors
-from fuzzyevo.world.fusion import DEFAULT_FUSION, FUSIONS
+from fuzzyevo.world.fusion import CUT_METHODS, DEFAULT_FUSION, FUSIONS, FusionError, check_cut
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,7 @@ class Hierarchy:
     source: str = "<hierarchy>"
     description: str = ""
     fusion: str = DEFAULT_FUSION  # a name of world.fusion.FUSIONS
+    fusion_cut: float | None = None  # the threshold method's cut, in [0, 1]
 
     @property
     def root(self) -> Node:
@@ -178,6 +180,12 @@ class Hierarchy:
         nodes = tuple(replace(n, primitive=primitive) if n.name == name else n for n in self.nodes)
         return _checked(replace(self, nodes=nodes))
 
+    def fused(self, method: str, cut: float | None = None) -> Hierarchy:
+        """This hierarchy fusing by ``method`` (a name of world.fusion.FUSIONS), with
+        ``cut`` for a method that reads one (an error for the others, and without it)."""
+        kept = check_cut(method, cut)
+        return replace(self, fusion=method, fusion_cut=kept if method in CUT_METHODS else None)
+
     def schema(self, dims: int) -> Schema:
         """The sensed features and the primitives' priorities in; the motor commands,
         priorities and every node's DOA out."""
@@ -193,7 +201,9 @@ class Hierarchy:
     def as_dict(self) -> dict[str, Any]:
         # the default fusion is left out: the hierarchies stored before it existed
         # keep their records (and the runs their keys)
-        fusion = {} if self.fusion == DEFAULT_FUSION else {"fusion": self.fusion}
+        fusion: dict[str, Any] = {} if self.fusion == DEFAULT_FUSION else {"fusion": self.fusion}
+        if self.fusion_cut is not None:
+            fusion["fusion_cut"] = self.fusion_cut
         return {
             "name": self.name,
             "source": self.source,
@@ -226,6 +236,7 @@ class Hierarchy:
                 nodes,
                 data.get("source", "<hierarchy>"),
                 fusion=data.get("fusion", DEFAULT_FUSION),
+                fusion_cut=data.get("fusion_cut"),
             )
         )
 
@@ -275,6 +286,7 @@ def _layout(hierarchy: Hierarchy, dims: int, needs_priorities: bool) -> Layout:
             [inputs.index(p) if (p := priority_name(n)) else -1 for n in nodes]
         ),
         fusion=FUSIONS.get(hierarchy.fusion),
+        fusion_cut=check_cut(hierarchy.fusion, hierarchy.fusion_cut),
     )
     return Layout(tuple(fixed), tree, schema)
 
@@ -309,9 +321,11 @@ def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
     except tomllib.TOMLDecodeError as error:
         raise DefinitionError(f"{source}: {error}") from None
     for key in data:
-        if key not in ("name", "description", "root", "nodes", "fusion"):
+        if key not in ("name", "description", "root", "nodes", "fusion", "fusion_cut"):
             raise _fail(
-                source, key, "unknown key (allowed: description, fusion, name, nodes, root)"
+                source,
+                key,
+                "unknown key (allowed: description, fusion, fusion_cut, name, nodes, root)",
             )
     fusion = data.get("fusion", DEFAULT_FUSION)
     if not isinstance(fusion, str) or fusion not in FUSIONS:
@@ -373,7 +387,10 @@ def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
         if node_name not in seen:
             raise _fail(source, f"nodes.{node_name}", "is not under the root")
     description = data.get("description", "")
-    return _checked(Hierarchy(name, tuple(order), source, str(description), fusion))
+    cut = data.get("fusion_cut")
+    if isinstance(cut, int) and not isinstance(cut, bool):
+        cut = float(cut)  # 1 and 1.0 are one cut, and one stored record
+    return _checked(Hierarchy(name, tuple(order), source, str(description), fusion, cut))
 
 
 def _composite(name: str, table: dict, directory: Path, source: str, key: str) -> Node:
@@ -402,6 +419,10 @@ def _checked(hierarchy: Hierarchy) -> Hierarchy:
     source = hierarchy.source
     if hierarchy.fusion not in FUSIONS:
         raise _fail(source, "fusion", f"unknown fusion method {hierarchy.fusion!r}")
+    try:
+        check_cut(hierarchy.fusion, hierarchy.fusion_cut)
+    except FusionError as error:
+        raise _fail(source, "fusion_cut", str(error)) from None
     taken = set(features(2)) | set(features(3)) | set(motors(2)) | set(motors(3))
     priorities = [p.priority for p in hierarchy.primitives() if p.priority]
     duplicate = next((p for p in priorities if priorities.count(p) > 1), None)

@@ -20,10 +20,26 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
     from fuzzyevo.behaviors.evaluation import (
         parse_env_range,
         parse_world_overrides,
+        run_hierarchy,
         run_simulation,
     )
     from fuzzyevo.world.environments import STANDARD_COUNT
 
+    hierarchy, primitives = args.hierarchy, args.primitive
+    if args.fusion is not None or args.fusion_cut is not None:
+        if args.controller != "hierarchy":
+            raise FuzzyevoError(
+                "--fusion: needs --controller hierarchy (a single ruleset fuses nothing)"
+            )
+        hierarchy = run_hierarchy(
+            args.task,
+            args.dims,
+            hierarchy,
+            primitives,
+            fusion=args.fusion,
+            fusion_cut=args.fusion_cut,
+        )
+        primitives = None  # swapped in the hierarchy already
     params = parse_world_overrides(args.world, args.world_preset)
     environments = environment_file(args.environments)
     count = environments.count if environments else STANDARD_COUNT
@@ -36,8 +52,8 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
         indices,
         params,
         record=record,
-        hierarchy=args.hierarchy,
-        primitives=args.primitive,
+        hierarchy=hierarchy,
+        primitives=primitives,
         environments=environments,
         why=why,
     )
@@ -292,7 +308,14 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
-    hierarchy = run_hierarchy(args.task, args.dims, args.hierarchy, args.primitive)
+    hierarchy = run_hierarchy(
+        args.task,
+        args.dims,
+        args.hierarchy,
+        args.primitive,
+        fusion=args.fusion,
+        fusion_cut=args.fusion_cut,
+    )
     environments = environment_file(args.environments)
     spec = RunSpec(
         args.task,

@@ -30,6 +30,9 @@ Layout::
                                        # its own, so each has its baselines and claims
     hierarchy = "my-tree.toml"         # optional: a behavior hierarchy file (relative to
                                        # this file) or a shipped name, instead of the task's
+    fusions = ["center-of-sums", "threshold"]   # optional: each composite run once per
+    fusion_cut = 0.25                  # fusion method (experiment/fusions.py); the cut
+                                       # of "threshold"
     generator = { name = "resampled", seed = 1 }   # optional: as at the top level
     [block.ge]                         # optional overrides for this block
     [block.world]                      # likewise (preset = "compact", fields)
@@ -51,6 +54,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
+from fuzzyevo.behaviors.abstractions import LEVELS
 from fuzzyevo.behaviors.tasks import (
     CONTROLLERS,
     PRIMITIVE_CONTROLLERS,
@@ -61,6 +65,7 @@ from fuzzyevo.behaviors.tasks import (
 from fuzzyevo.errors import ExperimentError, FuzzyevoError
 from fuzzyevo.experiment.environment_choice import KEYS as CHOICE_KEYS
 from fuzzyevo.experiment.environment_choice import EnvironmentResolver, parse_choice
+from fuzzyevo.experiment.fusions import FUSION_KEYS, block_fusions, with_fusion
 from fuzzyevo.experiment.learners import RLSpec, learners
 from fuzzyevo.experiment.parameters import GEParams, RunSpec
 from fuzzyevo.experiment.reuse import (
@@ -293,6 +298,7 @@ def parse_experiment(
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
             | {"hierarchy", "primitives", "experiment", *CHOICE_KEYS}
+            | FUSION_KEYS
             | RL_KEYS,
         )
         block_name = block.get("name", where)
@@ -346,6 +352,7 @@ def parse_experiment(
         for key in RL_KEYS:
             if key in block:
                 raise _fail(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
+        fusions = block_fusions(source, where, block, _fail)
         if isinstance(block.get("ge"), dict) and GENERATIONS_PER_ITEM_KEY in block["ge"]:
             raise _fail(
                 source,
@@ -383,7 +390,10 @@ def parse_experiment(
                     for _target_node, target in needs:
                         depends.setdefault(block_name, set()).add(target)
                     sets = resolver.resolve(block_choice, get_task(task), d, block_world)
-                    for seed in seeds:
+                    composite = controller in LEVELS
+                    methods = fusions if composite else fusions[:1]
+                    cut = block.get("fusion_cut")
+                    for method, seed in ((m, seed) for m in methods for seed in seeds):
                         spec = RunSpec(
                             task,
                             d,
@@ -391,7 +401,7 @@ def parse_experiment(
                             seed,
                             block_ge,
                             block_world,
-                            tree,
+                            with_fusion(tree, task, method, cut) if composite else tree,
                             environments=sets,
                         )
                         if needs:

@@ -16,6 +16,7 @@ from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.store.migrations import STORED_GENERATIONS_PER_TASK
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import FOLDS
+from fuzzyevo.world.fusion import DEFAULT_FUSION
 from fuzzyevo.world.params import WorldParams
 
 
@@ -144,6 +145,10 @@ class RunSpec:
     @property
     def label(self) -> str:
         over = f"[{self.hierarchy.name}]" if self.hierarchy is not None else ""
+        if self.hierarchy is not None and self.hierarchy.fusion != DEFAULT_FUSION:
+            cut = self.hierarchy.fusion_cut
+            method = self.hierarchy.fusion + (f"@{cut:g}" if cut is not None else "")
+            over = f"[{self.hierarchy.name}, {method}]"
         return f"{self.task}/{self.dims}d/{self.controller}{over}/seed{self.seed}"
 
     def rng(self) -> np.random.Generator:

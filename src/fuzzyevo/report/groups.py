@@ -83,6 +83,10 @@ def flatten(spec: Mapping[str, Any], prefix: str = "") -> dict[str, Hashable]:
 #: goal-seek from evolve-goal-seek``: each seed's evolved primitive differs, and the
 #: seeds of one block are one group), an environment set by its digest.
 SUMMARIZED = {"hierarchy": "name", "environments": "sha256"}
+#: What a summarized setting keeps beside its name, as keys of their own: a hierarchy's
+#: fusion method and cut, so that one hierarchy fused two ways is two groups
+#: (``fusion=unit-area``).
+KEPT = {"hierarchy": ("fusion", "fusion_cut")}
 
 
 def setting(run: Run) -> dict[str, Hashable]:
@@ -91,7 +95,9 @@ def setting(run: Run) -> dict[str, Hashable]:
     spec = dict(run.spec)
     for key, field in SUMMARIZED.items():
         if isinstance(spec.get(key), Mapping) and field in spec[key]:
-            spec[key] = spec[key][field]
+            whole = spec[key]
+            spec[key] = whole[field]
+            spec.update({kept: whole[kept] for kept in KEPT.get(key, ()) if kept in whole})
     flat = flatten(spec)
     flat.pop("seed", None)
     flat.update(task=run.task, dims=run.dims, controller=run.controller)

@@ -49,6 +49,7 @@ class TreeArrays(NamedTuple):
         priority, and the state column it fills.
     fusion: how the primitives' outputs become motor commands (a code of
         :data:`fuzzyevo.world.fusion.FUSIONS`; Center of Sums by default).
+    fusion_cut: the threshold method's cut (0 for the other methods).
     """
 
     node_ruleset: np.ndarray
@@ -59,6 +60,7 @@ class TreeArrays(NamedTuple):
     node_priority_output: np.ndarray
     node_priority_column: np.ndarray
     fusion: int = CENTER_OF_SUMS
+    fusion_cut: float = 0.0
 
 
 class TreePlan(NamedTuple):
@@ -202,6 +204,7 @@ def control_block(
     weight: np.ndarray,
     motor_num: np.ndarray,
     motor_den: np.ndarray,
+    motor_best: np.ndarray,
     rows: np.ndarray,
     w: BlockScratch,
     trace: Trace,
@@ -210,10 +213,11 @@ def control_block(
 ) -> None:
     """Evaluate the tree for the agents ``i = active[q]``, ``q < n_active``, in the
     sensed states ``states[i]`` (priority columns are written into them): each node's
-    weight into ``weight[i]`` and the fusion's accumulators into ``motor_num[i]`` and
-    ``motor_den[i]`` (commands: :func:`~fuzzyevo.world.fusion.fuse_command`). Agent
-    ``i``'s evolved ruleset is ``agent_ruleset[lo + i]``; ``trace`` records agent
-    ``lo + i`` at ``step`` (the primitives' own commands and the rules' strengths)."""
+    weight into ``weight[i]`` and the fusion's accumulators into ``motor_num[i]``,
+    ``motor_den[i]`` and ``motor_best[i]`` (commands:
+    :func:`~fuzzyevo.world.fusion.fuse_command`). Agent ``i``'s evolved ruleset is
+    ``agent_ruleset[lo + i]``; ``trace`` records agent ``lo + i`` at ``step`` (the
+    primitives' own commands and the rules' strengths)."""
     node_ruleset = tree.node_ruleset
     node_composite = tree.node_composite
     node_parent = tree.node_parent
@@ -222,6 +226,7 @@ def control_block(
     node_priority_output = tree.node_priority_output
     node_priority_column = tree.node_priority_column
     fusion = tree.fusion
+    cut = tree.fusion_cut
     item_node = plan.item_node
     n_priority = plan.n_priority
     fallback = p.fallback
@@ -237,6 +242,7 @@ def control_block(
         for m in range(n_motor):
             motor_num[i, m] = 0.0
             motor_den[i, m] = 0.0
+            motor_best[i, m] = 0.0
     for item in range(item_node.shape[0]):
         k = item_node[item]
         priority = item < n_priority
@@ -287,8 +293,15 @@ def control_block(
                             weight[i, j] = wk * doa
                 else:
                     for mm in range(n_motor):
-                        motor_num[i, mm], motor_den[i, mm] = fuse_add(
-                            fusion, wk, num[mm, t], den[mm, t], motor_num[i, mm], motor_den[i, mm]
+                        motor_num[i, mm], motor_den[i, mm], motor_best[i, mm] = fuse_add(
+                            fusion,
+                            cut,
+                            wk,
+                            num[mm, t],
+                            den[mm, t],
+                            motor_num[i, mm],
+                            motor_den[i, mm],
+                            motor_best[i, mm],
                         )
                     if trace.why:
                         g = plan.primitive_of[k]
@@ -320,6 +333,7 @@ def tree_commands(
     weight = np.zeros((n, n_nodes))
     motor_num = np.zeros((n, n_motor))
     motor_den = np.zeros((n, n_motor))
+    motor_best = np.zeros((n, n_motor))
     active = np.arange(n)
     agent_ruleset = np.full(n, ruleset, np.int64)
     rows = np.zeros(n, np.int64)
@@ -339,6 +353,7 @@ def tree_commands(
         weight,
         motor_num,
         motor_den,
+        motor_best,
         rows,
         w,
         trace,

@@ -172,6 +172,7 @@ class LoopScratch(NamedTuple):
     weight: np.ndarray  # (n, nodes): each node's weight for agent i
     motor_num: np.ndarray  # (n, motors): the fusion's accumulators
     motor_den: np.ndarray
+    motor_best: np.ndarray
     no_doas: np.ndarray  # (1, 0): the root's DOAs are never given here
     active: np.ndarray  # the agents still running, first n_active of them
     rows: np.ndarray  # a node's block of agents
@@ -226,6 +227,7 @@ def run_range(
         np.zeros((n, p.col_low.shape[0])),
         np.empty(n, np.int64),
         np.zeros((n, n_nodes)),
+        np.zeros((n, n_motor)),
         np.zeros((n, n_motor)),
         np.zeros((n, n_motor)),
         np.zeros((1, 0)),
@@ -336,6 +338,7 @@ def step_episodes(
             weight,
             motor_num,
             motor_den,
+            scratch.motor_best,
             scratch.rows,
             w,
             trace,

@@ -216,9 +216,11 @@ def control(
     needs_priorities: bool,
     why: Why | None = None,
     fusion: str = "center-of-sums",
+    fusion_cut: float = 0.0,
 ) -> tuple[float, ...]:
     """The motor commands of a behavior tree in ``state`` (paper, Eqs. 3 and 4, with
-    the default ``fusion``); ``why``, if given, is filled with what decided them."""
+    the default ``fusion``; ``fusion_cut``: the threshold method's cut); ``why``, if
+    given, is filled with what decided them."""
     names = motors(dims)
     done: dict[int, InferenceResult] = {}
     weights: dict[int, float] = {}
@@ -242,12 +244,13 @@ def control(
             for output, child in node.children:
                 visit(child, weight * result.values[output])
             return
-        contributions.append((weight, result.numerators, result.denominators))
+        numerators, denominators = result.numerators, result.denominators
+        if fusion == "unit-area":
+            numerators, denominators = unit_area_sums(node.ruleset, state)
+        contributions.append((weight, numerators, denominators))
         weights[id(node)] = weight
         own[id(node)] = tuple(
-            result.numerators[n] / result.denominators[n]
-            if result.denominators.get(n, 0.0) > 0
-            else math.nan
+            numerators[n] / denominators[n] if denominators.get(n, 0.0) > 0 else math.nan
             for n in names
         )
 
@@ -257,26 +260,55 @@ def control(
         total = sum(weights.get(id(p), 0.0) for p in leaves)
         why.shares = [weights.get(id(p), 0.0) / total if total > 0 else 0.0 for p in leaves]
         why.commands = [own.get(id(p), (math.nan,) * len(names)) for p in leaves]
-    return tuple(fuse(fusion, name, contributions) for name in names)
+    return tuple(fuse(fusion, name, contributions, fusion_cut) for name in names)
+
+
+def unit_area_sums(ruleset: Ruleset, state: dict[str, float]) -> tuple[dict, dict]:
+    """The Center-of-Sums numerators and denominators of ``ruleset`` in ``state``
+    with every concluded set scaled to unit area (product implication): a fired rule
+    of strength ``mu`` adds ``mu`` times its set's centroid, and ``mu``."""
+    numerators = {v.name: 0.0 for v in ruleset.outputs}
+    denominators = {v.name: 0.0 for v in ruleset.outputs}
+    for rule, mu in zip(ruleset.rules, firing_strengths(ruleset, state), strict=True):
+        if mu <= 0.0:
+            continue
+        for consequent in rule.consequents:
+            variable = ruleset.output(consequent.variable)
+            area, moment = variable.term(consequent.term).integrals(
+                variable.low, variable.high, consequent.very
+            )
+            numerators[variable.name] += mu * (moment / area)
+            denominators[variable.name] += mu
+    return numerators, denominators
 
 
 def fuse(
     method: str,
     name: str,
     contributions: Sequence[tuple[float, dict[str, float], dict[str, float]]],
+    cut: float = 0.0,
 ) -> float:
     """Motor command ``name`` from the evaluated primitives' (weight, numerators,
     denominators), in pre-order, by fusion ``method`` (world.fusion gives the formulas;
-    written again here, plainly, as the kernel's oracle)."""
-    if method == "center-of-sums":
-        numerator = sum(w * num.get(name, 0.0) for w, num, _ in contributions)
-        denominator = sum(w * den.get(name, 0.0) for w, _, den in contributions)
+    written again here, plainly, as the kernel's oracle; ``cut``: the threshold
+    method's). For ``unit-area`` the sums given are already those of unit-area sets
+    (:func:`unit_area_sums`)."""
+    fired = [(w, num[name], den[name]) for w, num, den in contributions if den.get(name, 0) > 0]
+    if method in ("center-of-sums", "unit-area", "threshold"):
+        kept = [(w, n, d) for w, n, d in fired if method != "threshold" or w >= cut]
+        numerator = sum(w * n for w, n, _ in kept)
+        denominator = sum(w * d for w, _, d in kept)
         return numerator / denominator if denominator > 0 else 0.0
-    if method == "first-primitive":
-        for _, num, den in contributions:
-            if den.get(name, 0.0) > 0:
-                return num[name] / den[name]
+    if not fired:
         return 0.0
+    if method == "first-primitive":
+        return fired[0][1] / fired[0][2]
+    if method == "winner-take-all":
+        best = max(w for w, _, _ in fired)
+        n, d = next((n, d) for w, n, d in fired if w == best)  # the first of a tie
+        return n / d
+    if method == "weighted-crisp":
+        return sum(w * n / d for w, n, d in fired) / sum(w for w, _, _ in fired)
     raise ValueError(f"unknown fusion method {method!r}")
 
 
@@ -289,6 +321,7 @@ def run_episode(
     on_step: Callable[[int, dict[str, float], tuple[float, ...]], None] | None = None,
     fusion: str = "center-of-sums",
     obstacle_velocity: np.ndarray | None = None,
+    fusion_cut: float = 0.0,
 ) -> Episode:
     """One episode; ``obstacle_velocity[j]``: obstacle ``j`` moves by this much per
     step (at step ``t`` it is at its centre plus ``t`` times that, for the sensing
@@ -312,7 +345,9 @@ def run_episode(
         state, distance, strength = sense(env, position, yaw, pitch, speed, params, centers)
         fitness -= params.distance_weight * min(distance / params.distance_cap, 1.0)
         fitness -= params.runaway_weight * strength
-        command = control(root, state, env.dims, needs_priorities, fusion=fusion)
+        command = control(
+            root, state, env.dims, needs_priorities, fusion=fusion, fusion_cut=fusion_cut
+        )
         states.append(state)
         commands.append(command)
         if on_step:

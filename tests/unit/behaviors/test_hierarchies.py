@@ -55,7 +55,11 @@ def test_the_shipped_hierarchies_are_the_paper_trees(dims, needs):
         ("ca-gs-ra", ("collision-avoidance", "goal-seek", "runaway")),
     ):
         layout = shipped_hierarchy(name).layout(dims, needs)
-        got = {k: list(v) for k, v in layout.tree._asdict().items() if k != "fusion"}
+        got = {
+            k: list(v)
+            for k, v in layout.tree._asdict().items()
+            if k not in ("fusion", "fusion_cut")
+        }
         assert got == paper_tree(behaviors, dims, needs)
         assert layout.tree.fusion == FUSIONS.get("center-of-sums")
         assert layout.schema.input_names[: len(features(dims))] == features(dims)
@@ -269,7 +273,8 @@ BAD = {
     "unknown fusion": (
         'name = "x"\nfusion = "loudest"\nroot = "a"\n[nodes.a]\nchildren = ["c"]\n'
         '[nodes.c]\nprimitive = "goal-seek"\n',
-        "fusion: unknown fusion method 'loudest' (one of: center-of-sums, first-primitive)",
+        "fusion: unknown fusion method 'loudest' (one of: center-of-sums, first-primitive, "
+        "unit-area, threshold, winner-take-all, weighted-crisp)",
     ),
     "fusion not a name": (
         'name = "x"\nfusion = 3\nroot = "a"\n[nodes.a]\nchildren = ["c"]\n'

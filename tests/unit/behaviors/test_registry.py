@@ -164,7 +164,14 @@ def test_fusion_method_names_are_codes():
             fusion_methods.register_fusion_method("other", 7)
         with pytest.raises(FuzzyevoError, match="a code is a whole number"):
             fusion_methods.register_fusion_method("other", True)
-    assert fusion_methods.FUSIONS.names() == ("center-of-sums", "first-primitive")
+    assert fusion_methods.FUSIONS.names() == (
+        "center-of-sums",
+        "first-primitive",
+        "unit-area",
+        "threshold",
+        "winner-take-all",
+        "weighted-crisp",
+    )
 
 
 def test_conftest_edits_no_private_registry():
