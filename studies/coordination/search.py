@@ -41,7 +41,8 @@ composites, measures, verdict and preference.)
     python studies/coordination/search.py --round 2 > docs/coordination/search-output-2.md
 
 **What is measured**, per candidate, task and dims (2, 3), on its 40 environments,
-fusion center-of-sums (the package's only one today), in one process:
+fusion center-of-sums (the criteria's; the other methods are reported beside, not
+criteria), in one process:
 
 - (a) the equal-DOA composite (every DOA ``FULL``) and the best constant composite
   (the best mean fitness over all 40 of the 25 / 125 constant composites of

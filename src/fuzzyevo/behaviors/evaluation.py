@@ -284,9 +284,12 @@ def run_hierarchy(
     except FusionError as error:
         raise FuzzyevoError(f"--fusion: {error}") from None
     try:
-        return tree.fused(fusion, fusion_cut)
+        fused = tree.fused(fusion, fusion_cut)
     except FusionError as error:
         raise FuzzyevoError(f"--fusion-cut: {error}") from None
+    if reference is None and not swaps and fused == tree:
+        return None  # the task's own hierarchy, as without --fusion: the same run and key
+    return fused
 
 
 def simulation_controller(

@@ -293,6 +293,7 @@ def _robustness_report(args: argparse.Namespace) -> int:
 
 
 def cmd_evolve(args: argparse.Namespace) -> int:
+    from fuzzyevo.behaviors.abstractions import LEVELS
     from fuzzyevo.behaviors.evaluation import parse_world_overrides, run_hierarchy
     from fuzzyevo.experiment.evolution import RunResult, evolve, phenotype_ruleset
     from fuzzyevo.experiment.parameters import GEParams, RunSpec
@@ -308,6 +309,11 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:
         raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
+    if (args.fusion is not None or args.fusion_cut is not None) and args.controller not in LEVELS:
+        raise FuzzyevoError(
+            f"--fusion: needs a composite controller ({', '.join(LEVELS)}); "
+            f"{args.controller} fuses nothing"
+        )
     hierarchy = run_hierarchy(
         args.task,
         args.dims,

@@ -353,6 +353,8 @@ def parse_experiment(
             if key in block:
                 raise _fail(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
         fusions = block_fusions(source, where, block, _fail)
+        if "fusions" in block and not any(c in LEVELS for c in controllers):
+            raise _fail(source, f"{where}.fusions", "needs a composite controller (a level)")
         if isinstance(block.get("ge"), dict) and GENERATIONS_PER_ITEM_KEY in block["ge"]:
             raise _fail(
                 source,

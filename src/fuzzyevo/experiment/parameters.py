@@ -147,7 +147,7 @@ class RunSpec:
         over = f"[{self.hierarchy.name}]" if self.hierarchy is not None else ""
         if self.hierarchy is not None and self.hierarchy.fusion != DEFAULT_FUSION:
             cut = self.hierarchy.fusion_cut
-            method = self.hierarchy.fusion + (f"@{cut:g}" if cut is not None else "")
+            method = self.hierarchy.fusion + (f"@{cut!r}" if cut is not None else "")
             over = f"[{self.hierarchy.name}, {method}]"
         return f"{self.task}/{self.dims}d/{self.controller}{over}/seed{self.seed}"
 

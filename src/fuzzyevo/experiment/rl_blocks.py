@@ -35,7 +35,7 @@ Fail = Callable[[str, str], Exception]
 #: The keys a learner block takes beside those of every block.
 RL_KEYS = frozenset({"actions", "rl"})
 #: Block keys that only GE blocks take.
-GE_ONLY = ("ge", "skip", "hierarchy", "primitives")
+GE_ONLY = ("ge", "skip", "hierarchy", "primitives", "fusions", "fusion_cut")
 SCHEDULE = ("budget", "eval_every", "n_envs")
 
 

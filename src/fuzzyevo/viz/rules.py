@@ -115,7 +115,13 @@ def episode_firing(
 
     scored = controller.task.scored(params)
     needs = controller.needs_priorities([ruleset])
-    episode = run_episode(environment, reference_root(controller, ruleset), scored, needs)
+    root = reference_root(controller, ruleset)
+    if controller.kind == "single":
+        episode = run_episode(environment, root, scored, needs)
+    else:  # the hierarchy's own fusion, as the kernel ran the episode
+        spec = controller.tree_spec
+        cut = spec.fusion_cut or 0.0
+        episode = run_episode(environment, root, scored, needs, fusion=spec.fusion, fusion_cut=cut)
     strengths = np.array([firing_strengths(ruleset, state) for state in episode.states]).T
     return Firing(title, episode.outcome, strengths.reshape(len(ruleset.rules), -1))
 

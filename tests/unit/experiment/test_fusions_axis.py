@@ -163,3 +163,33 @@ def test_a_bad_fusion_argument_is_one_line_and_status_2(capsys, tmp_path, args, 
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
     assert not plot.exists()
+
+
+def test_evolve_with_the_default_method_is_the_same_run_and_a_single_ruleset_fuses_nothing(
+    capsys, tmp_path
+):
+    args = ["evolve", "ca-gs-ra", "--controller", "full", "--generations", "1", "--population", "4"]
+    assert main(args) == 0
+    plain = capsys.readouterr().out.splitlines()[0]
+    assert main([*args, "--fusion", "center-of-sums"]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == plain  # same label, so the same run
+    assert plain.startswith("ca-gs-ra/2d/full/seed0:")
+    code = main([*args[:2], "--controller", "monolithic", "--fusion", "unit-area"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--fusion: needs a composite controller" in err[0]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            'controllers = ["monolithic"]\nfusions = ["unit-area"]\n',
+            "block[0].fusions: needs a composite controller",
+        ),
+        ('controllers = ["ppo"]\nfusions = ["unit-area"]\n', "fusions"),
+    ],
+)
+def test_fusions_are_refused_where_nothing_fuses(text, message):
+    with pytest.raises(ExperimentError) as caught:
+        parse_experiment(BLOCK + text, "x.toml")
+    assert str(caught.value).startswith("x.toml: ") and message in str(caught.value)

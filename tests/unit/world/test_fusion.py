@@ -258,3 +258,75 @@ def test_a_method_runs_in_the_agent_step_as_in_the_step_loop(tmp_path, method, a
             done = terminated or truncated
         assert info["fitness"] == result.fitness[a]
         assert info["steps"] == result.steps[a]
+
+
+@pytest.mark.parametrize(
+    "method",
+    [
+        "unit-area",
+        pytest.param("threshold", marks=pytest.mark.slow),
+        pytest.param("winner-take-all", marks=pytest.mark.slow),
+        pytest.param("weighted-crisp", marks=pytest.mark.slow),
+    ],
+)
+def test_a_small_composite_reads_priorities_and_each_method_records_its_why(tmp_path, method):
+    """A Small composite (the primitives' priority rules run first, and are not scaled by
+    unit-area): the recording's shares and primitives' own commands are the
+    reference's at every recorded step, as are the commands, over whole episodes."""
+    mine = with_fusion(tmp_path, method)
+    cut = CUT if method == "threshold" else 0.0
+    task, dims = get_task("ca-gs-ra"), 2
+    envs = task_environments(task, dims, SHORT)[:3]
+    rulesets = random_rulesets("ca-gs-ra", dims, "small", 2, 7)
+    ours = Controller(task, dims, "hierarchy", mine)
+    assert ours.needs_priorities(rulesets)
+    rec = ours.record(rulesets, EnvironmentBatch.of(envs), SHORT)
+    scored = task.scored(SHORT)
+    k = 0
+    for ruleset in rulesets:
+        root = reference_tree(mine, dims, ruleset)
+        for env in envs:
+            slow = run_episode(env, root, scored, True, fusion=method, fusion_cut=cut)
+            assert slow.steps == rec.steps[k]
+            for t, state in enumerate(slow.states[:50]):
+                why = Why()
+                command = control(root, dict(state), dims, True, why, method, cut)
+                np.testing.assert_allclose(rec.commands[k, t], command, rtol=0, atol=1e-9)
+                np.testing.assert_allclose(rec.shares[k, t], why.shares, rtol=0, atol=1e-9)
+                np.testing.assert_allclose(
+                    rec.primitive_commands[k, t], np.array(why.commands), rtol=0, atol=1e-9
+                )
+            k += 1
+
+
+def test_unit_area_leaves_priority_rules_and_fixed_composites_as_they_were(tmp_path):
+    """With priorities read (a Small composite) and a fixed composite in the tree, only
+    the primitives' motor rules are scaled."""
+    folder = copy_shipped(tmp_path)
+    (folder / "fixed-2d.rules").write_text(
+        "IF goal-dir IS CENTER THEN goal-seek-doa IS FULL AND runaway-doa IS LOW\n"
+    )
+    (folder / "deep.toml").write_text(
+        'name = "deep"\nfusion = "unit-area"\nroot = "top"\n'
+        '[nodes.top]\nchildren = ["collision-avoidance", "pair"]\n'
+        '[nodes.pair]\nchildren = ["goal-seek", "runaway"]\nrules = "fixed-{dims}d.rules"\n'
+        '[nodes.collision-avoidance]\nprimitive = "collision-avoidance"\n'
+        '[nodes.goal-seek]\nprimitive = "goal-seek"\n[nodes.runaway]\nprimitive = "runaway"\n'
+    )
+    deep = load_hierarchy(folder / "deep.toml")
+    task, dims = get_task("ca-gs-ra"), 2
+    small = random_rulesets("ca-gs-ra", dims, "small", 1, 7)
+    plain_tree = Controller(task, dims, "hierarchy", deep.fused("center-of-sums"))
+    plain, tree, _ = plain_tree.compiled(small)
+    scaled, _, _ = Controller(task, dims, "hierarchy", deep).compiled(small)
+    leaves = set(tree.node_ruleset[tree.node_composite == 0].tolist())
+    others = set(range(plain.size)) - leaves
+    assert (tree.node_priority_ruleset >= 0).any() and len(others) >= 3  # fixed, priorities, own
+    a, b = plain.arrays, scaled.arrays
+    for s in range(plain.size):
+        for r in range(a.rule_start[s], a.rule_start[s + 1]):
+            for k in range(a.cons_ptr[r], a.cons_ptr[r + 1]):
+                if s in leaves:
+                    assert b.slot_area[k] == 1.0
+                else:
+                    assert (b.slot_area[k], b.slot_moment[k]) == (a.slot_area[k], a.slot_moment[k])
