@@ -69,6 +69,32 @@ class RulesetSyntaxError(SourceError):
     """A malformed ruleset text, phenotype or JSON definition."""
 
 
+class UnknownVariableError(RulesetSyntaxError):
+    """A ruleset naming a variable that its context does not have. ``name`` and
+    ``role`` ("input" or "output") let a caller that knows more of the context (the
+    controller, the dims) name the likely cause: :meth:`because`."""
+
+    def __init__(
+        self,
+        name: str,
+        role: str,
+        suggestion: str = "",
+        source: str = "<input>",
+        line: int | None = None,
+        column: int | None = None,
+    ) -> None:
+        self.name = name
+        self.role = role
+        super().__init__(f"unknown variable {name!r}{suggestion}", source, line, column)
+
+    def because(self, cause: str) -> UnknownVariableError:
+        """The same error at the same place, naming ``cause`` instead of the nearest
+        name (a cause the caller knows says more than a near spelling)."""
+        return UnknownVariableError(
+            self.name, self.role, f": {cause}", self.source, self.line, self.column
+        )
+
+
 class MappingError(FuzzyevoError):
     """A genome that does not map to a complete derivation."""
 

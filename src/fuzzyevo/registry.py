@@ -48,7 +48,7 @@ from fuzzyevo.errors import FuzzyevoError
 
 T = TypeVar("T")
 
-__all__ = ["Registry", "RegistryError", "nearest_name"]
+__all__ = ["Registry", "RegistryError", "did_you_mean", "nearest_name"]
 
 
 class RegistryError(FuzzyevoError):

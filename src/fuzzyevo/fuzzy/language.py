@@ -39,12 +39,13 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from fuzzyevo.errors import DefinitionError, RulesetSyntaxError
+from fuzzyevo.errors import DefinitionError, RulesetSyntaxError, UnknownVariableError
 from fuzzyevo.fuzzy.catalogs import CATALOGS, DEFAULT_CATALOG, Catalog
 from fuzzyevo.fuzzy.expressions import And, Atom, Expression, Not, Very, conjoin
 from fuzzyevo.fuzzy.rules import Consequent, Implication, Rule, Ruleset
 from fuzzyevo.fuzzy.terms import Term
 from fuzzyevo.fuzzy.variables import Variable
+from fuzzyevo.registry import did_you_mean
 
 KEYWORDS = {
     "IF",
@@ -193,8 +194,15 @@ class _Scope:
                     token, variable.name, "output" if role == "input" else "input"
                 )
         else:
-            raise RulesetSyntaxError(
-                f"unknown variable {token.text!r}", self.source, token.line, token.column
+            names = [v.name for _, v in self.declared.values()]
+            names += [v.name for v in self.known.values()]
+            raise UnknownVariableError(
+                token.text,
+                role,
+                did_you_mean(token.text.lower(), names),
+                self.source,
+                token.line,
+                token.column,
             )
         (self.used_inputs if role == "input" else self.used_outputs)[key] = variable
         return variable
@@ -212,8 +220,9 @@ class _Scope:
             return variable.term(token.text).name
         except KeyError:
             names = ", ".join(variable.term_names)
+            near = did_you_mean(token.text.upper(), variable.term_names)
             raise RulesetSyntaxError(
-                f"{variable.name} has no value {token.text!r} ({names})",
+                f"{variable.name} has no value {token.text!r}{near} ({names})",
                 self.source,
                 token.line,
                 token.column,

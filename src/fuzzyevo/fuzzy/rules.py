@@ -15,6 +15,7 @@ from enum import StrEnum
 from fuzzyevo.errors import DefinitionError
 from fuzzyevo.fuzzy.expressions import And, Atom, Expression, atoms, conjoin
 from fuzzyevo.fuzzy.variables import Variable
+from fuzzyevo.registry import did_you_mean
 
 
 class Implication(StrEnum):
@@ -119,6 +120,11 @@ class Ruleset:
         return Ruleset(self.inputs, self.outputs, tuple(rules), self.implication)
 
 
+def _no_value(variable: Variable, term: str) -> DefinitionError:
+    near = did_you_mean(term.upper(), variable.term_names)
+    return DefinitionError(f"{variable.name} has no value {term}{near}")
+
+
 def _canonical_atom(atom: Atom, inputs: dict[str, Variable], outputs: dict[str, Variable]) -> Atom:
     variable = inputs.get(atom.variable.lower())
     if variable is None:
@@ -126,11 +132,12 @@ def _canonical_atom(atom: Atom, inputs: dict[str, Variable], outputs: dict[str, 
             raise DefinitionError(
                 f"{atom.variable} is an output: it cannot be tested in a condition"
             )
-        raise DefinitionError(f"unknown input variable {atom.variable}")
+        near = did_you_mean(atom.variable.lower(), [v.name for v in inputs.values()])
+        raise DefinitionError(f"unknown input variable {atom.variable}{near}")
     try:
         term = variable.term(atom.term)
     except KeyError:
-        raise DefinitionError(f"{variable.name} has no value {atom.term}") from None
+        raise _no_value(variable, atom.term) from None
     return Atom(variable.name, term.name)
 
 
@@ -154,11 +161,12 @@ def canonical_rule(rule: Rule, inputs: dict[str, Variable], outputs: dict[str, V
                 raise DefinitionError(
                     f"{consequent.variable} is an input: it cannot be a consequent"
                 )
-            raise DefinitionError(f"unknown output variable {consequent.variable}")
+            near = did_you_mean(consequent.variable.lower(), [v.name for v in outputs.values()])
+            raise DefinitionError(f"unknown output variable {consequent.variable}{near}")
         try:
             term = variable.term(consequent.term)
         except KeyError:
-            raise DefinitionError(f"{variable.name} has no value {consequent.term}") from None
+            raise _no_value(variable, consequent.term) from None
         consequents.append(Consequent(variable.name, term.name, consequent.very))
     return Rule(_canonical_expression(rule.antecedent, inputs, outputs), tuple(consequents))
 
