@@ -12,21 +12,19 @@ import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.primitives import DefinitionError, load_primitive, replaced
+from fuzzyevo.behaviors.rule_files import load_controller_ruleset, primitive_cause
 from fuzzyevo.behaviors.tasks import (
     check_dims,
-    example_composite,
     get_task,
     task_environments,
 )
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
-from fuzzyevo.behaviors.variables import variables
-from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.fuzzy.language import format_ruleset, parse_ruleset
+from fuzzyevo.errors import FuzzyevoError, UnknownVariableError
+from fuzzyevo.fuzzy.language import format_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
 from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
-from fuzzyevo.world.features import PRIORITIES
 from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.recording import Recording
@@ -169,45 +167,6 @@ class SimulationReport:
         return "\n".join(lines)
 
 
-def load_controller_ruleset(path: str | None, controller: Controller, kind: str) -> Ruleset:
-    """The ruleset to run: a file (text or .json) restricted to the controller's
-    variables, or the shipped one when ``path`` is None."""
-    if path is None:
-        if kind == "hierarchy":
-            return example_composite(controller.task, controller.dims, controller.hierarchy)
-        if kind == "primitive":
-            return controller.task.evolved_primitive().ruleset(controller.dims)
-        raise FuzzyevoError("--rules is required for the monolithic controller")
-    inputs, outputs = controller.allowed_variables()
-    if controller.kind == "single":  # a primitive's file may also set its priority
-        names = dict.fromkeys(PRIORITIES)
-        if not controller.task.has_hierarchy and controller.task.evolved_primitive().priority:
-            names[str(controller.task.evolved_primitive().priority)] = None
-        known = {v.name for v in outputs}
-        outputs = (*outputs, *variables(tuple(n for n in names if n not in known)))
-    text = read_text(path)
-    if str(path).endswith(".json"):
-        import json
-
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as error:
-            raise FuzzyevoError(f"{path}:{error.lineno}:{error.colno}: {error.msg}") from None
-        ruleset = ruleset_from_json(data, str(path))
-        allowed = {v.name for v in (*inputs, *outputs)}
-        for variable in (*ruleset.inputs, *ruleset.outputs):
-            if variable.name not in allowed:
-                raise FuzzyevoError(
-                    f"{path}: the {controller.task.name} task has no variable "
-                    f"{variable.name} for this controller"
-                )
-    else:
-        ruleset = parse_ruleset(text, str(path), inputs=inputs, outputs=outputs)
-    if not ruleset.rules:
-        raise FuzzyevoError(f"{path}: no rules (an empty controller would only hold its course)")
-    return ruleset
-
-
 def swap_primitives(
     hierarchy: Hierarchy, swaps: list[str] | None, dims: int, argument: str = "--primitive"
 ) -> Hierarchy:
@@ -245,7 +204,11 @@ def swap_primitives(
                 text = format_ruleset(ruleset_from_json(data, reference))
             else:
                 text = read_text(reference)
-            primitive = replaced(original, text, dims, reference)
+            try:
+                primitive = replaced(original, text, dims, reference)
+            except UnknownVariableError as error:
+                cause = primitive_cause(error.name, original, dims)
+                raise (error.because(cause) if cause else error) from None
         hierarchy = hierarchy.with_primitive(name, primitive)
         hierarchy = replace(hierarchy, name=f"{hierarchy.name}, {name} from {Path(reference).name}")
     return hierarchy
