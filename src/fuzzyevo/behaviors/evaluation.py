@@ -23,9 +23,10 @@ from fuzzyevo.errors import FuzzyevoError, UnknownVariableError
 from fuzzyevo.fuzzy.language import format_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import read_text, ruleset_from_json
+from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.environment_files import EnvironmentSet
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, EnvironmentBatch
-from fuzzyevo.world.params import WorldParameterError, WorldParams
+from fuzzyevo.world.params import WorldParameterError, WorldParams, check_parameter_names
 from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.recording import Recording
 from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
@@ -60,12 +61,14 @@ def parse_world_overrides(items: list[str] | None, preset: str = DEFAULT_PRESET)
     base = world_preset(preset)
     known = base.as_dict()
     for item in items or []:
-        name, _, raw = item.partition("=")
+        name, equals, raw = item.partition("=")
         name = name.strip().replace("-", "_")
-        if name not in known or not raw:
-            raise FuzzyevoError(
-                f"--world: {item!r} is not NAME=VALUE with a world parameter name (see the README)"
-            )
+        if not name or not equals:
+            raise FuzzyevoError(f"--world: {item!r} is not NAME=VALUE")
+        try:
+            check_parameter_names([name])  # WorldParams(...)'s message, with the argument
+        except WorldParameterError as error:
+            raise FuzzyevoError(f"--world: {error}") from None
         try:
             value = float(raw)
         except ValueError:
@@ -181,9 +184,10 @@ def swap_primitives(
         try:
             node = hierarchy.node(name)
         except DefinitionError:
-            names = ", ".join(n.name for n in hierarchy.primitives())
+            names = [n.name for n in hierarchy.primitives()]
             raise FuzzyevoError(
-                f"{argument}: the hierarchy has no primitive {name!r} (it has: {names})"
+                f"{argument}: the hierarchy has no primitive {name!r}"
+                f"{did_you_mean(name, names)} (it has: {', '.join(names)})"
             ) from None
         if node.primitive is None:
             raise FuzzyevoError(f"{argument}: {name!r} is a composite, not a primitive")

@@ -86,7 +86,7 @@ from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.generators import task_world
 from fuzzyevo.world.geometry import geometry
-from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import world_preset
 from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import COLLISION, GOAL, RUNNING, TIMEOUT
@@ -128,7 +128,10 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dims = sensors.check_dims(dims)
         params = world_preset(world) if isinstance(world, str) else world
         if world_params:
-            params = replace(params, **dict(world_params))  # type: ignore[arg-type]
+            try:
+                params = replace(params, **dict(world_params))  # type: ignore[arg-type]
+            except WorldParameterError as error:  # a misspelt name too: the CLI's message
+                raise type(error)(f"world_params: {error}") from None
         self.params = params
         if environments is None:
             environments = task_environments(self.task, self.dims, params)

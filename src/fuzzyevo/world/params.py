@@ -9,14 +9,35 @@ about 140, the paper's anchor (see ``fuzzyevo.world.presets``).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, fields
-from typing import NamedTuple
+from typing import Any, NamedTuple, Self
 
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.registry import did_you_mean
 
 
 class WorldParameterError(FuzzyevoError):
     """A world parameter outside its allowed range."""
+
+
+class UnknownWorldParameterError(WorldParameterError):
+    """A name that is no world parameter. Not a TypeError, as a dataclass's unknown
+    keyword is: ``gymnasium.make`` re-raises a TypeError from an environment's
+    constructor with its own text appended, and the message must stay the CLI's."""
+
+
+def check_parameter_names(names: Iterable[str]) -> None:
+    """Raise :class:`UnknownWorldParameterError` for the first of ``names`` that is no
+    world parameter, suggesting the nearest: the one message of ``WorldParams(...)``,
+    ``--world NAME=VALUE`` and a gymnasium environment's ``world_params``."""
+    known = sorted(f.name for f in fields(WorldParams))
+    for name in names:
+        if name not in known:
+            raise UnknownWorldParameterError(
+                f"unknown world parameter {name!r}{did_you_mean(name, known)} "
+                f"(world parameters: {', '.join(known)})"
+            )
 
 
 @dataclass(frozen=True)
@@ -93,6 +114,12 @@ class WorldParams:
     heading_spread: float = math.pi / 2
     max_elevation: float = math.pi / 6
     clearance: float = 3.0
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> Self:
+        # Before the dataclass's __init__, which says only "unexpected keyword
+        # argument" for a misspelt name (dataclasses.replace comes here too).
+        check_parameter_names(kwargs)
+        return super().__new__(cls)
 
     def __post_init__(self) -> None:
         for field in fields(self):
