@@ -31,6 +31,7 @@ from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Rule, Ruleset
+from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.features import motors
 
 DIMS = (2, 3)
@@ -146,16 +147,27 @@ def _read(path: Path, source: str, key: str) -> str:
 
 
 def primitive_from_table(
-    table: dict[str, Any], name: str, source: str, where: str, directory: Path | None
+    table: dict[str, Any],
+    name: str,
+    source: str,
+    where: str,
+    directory: Path | None,
+    instead: tuple[str, ...] = (),
 ) -> Primitive:
     """A primitive from its TOML fields (a definition file, or a hierarchy node's
     inline fields under ``where``); rule file names are relative to ``directory``
-    (``None``: the shipped primitives' directory)."""
-    allowed = {"name", "description", "rules", "reads", "priority"}
+    (``None``: the shipped primitives' directory). ``instead``: the keys a table in
+    its place could have had instead (a node's ``children``, ``primitive``), suggested
+    for an unknown key as well."""
+    allowed = sorted({"name", "description", "rules", "reads", "priority"})
     for key in table:
         if key not in allowed:
+            others = f"; or {', '.join(instead)}" if instead else ""
             raise _fail(
-                source, f"{where}{key}", f"unknown key (allowed: {', '.join(sorted(allowed))})"
+                source,
+                f"{where}{key}",
+                f"unknown key{did_you_mean(key, (*allowed, *instead))} "
+                f"(allowed: {', '.join(allowed)}{others})",
             )
     for key in ("rules", "reads"):
         if key not in table:
@@ -238,7 +250,8 @@ def shipped_primitive(name: str) -> Primitive:
     """A shipped primitive definition (``behaviors/data/primitives/NAME.toml``)."""
     if name not in SHIPPED:
         raise DefinitionError(
-            f"no shipped primitive {name!r} (there are: {', '.join(SHIPPED)}; "
+            f"no shipped primitive {name!r}{did_you_mean(name, SHIPPED)} "
+            f"(there are: {', '.join(SHIPPED)}; "
             "or give a definition file, NAME.toml)"
         )
     source = f"primitives/{name}.toml"
@@ -263,8 +276,9 @@ def load_primitive(reference: str, base: Path | None = None, source: str = "") -
     where = source or str(path)
     if path.suffix != ".toml":
         raise DefinitionError(
-            f"{where}: {reference!r} is neither a shipped primitive "
-            f"({', '.join(SHIPPED)}) nor a definition file (.toml)"
+            f"{where}: {reference!r} is neither a shipped primitive"
+            f"{did_you_mean(reference, SHIPPED)} ({', '.join(SHIPPED)}) "
+            "nor a definition file (.toml)"
         )
     text = _read(path, where, "file")
     table = _load_toml(text, str(path))

@@ -36,7 +36,7 @@ from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.variables import Variable
-from fuzzyevo.registry import Registry
+from fuzzyevo.registry import Registry, did_you_mean
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
@@ -98,7 +98,8 @@ class Task:
         for controller in self.controllers:
             if controller not in CONTROLLERS:
                 raise TaskError(
-                    f"task {self.name}: unknown controller {controller!r} "
+                    f"task {self.name}: unknown controller {controller!r}"
+                    f"{did_you_mean(str(controller), CONTROLLERS)} "
                     f"(controllers: {', '.join(CONTROLLERS)})"
                 )
         composite = any(c not in PRIMITIVE_CONTROLLERS for c in self.controllers)
@@ -212,8 +213,8 @@ def controller_variables(
     check_dims(dims)
     if controller not in task.controllers:
         raise TaskError(
-            f"task {task.name} has no controller {controller!r} "
-            f"(it has: {', '.join(task.controllers)})"
+            f"task {task.name} has no controller {controller!r}"
+            f"{did_you_mean(controller, task.controllers)} (it has: {', '.join(task.controllers)})"
         )
     if controller in PRIMITIVE_CONTROLLERS:
         primitive = task.evolved_primitive()

@@ -308,10 +308,11 @@ def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise DefinitionError(f"{source}: {error}") from None
+    top = ("description", "fusion", "name", "nodes", "root")
     for key in data:
-        if key not in ("name", "description", "root", "nodes", "fusion"):
+        if key not in top:
             raise _fail(
-                source, key, "unknown key (allowed: description, fusion, name, nodes, root)"
+                source, key, f"unknown key{did_you_mean(key, top)} (allowed: {', '.join(top)})"
             )
     fusion = data.get("fusion", DEFAULT_FUSION)
     if not isinstance(fusion, str) or fusion not in FUSIONS:
@@ -345,8 +346,10 @@ def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
                 raise _fail(source, f"{key}.primitive", "must be a name or a file")
             primitive = load_primitive(reference, directory, f"{source}: {key}.primitive")
             built[node_name] = Node(node_name, primitive=primitive)
-        else:
-            primitive = primitive_from_table(table, node_name, source, f"{key}.", directory)
+        else:  # a misspelt children or primitive lands here: suggest them too
+            primitive = primitive_from_table(
+                table, node_name, source, f"{key}.", directory, ("children", "primitive")
+            )
             built[node_name] = Node(node_name, primitive=primitive)
     order: list[Node] = []
     seen: set[str] = set()
@@ -377,9 +380,11 @@ def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
 
 
 def _composite(name: str, table: dict, directory: Path, source: str, key: str) -> Node:
+    allowed = ("children", "example", "rules")
     for k in table:
-        if k not in ("children", "rules", "example"):
-            raise _fail(source, f"{key}.{k}", "unknown key (allowed: children, example, rules)")
+        if k not in allowed:
+            near = did_you_mean(k, allowed)
+            raise _fail(source, f"{key}.{k}", f"unknown key{near} (allowed: {', '.join(allowed)})")
     children = table["children"]
     if (
         not isinstance(children, list)
@@ -441,7 +446,10 @@ SHIPPED = ("ca-gs", "ca-gs-ra")
 @functools.cache
 def shipped_hierarchy(name: str) -> Hierarchy:
     if name not in SHIPPED:
-        raise DefinitionError(f"no shipped hierarchy {name!r} (there are: {', '.join(SHIPPED)})")
+        raise DefinitionError(
+            f"no shipped hierarchy {name!r}{did_you_mean(name, SHIPPED)} "
+            f"(there are: {', '.join(SHIPPED)})"
+        )
     directory = Path(str(resources.files("fuzzyevo.behaviors").joinpath("data", "hierarchies")))
     path = directory / f"{name}.toml"
     return parse_hierarchy(path.read_text(encoding="utf-8"), f"hierarchies/{name}.toml", directory)
@@ -451,4 +459,10 @@ def resolve_hierarchy(reference: str | Path) -> Hierarchy:
     """A shipped hierarchy by name, or a hierarchy file."""
     if isinstance(reference, str) and reference in SHIPPED:
         return shipped_hierarchy(reference)
+    if isinstance(reference, str) and not Path(reference).exists() and "." not in reference:
+        # a bare name that is no file: a shipped name misspelt, not a file to read
+        raise DefinitionError(
+            f"{reference}: no such file, nor a shipped hierarchy{did_you_mean(reference, SHIPPED)}"
+            f" (there are: {', '.join(SHIPPED)})"
+        )
     return load_hierarchy(reference)

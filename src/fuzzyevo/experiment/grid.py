@@ -47,9 +47,8 @@ the key.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
 from fuzzyevo.behaviors.tasks import (
     CONTROLLERS,
@@ -70,14 +69,18 @@ from fuzzyevo.experiment.reuse import (
     resolve_runs,
 )
 from fuzzyevo.experiment.rl_blocks import RL_KEYS, is_learner_block, learner_specs
+from fuzzyevo.experiment.tables import (
+    DEFAULT_GENERATIONS_PER_ITEM,
+    GENERATIONS_PER_ITEM_KEY,
+    check_keys,
+    execution_table,
+    parameters,
+    seed_list,
+    string_list,
+    table_error,
+    world_table,
+)
 from fuzzyevo.world.params import WorldParams
-from fuzzyevo.world.presets import PRESETS as WORLD_PRESETS
-from fuzzyevo.world.presets import world_preset
-
-#: Generations per work item unless the file's ``[ge] generations_per_task`` says.
-DEFAULT_GENERATIONS_PER_ITEM = 5
-#: The file's key for it (a ``[ge]`` key since before it left the GE parameters).
-GENERATIONS_PER_ITEM_KEY = "generations_per_task"
 
 
 @dataclass(frozen=True)
@@ -141,96 +144,6 @@ class Experiment:
         ]
 
 
-def _fail(source: str, where: str, message: str) -> ExperimentError:
-    return ExperimentError(f"{source}: {where}: {message}")
-
-
-def _check_keys(source: str, where: str, table: dict, allowed: set[str]) -> None:
-    for key in table:
-        if key not in allowed:
-            raise _fail(
-                source, where, f"unknown key {key!r} (allowed: {', '.join(sorted(allowed))})"
-            )
-
-
-def _params(
-    source: str, where: str, table: Any, cls: type, base: Any, also: frozenset[str] = frozenset()
-) -> Any:
-    """``cls`` from ``base`` with the fields of ``table`` (``also``: other keys the
-    table may have had, named in the error for an unknown key)."""
-    if not isinstance(table, dict):
-        raise _fail(source, where, "must be a table")
-    allowed = {f.name for f in fields(cls)}
-    _check_keys(source, where, table, allowed | also)
-    for key, value in table.items():
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise _fail(source, f"{where}.{key}", f"must be a number, not {value!r}")
-    try:
-        return cls(**{**base.as_dict(), **table})
-    except FuzzyevoError as error:
-        raise _fail(source, where, str(error)) from None
-
-
-def _execution(source: str, table: Any) -> tuple[Any, int]:
-    """The top-level ``[ge]`` table without the grid's generations per item, and that
-    number (an execution setting: no GE parameter, no part of a run's key)."""
-    if not isinstance(table, dict) or GENERATIONS_PER_ITEM_KEY not in table:
-        return table, DEFAULT_GENERATIONS_PER_ITEM
-    rest = {k: v for k, v in table.items() if k != GENERATIONS_PER_ITEM_KEY}
-    value = table[GENERATIONS_PER_ITEM_KEY]
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise _fail(
-            source, f"ge.{GENERATIONS_PER_ITEM_KEY}", f"must be a whole number >= 1, not {value!r}"
-        )
-    return rest, value
-
-
-def _world(source: str, where: str, table: Any, base: WorldParams) -> WorldParams:
-    """A ``[world]`` table: ``preset = NAME`` (else ``base``), then single fields."""
-    if isinstance(table, dict) and "preset" in table:
-        table = dict(table)
-        name = table.pop("preset")
-        if name not in WORLD_PRESETS:
-            raise _fail(
-                source,
-                f"{where}.preset",
-                f"unknown world preset {name!r} (choose from {', '.join(WORLD_PRESETS)})",
-            )
-        base = world_preset(name)
-    return _params(source, where, table, WorldParams, base, frozenset({"preset"}))
-
-
-def _string_list(source: str, where: str, value: Any, choices: tuple | None = None) -> list:
-    if isinstance(value, str | int) and not isinstance(value, bool):
-        value = [value]
-    if not isinstance(value, list) or not value:
-        raise _fail(source, where, "must be a non-empty list")
-    for item in value:
-        if choices is not None and item not in choices:
-            raise _fail(
-                source,
-                where,
-                f"unknown value {item!r} (choose from {', '.join(map(str, choices))})",
-            )
-    return value
-
-
-def _seeds(source: str, where: str, value: Any) -> list[int]:
-    if isinstance(value, int) and not isinstance(value, bool):
-        if value < 1:
-            raise _fail(source, where, f"must be at least 1, not {value}")
-        return list(range(value))
-    if (
-        isinstance(value, list)
-        and value
-        and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)
-    ):
-        if len(set(value)) != len(value):
-            raise _fail(source, where, "lists a seed twice")
-        return value
-    raise _fail(source, where, "must be a count (e.g. 30) or a list of whole numbers >= 0")
-
-
 def parse_experiment(
     text: str,
     source: str = "<experiment>",
@@ -245,27 +158,31 @@ def parse_experiment(
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ExperimentError(f"{source}: {error}") from None
-    _check_keys(
-        source, "top level", data, {"name", "description", "ge", "world", "block", *CHOICE_KEYS}
+    check_keys(
+        source,
+        "top level",
+        data,
+        {"name", "description", "ge", "world", "block", *CHOICE_KEYS},
+        ("ge", "world"),
     )
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
-        raise _fail(source, "name", "a non-empty string is required")
+        raise table_error(source, "name", "a non-empty string is required")
     description = data.get("description", "")
     if not isinstance(description, str):
-        raise _fail(source, "description", "must be a string")
-    ge_table, generations_per_item = _execution(source, data.get("ge", {}))
-    ge = _params(source, "ge", ge_table, GEParams, GEParams())
-    world = _world(source, "world", data.get("world", {}), world or WorldParams())
+        raise table_error(source, "description", "must be a string")
+    ge_table, generations_per_item = execution_table(source, data.get("ge", {}))
+    ge = parameters(source, "ge", ge_table, GEParams, GEParams())
+    world = world_table(source, "world", data.get("world", {}), world or WorldParams())
 
     def fail(where: str, message: str) -> ExperimentError:
-        return _fail(source, where, message)
+        return table_error(source, where, message)
 
     choice = parse_choice(data, "", directory, None, fail)
     resolver = EnvironmentResolver(fail)
     blocks = data.get("block")
     if not isinstance(blocks, list) or not blocks:
-        raise _fail(source, "block", "at least one [[block]] is required")
+        raise table_error(source, "block", "at least one [[block]] is required")
     specs: list[RunSpec] = []
     learner_runs: list[RLSpec] = []
     planned: list[Planned] = []
@@ -276,9 +193,9 @@ def parse_experiment(
         if isinstance(block, dict) and "name" in block:
             label = block["name"]
             if not isinstance(label, str) or not label:
-                raise _fail(source, f"block[{b}].name", "must be a non-empty string")
+                raise table_error(source, f"block[{b}].name", "must be a non-empty string")
             if label in names:
-                raise _fail(source, f"block[{b}].name", f"two blocks are named {label!r}")
+                raise table_error(source, f"block[{b}].name", f"two blocks are named {label!r}")
             names[label] = b
     block_runs: dict[str, list[RunSpec]] = {}
     stored_as: dict[str, str] = {}
@@ -286,21 +203,22 @@ def parse_experiment(
     for b, block in enumerate(blocks):
         where = f"block[{b}]"
         if not isinstance(block, dict):
-            raise _fail(source, where, "must be a table")
-        _check_keys(
+            raise table_error(source, where, "must be a table")
+        check_keys(
             source,
             where,
             block,
             {"tasks", "dims", "controllers", "seeds", "skip", "ge", "world", "name"}
             | {"hierarchy", "primitives", "experiment", *CHOICE_KEYS}
             | RL_KEYS,
+            ("ge", "world"),
         )
         block_name = block.get("name", where)
         stored_under = block.get("experiment", name)
         if not isinstance(stored_under, str) or not stored_under.strip():
-            raise _fail(source, f"{where}.experiment", "must be a non-empty string")
+            raise table_error(source, f"{where}.experiment", "must be a non-empty string")
         if stored_under != name and "primitives" in block:
-            raise _fail(
+            raise table_error(
                 source,
                 f"{where}.experiment",
                 "a block that reuses Best-of-Runs is stored with the file's experiment",
@@ -308,24 +226,24 @@ def parse_experiment(
         block_choice = parse_choice(block, where, directory, choice, fail)
         for key in ("tasks", "dims", "controllers", "seeds"):
             if key not in block:
-                raise _fail(source, where, f"missing key {key!r}")
-        tasks = _string_list(source, f"{where}.tasks", block["tasks"], task_names())
-        dims = _string_list(source, f"{where}.dims", block["dims"], (2, 3))
-        controllers = _string_list(
+                raise table_error(source, where, f"missing key {key!r}")
+        tasks = string_list(source, f"{where}.tasks", block["tasks"], task_names())
+        dims = string_list(source, f"{where}.dims", block["dims"], (2, 3))
+        controllers = string_list(
             source,
             f"{where}.controllers",
             block["controllers"],
             (*CONTROLLERS, *sorted(learners())),
         )
-        seeds = _seeds(source, f"{where}.seeds", block["seeds"])
+        seeds = seed_list(source, f"{where}.seeds", block["seeds"])
         if is_learner_block(controllers):
             if stored_under != name:
-                raise _fail(
+                raise table_error(
                     source,
                     f"{where}.experiment",
                     "a learner block is stored with the file's experiment",
                 )
-            block_world = _world(source, f"{where}.world", block.get("world", {}), world)
+            block_world = world_table(source, f"{where}.world", block.get("world", {}), world)
             for learner_spec in learner_specs(
                 block,
                 where,
@@ -339,27 +257,27 @@ def parse_experiment(
                 fail,
             ):
                 if learner_spec.key() in seen:
-                    raise _fail(source, where, f"run {learner_spec.label} appears twice")
+                    raise table_error(source, where, f"run {learner_spec.label} appears twice")
                 seen.add(learner_spec.key())
                 learner_runs.append(learner_spec)
             continue
         for key in RL_KEYS:
             if key in block:
-                raise _fail(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
+                raise table_error(source, f"{where}.{key}", "is for learner blocks (ppo, sac, ...)")
         if isinstance(block.get("ge"), dict) and GENERATIONS_PER_ITEM_KEY in block["ge"]:
-            raise _fail(
+            raise table_error(
                 source,
                 f"{where}.ge.{GENERATIONS_PER_ITEM_KEY}",
                 "is how the whole grid is executed, not what a run is: set it in the "
                 "top-level [ge] table",
             )
-        block_ge = _params(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
-        block_world = _world(source, f"{where}.world", block.get("world", {}), world)
+        block_ge = parameters(source, f"{where}.ge", block.get("ge", {}), GEParams, ge)
+        block_world = world_table(source, f"{where}.world", block.get("world", {}), world)
         skips = block.get("skip", [])
         if not isinstance(skips, list) or not all(isinstance(s, dict) for s in skips):
-            raise _fail(source, f"{where}.skip", "must be a list of tables")
+            raise table_error(source, f"{where}.skip", "must be a list of tables")
         for k, skip in enumerate(skips):
-            _check_keys(source, f"{where}.skip[{k}]", skip, {"task", "dims", "controller"})
+            check_keys(source, f"{where}.skip[{k}]", skip, {"task", "dims", "controller"})
         for task in tasks:
             for d in dims:
                 for controller in controllers:
@@ -370,16 +288,16 @@ def parse_experiment(
                     if controller in PRIMITIVE_CONTROLLERS and (
                         "hierarchy" in block or "primitives" in block
                     ):
-                        raise _fail(
+                        raise table_error(
                             source, where, "hierarchy and primitives need composite controllers"
                         )
                     tree, needs = block_hierarchy(
-                        source, where, block, task, d, directory, names, _fail
+                        source, where, block, task, d, directory, names, table_error
                     )
                     try:
                         controller_variables(get_task(task), d, controller, tree)
                     except FuzzyevoError as error:
-                        raise _fail(source, where, str(error)) from None
+                        raise table_error(source, where, str(error)) from None
                     for _target_node, target in needs:
                         depends.setdefault(block_name, set()).add(target)
                     sets = resolver.resolve(block_choice, get_task(task), d, block_world)
@@ -397,14 +315,14 @@ def parse_experiment(
                         if needs:
                             planned.append(Planned(spec, needs))
                         elif spec.key() in seen:
-                            raise _fail(source, where, f"run {spec.label} appears twice")
+                            raise table_error(source, where, f"run {spec.label} appears twice")
                         else:
                             seen.add(spec.key())
                             specs.append(spec)
                         block_runs.setdefault(block_name, []).append(spec)
                         if stored_under != name:
                             stored_as[spec.key()] = stored_under
-    check_dependencies(source, planned, block_runs, depends, names, _fail)
+    check_dependencies(source, planned, block_runs, depends, names, table_error)
     return Experiment(
         name,
         description,

@@ -28,6 +28,7 @@ from typing import Any
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.environment_choice import EnvironmentChoice, EnvironmentResolver
 from fuzzyevo.experiment.learners import ACTIONS, RLParams, RLSpec, learners
+from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.params import WorldParams
 
 Fail = Callable[[str, str], Exception]
@@ -58,7 +59,11 @@ def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
     allowed = set(SCHEDULE) | set(known)
     for key in table:
         if key not in allowed:
-            raise fail(where, f"unknown key {key!r} (allowed: {', '.join(sorted(allowed))})")
+            raise fail(
+                where,
+                f"unknown key {key!r}{did_you_mean(key, allowed)} "
+                f"(allowed: {', '.join(sorted(allowed))})",
+            )
     schedule = {k: _whole(fail, f"{where}.{k}", table[k]) for k in SCHEDULE if k in table}
     own = table.get(algorithm, {})
     if not isinstance(own, dict):
@@ -68,7 +73,8 @@ def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
         if key not in defaults:
             raise fail(
                 f"{where}.{algorithm}",
-                f"unknown key {key!r} (allowed: {', '.join(sorted(defaults))})",
+                f"unknown key {key!r}{did_you_mean(key, defaults)} "
+                f"(allowed: {', '.join(sorted(defaults))})",
             )
         if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
             raise fail(f"{where}.{algorithm}.{key}", f"must be a number >= 0, not {value!r}")
@@ -115,8 +121,10 @@ def learner_specs(
         raise fail(f"{where}.actions", "must be a non-empty list")
     for action in actions:
         if action not in ACTIONS:
+            near = did_you_mean(action, ACTIONS) if isinstance(action, str) else ""
             raise fail(
-                f"{where}.actions", f"unknown value {action!r} (choose from {', '.join(ACTIONS)})"
+                f"{where}.actions",
+                f"unknown value {action!r}{near} (choose from {', '.join(ACTIONS)})",
             )
     specs = []
     for task in tasks:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from fuzzyevo.errors import SourceError
+from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.environments import FOLDS, norm
 
 FORMAT = "fuzzyevo-environments"
@@ -51,7 +52,11 @@ def keys(
         raise fail(source, where, f"must be an object, not {kind_of(value)}")
     for key in value:
         if key not in allowed:
-            raise fail(source, where, f"unknown key {key!r} (allowed: {', '.join(allowed)})")
+            raise fail(
+                source,
+                where,
+                f"unknown key {key!r}{did_you_mean(key, allowed)} (allowed: {', '.join(allowed)})",
+            )
     for key in required:
         if key not in value:
             raise fail(source, where, f"missing key {key!r}")

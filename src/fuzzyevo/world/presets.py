@@ -69,6 +69,7 @@ meets criteria 1 to 4: the example reaches the goal in 98% of CA-GS-RA 2D and 3D
 from __future__ import annotations
 
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.params import WorldParams
 
 #: The world every command and experiment file uses unless told otherwise.
@@ -104,12 +105,10 @@ class PresetError(FuzzyevoError):
 
 def world_preset(name: str) -> WorldParams:
     """The preset called ``name``."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise PresetError(
-            f"unknown world preset {name!r} (choose from {', '.join(PRESETS)})"
-        ) from None
+    if not isinstance(name, str) or name not in PRESETS:  # a TOML value may be anything
+        near = did_you_mean(name, PRESETS) if isinstance(name, str) else ""
+        raise PresetError(f"unknown world preset {name!r}{near} (choose from {', '.join(PRESETS)})")
+    return PRESETS[name]
 
 
 def preset_name(params: WorldParams) -> str | None:

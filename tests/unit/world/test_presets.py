@@ -222,7 +222,11 @@ def test_experiment_files_choose_a_preset_and_override_its_fields():
     [
         ('preset = "big"', "f.toml: world.preset: unknown world preset 'big' \\(choose from paper"),
         ("preset = 1", "f.toml: world.preset: unknown world preset 1"),
-        ("presets = 1", "f.toml: world: unknown key 'presets' \\(allowed: .*preset,"),
+        (
+            "presets = 1",
+            "f.toml: world: unknown key 'presets' \\(did you mean 'preset'\\?\\) "
+            "\\(allowed: .*preset,",
+        ),
     ],
 )
 def test_a_bad_preset_in_an_experiment_file_names_the_file_and_key(world, message):
