@@ -7,11 +7,11 @@ and every argument error is printed as one line on stderr, with exit status 2.
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from collections.abc import Sequence
 
 from fuzzyevo import __version__
+from fuzzyevo.commands.parser import Parser
 from fuzzyevo.commands.runs import (
     cmd_environments,
     cmd_evolve,
@@ -32,22 +32,6 @@ from fuzzyevo.commands.viz import cmd_plot_rules, cmd_view
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 __all__ = ["UsageError", "build_parser", "main"]
-
-
-#: A token such as ``-5,3`` or ``-0.5`` is a value the user typed, not an option.
-_NEGATIVE_VALUE = re.compile(r"-[\d.][\d.,eE+-]*")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(self.prog, message)
-
-    def _parse_optional(self, arg_string):
-        # argparse takes "-5,3" for an unknown option and then says "expected one
-        # argument"; no option of ours starts with a digit, so such a token is a value.
-        if _NEGATIVE_VALUE.fullmatch(arg_string):
-            return None
-        return super()._parse_optional(arg_string)
 
 
 CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive", "primitive-priority"]
@@ -141,9 +125,9 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
+    parser = Parser(prog="fuzzyevo", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"fuzzyevo {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     p = commands.add_parser("map", help="map codons through a grammar and print the phenotype")
     p.add_argument("grammar", help="a .bnf grammar file")
