@@ -459,10 +459,11 @@ def resolve_hierarchy(reference: str | Path) -> Hierarchy:
     """A shipped hierarchy by name, or a hierarchy file."""
     if isinstance(reference, str) and reference in SHIPPED:
         return shipped_hierarchy(reference)
-    if isinstance(reference, str) and not Path(reference).exists() and "." not in reference:
-        # a bare name that is no file: a shipped name misspelt, not a file to read
+    path = Path(reference)
+    if not path.suffix and not path.exists():
+        # a bare name that is no file: a shipped name misspelt, more likely than a file
         raise DefinitionError(
-            f"{reference}: no such file, nor a shipped hierarchy{did_you_mean(reference, SHIPPED)}"
+            f"{path}: no such file, nor a shipped hierarchy{did_you_mean(path.name, SHIPPED)}"
             f" (there are: {', '.join(SHIPPED)})"
         )
-    return load_hierarchy(reference)
+    return load_hierarchy(path)
