@@ -180,7 +180,7 @@ def _hierarchy(old: str, new: str) -> str:
         (
             "simulate ca-gs --hierarchy root.toml",
             "root.toml: roott: unknown key",
-            " (did you mean 'root'?) (allowed: description, fusion, name, nodes, root)",
+            " (did you mean 'root'?) (allowed: description, fusion, fusion_cut, name, nodes, root)",
         ),
         (
             "simulate ca-gs --hierarchy node.toml",
