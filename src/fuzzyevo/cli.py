@@ -15,6 +15,7 @@ from fuzzyevo.commands.parser import Parser
 from fuzzyevo.commands.runs import (
     cmd_environments,
     cmd_evolve,
+    cmd_protocol,
     cmd_report,
     cmd_reproduce,
     cmd_run,
@@ -267,8 +268,22 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="list the runs, block by block, with each block's world and environments; run nothing",
     )
+    p.add_argument(
+        "--protocol",
+        metavar="FILE",
+        help="the claim rules written by fuzzyevo protocol, stored with the first run and "
+        "checked at every later one (default: this version's rules, stored the same way)",
+    )
     _grid_arguments(p)
     p.set_defaults(handler=cmd_run)
+
+    p = commands.add_parser(
+        "protocol", help="write the claim rules that will decide an experiment, before it runs"
+    )
+    p.add_argument("experiment", help="an experiment file (TOML)")
+    p.add_argument("--experiment", dest="part", metavar="NAME", help="which experiment of the file")
+    p.add_argument("--out", help="write to this file (default: standard output)")
+    p.set_defaults(handler=cmd_protocol)
 
     p = commands.add_parser(
         "reproduce", help="the paper end to end: the grid, then the report (resumable)"

@@ -18,6 +18,7 @@ from fuzzyevo.experiment.baselines import compute_baselines
 from fuzzyevo.experiment.grid import Experiment, load_preset
 from fuzzyevo.experiment.replay import replay_best, survey_initial_populations
 from fuzzyevo.experiment.runner import GridSummary, Progress, run_experiment
+from fuzzyevo.report.protocol import freeze
 from fuzzyevo.store import Store, results_digest
 from fuzzyevo.world import presets
 from fuzzyevo.world.presets import DEFAULT_PRESET
@@ -66,7 +67,15 @@ def reproduce(
         phases.append((phase, now - started))
         started = now
 
-    grid = run_experiment(experiment, str(database), workers, scheduler, on_progress)
+    grid = run_experiment(
+        experiment,
+        str(database),
+        workers,
+        scheduler,
+        on_progress,
+        # this version's claim rules, stored with the first run
+        before_first_write=lambda: freeze(experiment, database),
+    )
     done("grid")
     if grid.interrupted or grid.failures:
         return Reproduction(experiment, grid, None, tuple(phases))

@@ -351,6 +351,29 @@ def _check_done(out: str, err: str, tmp: Path) -> None:
     assert "2 of 2 runs finished" in out, out + err
 
 
+def _check_frozen(out: str, err: str, tmp: Path) -> None:
+    _check_done(out, err, tmp)
+    assert "protocol: readme frozen from" in out and "readme.protocol.toml" in out, out
+
+
+def _check_protocol(out: str, err: str, tmp: Path) -> None:
+    import tomllib
+
+    data = tomllib.loads(out)
+    assert data["experiment"] == "readme" and len(data["rule"]) >= 8, out
+    assert data["runs"] == {"ca-gs/2d/small": 2} and "2" in data["power_plan"]
+
+
+def _check_protocol_written(out: str, err: str, tmp: Path) -> None:
+    assert out.startswith("protocol of readme: ") and err == "", out + err
+    _check_protocol((tmp / "written.protocol.toml").read_text(), "", tmp)
+
+
+def _check_fused_evolve(out: str, err: str, tmp: Path) -> None:
+    _check_evolve(out, err, tmp)
+    assert out.startswith("ca-gs-ra/2d/full[ca-gs-ra, threshold@0.25]/seed0:"), out
+
+
 def _check_planned(out: str, err: str, tmp: Path) -> None:
     assert out.startswith("readme: 2 runs\n  block[0]: 2 runs (1 tasks x 1 dims"), out + err
 
@@ -591,6 +614,32 @@ EXAMPLES: list[tuple[str, str | None, int, Callable[[str, str, Path], None]]] = 
     ),
     ("run {tmp}/readme.toml --db {tmp}/run.db --workers 2 --quiet", None, 0, _check_done),
     ("run {tmp}/readme.toml --dry-run", None, 0, _check_planned),
+    (
+        "run {tmp}/readme.toml --db {tmp}/frozen.db --protocol {tmp}/readme.protocol.toml --quiet",
+        None,
+        0,
+        _check_frozen,
+    ),
+    ("protocol {tmp}/readme.toml", None, 0, _check_protocol),
+    (
+        "protocol {tmp}/readme.toml --experiment readme --out {tmp}/written.protocol.toml",
+        None,
+        0,
+        _check_protocol_written,
+    ),
+    (
+        "simulate ca-gs-ra --envs 0-1 --fusion threshold --fusion-cut 0.4 --world max_steps=300",
+        None,
+        0,
+        _check_table,
+    ),
+    (
+        "evolve ca-gs-ra --controller full --generations 1 --population 4 --fusion threshold "
+        "--fusion-cut 0.25 --world max_steps=300 --out {tmp}/fused.rules",
+        None,
+        0,
+        _check_fused_evolve,
+    ),
     ("run {tmp}/readme.toml --db {tmp}/dask.db --scheduler {scheduler}", None, 0, _check_done),
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
     ("report {db} --out {tmp}/report --no-why", None, 0, _check_no_why),
@@ -732,6 +781,9 @@ def test_table_examples(example, tmp_path, request, reader_cache):
     command = [fuzzyevo(), *args]
     if line.startswith("bench"):
         command = [sys.executable, "-c", SMALL_BENCH, *args]
+    if "--protocol" in line:  # the reader wrote it first, with the command of the next row
+        protocol = tmp_path / "readme.protocol.toml"
+        assert main(["protocol", str(tmp_path / "readme.toml"), "--out", str(protocol)]) == 0
     environment = {
         **os.environ,
         "NUMBA_CACHE_DIR": str(reader_cache),

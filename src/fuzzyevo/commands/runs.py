@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from fuzzyevo.commands.tools import check_writable, write_atomically
 from fuzzyevo.errors import FuzzyevoError, UsageError
@@ -182,12 +183,30 @@ def cmd_run(args: argparse.Namespace) -> int:
         if len(experiments) > 1:
             print(f"in all: {sum(e.run_count for e in experiments)} runs")
         return 0
+    from fuzzyevo.report.protocol import freeze, read_protocol_file
+
+    given = read_protocol_file(args.protocol) if args.protocol else None
+    if given is not None and given.data.get("experiment") not in [e.name for e in experiments]:
+        raise FuzzyevoError(
+            f"{given.path}: experiment: the protocol of {given.data.get('experiment')!r}, "
+            f"not of {' or '.join(repr(e.name) for e in experiments)}"
+        )
+
+    def mine(experiment: Any) -> Any:
+        return given if given is not None and given.data["experiment"] == experiment.name else None
+
+    for experiment in experiments:  # every check before the first run of any
+        freeze(experiment, args.db, mine(experiment), check_only=True)
     status = 0
     for experiment in experiments:
+
+        def store_rules(e: Any = experiment) -> None:
+            print(freeze(e, args.db, mine(e)))
+
         summary = with_progress(
             args.quiet,
-            lambda update, e=experiment: run_experiment(
-                e, args.db, args.workers, args.scheduler, update
+            lambda update, e=experiment, rules=store_rules: run_experiment(
+                e, args.db, args.workers, args.scheduler, update, before_first_write=rules
             ),
         )
         state = (
@@ -456,3 +475,30 @@ def world_note(world) -> str:
     words = [] if name == DEFAULT_PRESET else [f"--world-preset {name}"]
     words += [f"--world {c}" for c in changed(name)]
     return " ".join(words) if words else "the default"
+
+
+def cmd_protocol(args: argparse.Namespace) -> int:
+    from fuzzyevo.experiment.grid import load_experiment
+    from fuzzyevo.report.protocol import experiment_protocol
+
+    parts = load_experiment(args.experiment).parts()
+    names = [e.name for e in parts]
+    if args.part is None and len(parts) > 1:
+        raise UsageError(
+            "fuzzyevo protocol",
+            f"{args.experiment} holds the experiments {', '.join(names)}: "
+            "choose one with --experiment NAME",
+        )
+    if args.part is not None and args.part not in names:
+        raise FuzzyevoError(
+            f"--experiment: {args.experiment} has no experiment {args.part!r} "
+            f"(it has {', '.join(names)})"
+        )
+    experiment = next(e for e in parts if args.part in (None, e.name))
+    text = experiment_protocol(experiment)
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    write_atomically(Path(args.out), text)
+    print(f"protocol of {experiment.name}: {args.out}")
+    return 0

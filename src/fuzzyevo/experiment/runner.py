@@ -58,9 +58,15 @@ def run_experiment(
     workers: int | None = None,
     scheduler: str | None = None,
     on_progress: Callable[[Progress], None] | None = None,
+    before_first_write: Callable[[], object] | None = None,
 ) -> GridSummary:
+    """Run the experiment's runs not finished yet; ``before_first_write``: called once
+    the arguments are checked and before the database is touched (the command stores
+    the claim rules there, the report's protocol)."""
     started = time.time()
     executor = make_executor(workers, scheduler)  # bad arguments fail before the database
+    if before_first_write is not None:
+        before_first_write()
     try:
         specs: list[RunSpec | RLSpec]
         if not experiment.planned:

@@ -41,6 +41,7 @@ from fuzzyevo.report.markdown import (
     results_table,
     tests_section,
 )
+from fuzzyevo.report.protocol import mark_changed, protocol_line
 from fuzzyevo.report.why import why_figures
 
 __all__ = ["ReportError", "compare_groups", "load", "write_report"]
@@ -86,7 +87,8 @@ def _figures(data: ReportData, directory: Path, why: bool = True) -> dict[tuple,
 
 
 def render(data: ReportData, figures: dict[tuple, str]) -> str:
-    claims = check_claims(data)
+    stored = data.protocol.text if data.protocol is not None else None
+    claims = mark_changed(check_claims(data), stored)
     out = [
         "# fuzzyevo report",
         "",
@@ -96,7 +98,7 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
         "",
         "Each claim of the paper's section 7, decided by the stated rule from this "
         "database's numbers. Nothing in the world, the primitives or the fitness was "
-        "changed to make a claim appear.",
+        "changed to make a claim appear. " + protocol_line(data.protocol),
         "",
         claims_section(claims),
     ]

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
-from fuzzyevo.store import APPLICATION, queries
+from fuzzyevo.store import APPLICATION, StoredProtocol, queries
 from fuzzyevo.store import SCHEMA_VERSION as _SCHEMA_VERSION
+from fuzzyevo.store.protocols import read_protocol
 
 #: The order in which controllers are listed and drawn.
 CONTROLLER_ORDER = ("monolithic", "full", "large", "medium", "small", "primitive")
@@ -123,6 +124,8 @@ class ReportData:
     world: dict  # the world parameters of the runs (one set, or the first)
     ge: dict  # the GE parameters of the first run of each experiment
     baselines: tuple[Baseline, ...] = ()  # none when the database has none
+    #: the claim rules stored with the experiment's first run (report.protocol)
+    protocol: StoredProtocol | None = None
 
     def configurations(self) -> list[tuple[str, int]]:
         """(task, dims) pairs in the order of the report."""
@@ -297,6 +300,7 @@ def _load(db: queries.Connection, database: Path, experiment: str | None) -> Rep
         unfinished=len(rows) - len(runs),
         sessions=sessions,
         replays={k: tuple(v) for k, v in replays.items()},
+        protocol=read_protocol(db, chosen),
         world=world,
         ge=ge,
         baselines=tuple(baselines),

@@ -3,7 +3,8 @@ that cannot be used. The one place that says what a table holds; every module of
 package writes or reads through it, and nothing outside the package holds SQL
 (``tests/unit/store/test_schema_owner.py``).
 
-Tables: ``meta`` (application, schema version), ``experiments``, ``runs`` (GE runs:
+Tables: ``meta`` (application, schema version, and each experiment's protocol:
+:mod:`fuzzyevo.store.protocols`), ``experiments``, ``runs`` (GE runs:
 spec, status, timings, package version, folds, Best-of-Run), ``generations`` (per
 generation statistics and the BoG ruleset), ``checkpoints`` (a run's state after its
 last stored generation), ``sessions`` (each time a grid was run: wall time, workers,

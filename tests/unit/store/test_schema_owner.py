@@ -17,7 +17,8 @@ PACKAGE = REPO / "src" / "fuzzyevo"
 #: The package allowed to hold SQL, relative to the package: the store.
 SCHEMA_PACKAGE = "store/"
 #: Its modules that hold SQL and import sqlite3 (the scan must find both in each).
-SCHEMA_MODULES = {"store/schema.py", "store/database.py", "store/queries.py", "store/export.py"}
+SCHEMA_MODULES = {"store/schema.py", "store/database.py", "store/queries.py", "store/export.py",
+                  "store/protocols.py"}  # fmt: skip
 #: Its modules that hold SQL and run it through a connection given to them.
 SQL_MODULES = {"store/migrations.py", "store/ge_runs.py", "store/learner_runs.py",
                "store/runs.py", "store/artifacts.py"}  # fmt: skip
