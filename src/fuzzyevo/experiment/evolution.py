@@ -9,9 +9,11 @@ resumed after a crash, equals the same run done in one go, bit for bit.
 
 Per generation: every genome is mapped (limits on, so every genome is a valid
 ruleset); identical phenotypes are evaluated once, all in one simulator call, on
-the four training environments; the Best-of-Generation (highest mean training
-fitness, the first on ties) is evaluated on the four validation environments (a set
-from a file or generator, ``spec.environments``, has folds of N/10).
+the training environments (the four of the seed's fold, or with
+``ge.training_folds = 8`` the 32 of the eight folds besides validation and testing:
+``RunSpec.train_folds``); the Best-of-Generation (highest mean training fitness, the
+first on ties) is evaluated on the four validation environments (a set from a file
+or generator, ``spec.environments``, has folds of N/10).
 Best of Run is the BoG with the highest validation fitness (the earliest on ties).
 """
 
@@ -37,7 +39,7 @@ from fuzzyevo.ge.compiled import CompiledGrammar, MappedPopulation, compile_gram
 from fuzzyevo.ge.mapping import MappingLimits
 from fuzzyevo.ge.operators import breed, random_population
 from fuzzyevo.world.environment_files import EnvironmentSet
-from fuzzyevo.world.environments import EnvironmentBatch, fold_indices
+from fuzzyevo.world.environments import EnvironmentBatch, folds_indices
 from fuzzyevo.world.params import WorldParams
 
 
@@ -139,7 +141,7 @@ def _context(
     dims: int,
     controller: str,
     world: WorldParams,
-    folds: tuple[int, int, int],
+    folds: tuple[tuple[int, ...], int, int],  # training folds, validation, testing
     max_expansions: int,
     max_rules: int,
     hierarchy: Hierarchy | None = None,
@@ -148,7 +150,7 @@ def _context(
     task = get_task(task_name)  # the one lookup by name of the run's task
     environments = task_environments(task, dims, world, environment_set)
     train, validation, test = (
-        EnvironmentBatch.of([environments[i] for i in fold_indices(f, len(environments))])
+        EnvironmentBatch.of([environments[i] for i in folds_indices(f, len(environments))])
         for f in folds
     )
     inputs, outputs = controller_variables(task, dims, controller, hierarchy)
@@ -176,7 +178,7 @@ def context(spec: RunSpec) -> RunContext:
         spec.dims,
         spec.controller,
         spec.world,
-        spec.folds,
+        (spec.train_folds, spec.folds[1], spec.folds[2]),
         spec.ge.max_expansions,
         spec.ge.max_rules,
         spec.hierarchy,

@@ -13,9 +13,14 @@ import numpy as np
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
 from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.folds import (
+    DEFAULT_TRAINING_FOLDS,
+    check_training_folds,
+    seed_folds,
+    training_folds_of,
+)
 from fuzzyevo.store.migrations import STORED_GENERATIONS_PER_TASK
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
-from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
 
 
@@ -39,6 +44,10 @@ class GEParams:
         max_wraps: codon wraps allowed in the mapping (2; not given by the paper).
         max_expansions: mapping expansions before only terminating choices (1000).
         max_rules: the most rules a ruleset may have (30; not given by the paper).
+        training_folds: the folds a run trains on (:mod:`fuzzyevo.experiment.folds`):
+            1, the seed's fold (4 environments), or 8, every fold but the validation
+            and testing folds (32). The paper's sentence allows both; 1 is the
+            default and every stored run's, so :meth:`as_dict` leaves it out at 1.
 
     How many generations one work item advances a run between checkpoints is not a GE
     parameter but how a grid is executed (``Experiment.generations_per_item``): a run's
@@ -57,8 +66,12 @@ class GEParams:
     max_wraps: int = 2
     max_expansions: int = 1000
     max_rules: int = 30
+    training_folds: int = DEFAULT_TRAINING_FOLDS
 
     def __post_init__(self) -> None:
+        # first, so that every bad value (3, 2.5, "8", True) gets the one message that
+        # names what is allowed rather than the generic number checks below
+        check_training_folds(self.training_folds, ParameterError)
         for f in fields(self):
             value = getattr(self, f.name)
             expected = float if f.type in ("float", float) else int
@@ -93,7 +106,19 @@ class GEParams:
             raise ParameterError("max_wraps cannot be negative")
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The parameters as stored in a run's specification (so in its key): every
+        field but those of :data:`LATER_FIELDS` that hold their neutral value, so runs
+        stored before such a field existed keep their keys and digests."""
+        return {
+            k: v
+            for k, v in asdict(self).items()
+            if not (k in LATER_FIELDS and v == LATER_FIELDS[k])
+        }
+
+
+#: GE fields added after runs were stored, each with the value that leaves a run as
+#: it was before the field existed: :meth:`GEParams.as_dict` leaves them out at it.
+LATER_FIELDS: dict[str, int] = {"training_folds": DEFAULT_TRAINING_FOLDS}
 
 
 @dataclass(frozen=True)
@@ -103,9 +128,12 @@ class RunSpec:
     Cross-validation (paper, section 6): the 40 standard environments form 10 folds
     of 4. A run trains on fold ``seed mod 10``, validates on fold ``(seed + 1) mod 10``
     and tests on fold ``(seed + 2) mod 10``; 30 consecutive seeds use every fold
-    three times in each role. Its random numbers come from a generator seeded with
-    the seed and the configuration's name, so two configurations with the same seed
-    do not share streams.
+    three times in each role. With ``ge.training_folds = 8`` it trains on the 8 folds
+    that are neither its validation nor its testing fold instead
+    (:mod:`fuzzyevo.experiment.folds`). Its random numbers come from a generator
+    seeded with the seed and the configuration's name, so two configurations with the
+    same seed do not share streams (and a run and its 8-fold twin do share them: they
+    start from the same population and differ in their training set alone).
 
     ``environments``: a set from a file or a generator in place of the standard one
     (None), which the spec carries whole (``as_dict`` stores it with its SHA-256), so
@@ -139,12 +167,22 @@ class RunSpec:
 
     @property
     def folds(self) -> tuple[int, int, int]:
-        return (self.seed % FOLDS, (self.seed + 1) % FOLDS, (self.seed + 2) % FOLDS)
+        """The seed's nominal (training, validation, testing) folds, as the store keeps
+        them; what the run trains on is :attr:`train_folds`."""
+        return seed_folds(self.seed)
+
+    @property
+    def train_folds(self) -> tuple[int, ...]:
+        """The folds the run trains on: ``(folds[0],)``, or 8 of them."""
+        return training_folds_of(self.seed, self.ge.training_folds)
 
     @property
     def label(self) -> str:
         over = f"[{self.hierarchy.name}]" if self.hierarchy is not None else ""
-        return f"{self.task}/{self.dims}d/{self.controller}{over}/seed{self.seed}"
+        # the 8-fold reading is named, so that a run and its 1-fold twin (same task,
+        # controller and seed) are told apart wherever a label is all that is shown
+        folds = "" if self.ge.training_folds == 1 else f"/train{self.ge.training_folds}folds"
+        return f"{self.task}/{self.dims}d/{self.controller}{over}/seed{self.seed}{folds}"
 
     def rng(self) -> np.random.Generator:
         digest = hashlib.sha256(f"{self.task}/{self.dims}/{self.controller}".encode()).digest()

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -255,6 +256,14 @@ def fold_indices(fold: int, count: int = STANDARD_COUNT) -> list[int]:
         raise FuzzyevoError(f"{count} environments do not make {FOLDS} equal folds")
     size = count // FOLDS
     return list(range(fold * size, (fold + 1) * size))
+
+
+def folds_indices(folds: int | Iterable[int], count: int = STANDARD_COUNT) -> list[int]:
+    """The environments of one fold, or of several in the order given (a run that
+    trains on 8 folds trains on their environments as one batch)."""
+    if isinstance(folds, int | np.integer):
+        return fold_indices(int(folds), count)
+    return [i for fold in folds for i in fold_indices(int(fold), count)]
 
 
 def blocked(environment: Environment, params: WorldParams) -> bool:
