@@ -3,9 +3,10 @@
 What an evolved controller is worth depends on what it needs no evolution to get.
 For each (task, dims) of an experiment and each seed of its runs there, these are
 scored with that seed's fold protocol (train on fold ``seed mod 10``, validate on
-``seed + 1``, test on ``seed + 2``: the folds of the runs with that seed), in the
-world of those runs (their spec's ``world``), so a baseline pairs with the runs of
-its seed:
+``seed + 1``, test on ``seed + 2``: the folds of the runs with that seed; where the
+runs train on 8 folds, ``ge.training_folds = 8``, the baselines' training folds are
+those 8 too), in the world of those runs (their spec's ``world``), so a baseline
+pairs with the runs of its seed:
 
 * ``constant``: the best *constant composite*. A constant composite holds one DOA
   term per primitive whatever the state, written in the ruleset language as two
@@ -23,8 +24,9 @@ its seed:
   variables' terms (from the variable catalog: 5 x 5 for CA-GS, 5 x 5 x 5 for
   CA-GS-RA) is a candidate, listed in :func:`constant_terms`'s order. Per seed the
   candidate with the highest mean fitness over the 8 environments of its training
-  and validation folds is chosen (the first in that order on ties; the mean is
-  ``math.fsum / 8``, exactly rounded, so no summation order can split a tie) and
+  and validation folds is chosen (36 with 8 training folds; the first in that order
+  on ties; the mean is ``math.fsum`` over their count, exactly rounded, so no
+  summation order can split a tie) and
   scored on the testing fold: the strongest controller that needs no state. (A DOA
   term's value is its centroid: ZERO is about 0.019, not 0. As the motor commands
   are the Center of Sums of the weighted primitives' sets, a primitive held at a
@@ -63,12 +65,13 @@ from fuzzyevo.behaviors.tasks import (
     primitive_ruleset,
     task_environments,
 )
+from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS, seed_folds, training_folds_of
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.store import Store
 from fuzzyevo.world.environment_files import EnvironmentSet
-from fuzzyevo.world.environments import FOLDS, EnvironmentBatch, fold_indices
+from fuzzyevo.world.environments import EnvironmentBatch, fold_indices, folds_indices
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import OUTCOMES
 
@@ -86,9 +89,9 @@ class BaselineResult:
     dims: int
     kind: str
     seed: int
-    folds: tuple[int, int, int]  # training, validation, testing
+    folds: tuple[int, int, int]  # training (the seed's, nominal), validation, testing
     description: str
-    training: float  # mean fitness on the training fold
+    training: float  # mean fitness on the training folds (the runs' training set)
     validation: float
     test: float
     test_per_environment: tuple[float, ...]
@@ -102,11 +105,6 @@ class Table:
     descriptions: tuple[str, ...]
     fitness: np.ndarray  # (candidates, environments)
     goal: np.ndarray  # (candidates, environments): the episode reached the goal
-
-
-def seed_folds(seed: int) -> tuple[int, int, int]:
-    """The folds of the runs with ``seed`` (``RunSpec.folds``)."""
-    return (seed % FOLDS, (seed + 1) % FOLDS, (seed + 2) % FOLDS)
 
 
 def composite(task: Task) -> bool:
@@ -199,26 +197,35 @@ def selection_score(fitness: np.ndarray, environments: Sequence[int]) -> float:
     return math.fsum(float(fitness[e]) for e in environments) / len(environments)
 
 
-def choose(table: Table, seed: int) -> int:
+def choose(table: Table, seed: int, training_folds: int = DEFAULT_TRAINING_FOLDS) -> int:
     """The candidate with the highest mean fitness over the seed's training and
     validation environments; the first on ties."""
-    training, validation, _ = seed_folds(seed)
+    _, validation, _ = seed_folds(seed)
     count = table.fitness.shape[1]
-    chosen = fold_indices(training, count) + fold_indices(validation, count)
+    chosen = folds_indices(training_folds_of(seed, training_folds), count) + fold_indices(
+        validation, count
+    )
     scores = [selection_score(row, chosen) for row in table.fitness]
     return int(np.argmax(scores))  # argmax: the first of equal maxima
 
 
 def score(
-    table: Table, candidate: int, task: str, dims: int, kind: str, seed: int
+    table: Table,
+    candidate: int,
+    task: str,
+    dims: int,
+    kind: str,
+    seed: int,
+    training_folds: int = DEFAULT_TRAINING_FOLDS,
 ) -> BaselineResult:
     """One candidate of the table scored with the seed's folds."""
     folds = seed_folds(seed)
     fitness = table.fitness[candidate]
     count = len(fitness)
+    sets = (training_folds_of(seed, training_folds), folds[1], folds[2])
     # a mean over a fold as a run's BoR test is computed (evolution.finish): np.mean
     training, validation, test_mean = (
-        float(np.mean(fitness[fold_indices(f, count)])) for f in folds
+        float(np.mean(fitness[folds_indices(f, count)])) for f in sets
     )
     test = fold_indices(folds[2], count)
     return BaselineResult(
@@ -243,15 +250,18 @@ def baselines_for(
     seeds: Sequence[int],
     parallel: bool = False,
     environment_set: EnvironmentSet | None = None,
+    training_folds: int = DEFAULT_TRAINING_FOLDS,
 ) -> list[BaselineResult]:
     """Every baseline of (task, dims) in ``world`` (and ``environment_set``, if not
-    the standard one), for each seed."""
+    the standard one), for each seed, training on the runs' ``training_folds``."""
     task = get_task(task_name)
     rows: list[BaselineResult] = []
+    n = training_folds
     if composite(task):
         constant = constant_table(task, dims, world, parallel, environment_set)
         rows += [
-            score(constant, choose(constant, s), task.name, dims, "constant", s) for s in seeds
+            score(constant, choose(constant, s, n), task.name, dims, "constant", s, n)
+            for s in seeds
         ]
         example = simulate_table(
             task,
@@ -263,7 +273,7 @@ def baselines_for(
             parallel,
             environment_set,
         )
-        rows += [score(example, 0, task.name, dims, "example", s) for s in seeds]
+        rows += [score(example, 0, task.name, dims, "example", s, n) for s in seeds]
     alone = simulate_table(
         task,
         dims,
@@ -276,7 +286,7 @@ def baselines_for(
     )
     for k, behavior in enumerate(task.primitives):
         if behavior in baseline_kinds(task):
-            rows += [score(alone, k, task.name, dims, behavior, s) for s in seeds]
+            rows += [score(alone, k, task.name, dims, behavior, s, n) for s in seeds]
     return rows
 
 
@@ -300,13 +310,15 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
     the seeds and the world), so running it again writes nothing and duplicates
     nothing; otherwise its baselines are all made again and replace what it had. A
     (task, dims) whose runs live in more than one world, or more than one environment
-    set, gets none (and loses any it had): a baseline pairs with runs only in their
-    world and their environments.
+    set, or train on more than one number of folds (``ge.training_folds``), gets none
+    (and loses any it had): a baseline pairs with runs only in their world, their
+    environments and their training folds (the store keeps one baseline per seed and
+    kind, so the two readings of a seed cannot both have one).
     """
     written = 0
     stored = store.baseline_keys(experiment)
     for (task, dims), specs in sorted(specs_by_configuration(store, experiment).items()):
-        worlds = {(spec.world, spec.environments) for spec in specs}
+        worlds = {(spec.world, spec.environments, spec.ge.training_folds) for spec in specs}
         if len(worlds) != 1:
             if any(key[:2] == (task, dims) for key in stored):
                 store.replace_baselines(experiment, task, dims, [])
@@ -315,8 +327,8 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
         kinds = baseline_kinds(get_task(task))
         if all((task, dims, kind, seed) in stored for kind in kinds for seed in seeds):
             continue
-        world, environment_set = worlds.pop()
-        rows = baselines_for(task, dims, world, seeds, parallel, environment_set)
+        world, environment_set, training_folds = worlds.pop()
+        rows = baselines_for(task, dims, world, seeds, parallel, environment_set, training_folds)
         store.replace_baselines(experiment, task, dims, rows)
         written += len(rows)
     return written
