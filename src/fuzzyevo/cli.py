@@ -326,6 +326,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)
+    p.add_argument(
+        "--training-folds",
+        type=int,
+        metavar="1|8",
+        help="the folds the run trains on: 1, the seed's fold (the default), or 8, every "
+        "fold but the validation and testing folds (the two readings of the paper's "
+        "cross-validation; ge.training_folds in an experiment file)",
+    )
     _hierarchy_arguments(p)
     p.add_argument("--db", help="also store the run in this results database (resumable)")
     p.add_argument(

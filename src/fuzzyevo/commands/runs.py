@@ -284,13 +284,18 @@ def cmd_evolve(args: argparse.Namespace) -> int:
 
     overrides = {
         k: v
-        for k, v in (("generations", args.generations), ("population", args.population))
+        for k, v in (
+            ("generations", args.generations),
+            ("population", args.population),
+            ("training_folds", args.training_folds),
+        )
         if v is not None
     }
     try:
         ge = GEParams(**overrides)
-    except FuzzyevoError as error:
-        raise FuzzyevoError(f"--{str(error).split()[0]}: {error}") from None
+    except FuzzyevoError as error:  # named as the option is spelt: --training-folds
+        option = str(error).split()[0].replace("_", "-")
+        raise FuzzyevoError(f"--{option}: {error}") from None
     world = parse_world_overrides(args.world, args.world_preset)
     hierarchy = run_hierarchy(args.task, args.dims, args.hierarchy, args.primitive)
     environments = environment_file(args.environments)
@@ -306,10 +311,8 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     )
     if args.out:
         check_writable(Path(args.out))  # before a run of minutes, not after it
-    print(
-        f"{spec.label}: folds train {spec.folds[0]}, validation {spec.folds[1]}, "
-        f"test {spec.folds[2]}"
-    )
+    training = " ".join(str(f) for f in spec.train_folds)
+    print(f"{spec.label}: folds train {training}, validation {spec.folds[1]}, test {spec.folds[2]}")
     if environments:
         print(f"environments {environments.describe()}")
     print(

@@ -10,6 +10,10 @@ Layout::
                                        # replaces it
     [ge]                               # optional: GE parameters for every block
     population = 50
+    training_folds = 8                 # optional: train on the 8 folds other than the
+                                       # validation and testing folds (default 1: the
+                                       # seed's fold; experiment/folds.py); learner
+                                       # blocks follow it unless [block.rl] says
     generations_per_task = 5           # optional: generations per work item between
                                        # checkpoints (how the grid is executed, not what
                                        # a run is: no part of a run's key; top level only)
@@ -337,6 +341,7 @@ def parse_experiment(
                 block_choice,
                 resolver,
                 fail,
+                ge.training_folds,
             ):
                 if learner_spec.key() in seen:
                     raise _fail(source, where, f"run {learner_spec.label} appears twice")
