@@ -53,7 +53,8 @@ motor commands and the Center of Sums fuses them, as when the composite's rules 
 those DOAs (:mod:`fuzzyevo.world.control`).
 
 ``reset(options={"environment": i})`` picks the task's standard environment ``i``
-(0-39); ``{"fold": f}`` draws one of fold ``f``'s from the seeded generator;
+(0-39); ``{"fold": f}`` draws one of fold ``f``'s from the seeded generator (``{"fold":
+[f, g, ...]}``: one of those folds');
 ``{"generated": True}`` makes a new one from the task's generator settings and the
 seeded generator (``reset(seed=s, options={"generated": True})`` is the same world
 for the same ``s``); no option draws one of all. The world (``world``: a preset
@@ -81,7 +82,7 @@ from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import agent_kernels, empty_agents
 from fuzzyevo.world.control import tree_commands
-from fuzzyevo.world.environments import Environment, EnvironmentBatch, fold_indices, generate
+from fuzzyevo.world.environments import Environment, EnvironmentBatch, folds_indices, generate
 from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.generators import task_world
@@ -100,6 +101,17 @@ ACTIONS = ("motor", "doa")
 def observation_names(dims: int) -> tuple[str, ...]:
     """The feature at each index of the observation (the table above)."""
     return sensors.sensed_features(dims)
+
+
+def _ranges(indices: list[int]) -> str:
+    """``0..3`` for one fold's environments, ``0..3, 12..15`` for several folds'."""
+    runs: list[list[int]] = []
+    for i in indices:
+        if runs and i == runs[-1][1] + 1:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return ", ".join(f"{a}..{b}" for a, b in runs)
 
 
 class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -207,12 +219,14 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             return -1
         count = len(self.environments)
         candidates = list(range(count))
-        if options.get("fold") is not None:
-            candidates = fold_indices(int(options["fold"]), count)
+        fold = options.get("fold")
+        if fold is not None:
+            folds = [int(f) for f in fold] if isinstance(fold, list | tuple) else int(fold)
+            candidates = folds_indices(folds, count)
         if options.get("environment") is not None:
             e = int(options["environment"])
             if e not in candidates:
-                raise ValueError(f"environment {e} is not among {candidates[0]}..{candidates[-1]}")
+                raise ValueError(f"environment {e} is not among {_ranges(candidates)}")
             return e
         return int(candidates[int(self.np_random.integers(len(candidates)))])
 

@@ -10,7 +10,9 @@ them (``autoreset_mode`` SAME_STEP): that step returns the new episode's first
 observation, and ``infos["final_obs"][i]`` / ``infos["final_info"][i]`` the ended
 one's last (masked by ``infos["_final_obs"]``). A reset draws each agent's
 environment from the candidates (all the environments, or fold ``f``'s after
-``reset(options={"fold": f})``) with the vector environment's seeded generator.
+``reset(options={"fold": f})``, or those of several folds after ``{"fold": [f, g,
+...]}``: a learner that trains on 8 folds) with the vector environment's seeded
+generator.
 """
 
 from __future__ import annotations
@@ -26,11 +28,18 @@ from fuzzyevo.envs.task_env import TaskEnv
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import empty_agents
 from fuzzyevo.world.control import tree_commands
-from fuzzyevo.world.environments import fold_indices
+from fuzzyevo.world.environments import folds_indices
 from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import COLLISION, GOAL, RUNNING
 
 __all__ = ["TaskVectorEnv"]
+
+
+def _folds(fold: Any, count: int) -> list[int]:
+    """The environments of the ``fold`` option: one fold, or a list of them."""
+    if isinstance(fold, list | tuple):
+        return folds_indices([int(f) for f in fold], count)
+    return folds_indices(int(fold), count)
 
 
 class TaskVectorEnv(VectorEnv):
@@ -98,7 +107,7 @@ class TaskVectorEnv(VectorEnv):
             raise ValueError(f"unknown reset options {sorted(set(options) - {'fold'})} (fold)")
         count = len(self.one.environments)
         fold = options.get("fold")
-        self._candidates = list(range(count)) if fold is None else fold_indices(int(fold), count)
+        self._candidates = list(range(count)) if fold is None else _folds(fold, count)
         for i in range(self.num_envs):
             self._start(i)
         self._started = True

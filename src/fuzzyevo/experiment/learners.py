@@ -12,9 +12,10 @@ tests the Best-of-Run. Executors send that function to their workers by referenc
 a worker imports the learner's module itself.
 
 Protocol (paper, section 6, as :class:`~fuzzyevo.experiment.parameters.RunSpec`):
-seed ``s`` trains on fold ``s mod 10``, selects on fold ``(s + 1) mod 10`` and tests on
-fold ``(s + 2) mod 10``; the Best-of-Run is the evaluated policy with the highest mean
-validation fitness (the earliest on ties).
+seed ``s`` trains on fold ``s mod 10`` (with ``rl.training_folds = 8``: on the 8 folds
+other than the next two, as GE runs with ``ge.training_folds = 8``), selects on fold
+``(s + 1) mod 10`` and tests on fold ``(s + 2) mod 10``; the Best-of-Run is the
+evaluated policy with the highest mean validation fitness (the earliest on ties).
 """
 
 from __future__ import annotations
@@ -29,9 +30,14 @@ import numpy as np
 
 from fuzzyevo.behaviors.tasks import get_task
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.folds import (
+    DEFAULT_TRAINING_FOLDS,
+    check_training_folds,
+    seed_folds,
+    training_folds_of,
+)
 from fuzzyevo.registry import Registry
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
-from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
 
 #: The action spaces a learner acts in: the motor commands, or the DOAs of the
@@ -100,14 +106,19 @@ class RLParams:
             to a kill). The last interval may be shorter.
         n_envs: agents stepped together in one vector-environment call.
         hyperparameters: (name, value) pairs over the learner's defaults, sorted.
+        training_folds: the folds the agents train on, as ``GEParams.training_folds``
+            (1: the seed's fold; 8: all but validation and testing); left out of
+            :meth:`as_dict` at 1, so the keys of stored runs stay as they were.
     """
 
     budget: int = 100_000
     eval_every: int = 10_000
     n_envs: int = 16
     hyperparameters: tuple[tuple[str, float | int], ...] = ()
+    training_folds: int = DEFAULT_TRAINING_FOLDS
 
     def __post_init__(self) -> None:
+        check_training_folds(self.training_folds, LearnerError)
         for name in ("budget", "eval_every", "n_envs"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -118,12 +129,15 @@ class RLParams:
         return -(-self.budget // self.eval_every)
 
     def as_dict(self) -> dict:
-        return {
+        data: dict[str, Any] = {
             "budget": self.budget,
             "eval_every": self.eval_every,
             "n_envs": self.n_envs,
             "hyperparameters": dict(self.hyperparameters),
         }
+        if self.training_folds != DEFAULT_TRAINING_FOLDS:
+            data["training_folds"] = self.training_folds
+        return data
 
 
 @dataclass(frozen=True)
@@ -159,11 +173,18 @@ class RLSpec:
 
     @property
     def folds(self) -> tuple[int, int, int]:
-        return (self.seed % FOLDS, (self.seed + 1) % FOLDS, (self.seed + 2) % FOLDS)
+        """The seed's nominal folds, as ``RunSpec.folds``; training: :attr:`train_folds`."""
+        return seed_folds(self.seed)
+
+    @property
+    def train_folds(self) -> tuple[int, ...]:
+        return training_folds_of(self.seed, self.rl.training_folds)
 
     @property
     def label(self) -> str:
-        return f"{self.task}/{self.dims}d/{self.controller}/seed{self.seed}"
+        n = self.rl.training_folds
+        folds = "" if n == DEFAULT_TRAINING_FOLDS else f"/train{n}folds"
+        return f"{self.task}/{self.dims}d/{self.controller}/seed{self.seed}{folds}"
 
     def piece_seed(self, evaluation: int) -> int:
         """The seed of interval ``evaluation`` (torch, sb3, the environments' draws):

@@ -11,6 +11,8 @@
     budget = 200000                    # training agent-steps per run
     eval_every = 20000                 # validation (and a checkpoint) every so many
     n_envs = 16                        # agents per vector-environment call
+    training_folds = 8                 # optional: train on 8 folds (default: the file's
+                                       # top-level [ge] training_folds, else 1)
     [block.rl.ppo]                     # hyperparameters over the learner's defaults
     learning_rate = 0.0003
 
@@ -27,6 +29,7 @@ from typing import Any
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.environment_choice import EnvironmentChoice, EnvironmentResolver
+from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS
 from fuzzyevo.experiment.learners import ACTIONS, RLParams, RLSpec, learners
 from fuzzyevo.world.params import WorldParams
 
@@ -37,6 +40,8 @@ RL_KEYS = frozenset({"actions", "rl"})
 #: Block keys that only GE blocks take.
 GE_ONLY = ("ge", "skip", "hierarchy", "primitives")
 SCHEDULE = ("budget", "eval_every", "n_envs")
+#: The protocol's key: which folds the agents train on (``RLParams.training_folds``).
+TRAINING = "training_folds"
 
 
 def is_learner_block(controllers: list) -> bool:
@@ -51,11 +56,14 @@ def _whole(fail: Fail, where: str, value: Any) -> int:
     return value
 
 
-def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
+def _params(fail: Fail, where: str, table: Any, algorithm: str, training_folds: int) -> RLParams:
+    """``[block.rl]``; ``training_folds`` where it does not say (the file's ``[ge]``
+    value: a learner block of a file whose GE runs train on 8 folds does too, so the
+    two stay comparable seed by seed)."""
     if not isinstance(table, dict):
         raise fail(where, "must be a table")
     known = learners()
-    allowed = set(SCHEDULE) | set(known)
+    allowed = {*SCHEDULE, TRAINING} | set(known)
     for key in table:
         if key not in allowed:
             raise fail(where, f"unknown key {key!r} (allowed: {', '.join(sorted(allowed))})")
@@ -79,7 +87,11 @@ def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
                 )
             own = {**own, key: int(value)}
     try:
-        return RLParams(**schedule, hyperparameters=tuple(sorted(own.items())))
+        return RLParams(
+            **schedule,
+            hyperparameters=tuple(sorted(own.items())),
+            training_folds=table.get(TRAINING, training_folds),
+        )
     except FuzzyevoError as error:
         raise fail(where, str(error)) from None
 
@@ -95,8 +107,10 @@ def learner_specs(
     choice: EnvironmentChoice | None,
     resolver: EnvironmentResolver,
     fail: Fail,
+    training_folds: int = DEFAULT_TRAINING_FOLDS,
 ) -> list[RLSpec]:
-    """The runs of a learner block (the caller has checked tasks, dims and seeds)."""
+    """The runs of a learner block (the caller has checked tasks, dims and seeds;
+    ``training_folds``: the file's top-level ``[ge]`` value)."""
     known = learners()
     for controller in controllers:
         if controller not in known:
@@ -123,7 +137,9 @@ def learner_specs(
         for d in dims:
             sets = resolver.resolve(choice, _task(task), d, world)
             for algorithm in controllers:
-                params = _params(fail, f"{where}.rl", block.get("rl", {}), algorithm)
+                params = _params(
+                    fail, f"{where}.rl", block.get("rl", {}), algorithm, training_folds
+                )
                 for action in actions:
                     for seed in seeds:
                         try:

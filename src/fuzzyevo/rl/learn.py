@@ -2,11 +2,11 @@
 
 :func:`advance` is the learners' ``advance`` (:mod:`fuzzyevo.experiment.learners`):
 from the run's last checkpoint (none: a new model), train ``eval_every`` agent-steps on
-the training fold's environments with ``n_envs`` agents per call (:class:`TaskVecEnv`),
-score the deterministic policy on each validation environment (the episode's return,
-which is the controller's fitness there), keep the model if its mean validation
-fitness beats the best so far, and once the budget is spent score that Best-of-Run
-on the testing fold.
+the training folds' environments (the seed's fold, or 8 with ``rl.training_folds``)
+with ``n_envs`` agents per call (:class:`TaskVecEnv`), score the deterministic policy
+on each validation environment (the episode's return, which is the controller's
+fitness there), keep the model if its mean validation fitness beats the best so far,
+and once the budget is spent score that Best-of-Run on the testing fold.
 
 Every interval starts the same way, killed or not: the model (and SAC's replay
 buffer) loaded from the checkpoint's bytes, torch, numpy, Python's ``random`` and the
@@ -48,6 +48,13 @@ def versions() -> str:
 
 def _environments(spec: RLSpec) -> list[Environment]:
     return list(task_environments(get_task(spec.task), spec.dims, spec.world, spec.environments))
+
+
+def training_fold(spec: RLSpec) -> int | list[int]:
+    """What :class:`TaskVecEnv` trains on: the seed's fold as a number (so a 1-fold
+    run draws what it always drew), or the list of its 8 folds."""
+    folds = spec.train_folds
+    return folds[0] if len(folds) == 1 else list(folds)
 
 
 def _algorithm(name: str) -> Any:
@@ -157,12 +164,12 @@ def advance(
     seed = spec.piece_seed(evaluation)
     set_random_seed(seed)
     environments = _environments(spec)
-    train, validation, test = spec.folds
+    _, validation, test = spec.folds
     env = TaskVecEnv(
         spec.rl.n_envs,
         spec.task,
         spec.dims,
-        fold=train,
+        fold=training_fold(spec),
         seed=seed,
         world=spec.world,
         environments=environments,

@@ -20,14 +20,14 @@ from fuzzyevo.experiment.learners import RLParams, RLSpec
 
 
 def environment_rate(spec: RLSpec, seconds: float) -> float:
-    from fuzzyevo.rl.learn import _environments
+    from fuzzyevo.rl.learn import _environments, training_fold
     from fuzzyevo.rl.vec_env import TaskVecEnv
 
     env = TaskVecEnv(
         spec.rl.n_envs,
         spec.task,
         spec.dims,
-        fold=spec.folds[0],
+        fold=training_fold(spec),
         seed=0,
         world=spec.world,
         environments=_environments(spec),
@@ -48,7 +48,7 @@ def environment_rate(spec: RLSpec, seconds: float) -> float:
 def learning_rate(spec: RLSpec, seconds: float) -> float:
     import torch
 
-    from fuzzyevo.rl.learn import _environments, _new_model
+    from fuzzyevo.rl.learn import _environments, _new_model, training_fold
     from fuzzyevo.rl.vec_env import TaskVecEnv
 
     torch.set_num_threads(1)
@@ -56,7 +56,7 @@ def learning_rate(spec: RLSpec, seconds: float) -> float:
         spec.rl.n_envs,
         spec.task,
         spec.dims,
-        fold=spec.folds[0],
+        fold=training_fold(spec),
         seed=0,
         world=spec.world,
         environments=_environments(spec),

@@ -10,8 +10,9 @@ collision, ended it: sb3 then bootstraps the value of that observation). ``infos
 ["episode"]`` (``r``: the return, which is the controller's fitness there; ``l``: its
 steps) feeds sb3's episode statistics as its ``Monitor`` would.
 
-``reset()`` draws every agent's environment from ``fold`` (the training fold: the
-candidates that :meth:`TaskVectorEnv.reset` takes), seeded by ``seed`` the first time
+``reset()`` draws every agent's environment from ``fold`` (the training fold, or a
+list of them for a run that trains on 8: the candidates that
+:meth:`TaskVectorEnv.reset` takes), seeded by ``seed`` the first time
 and by the environment's own generator after that.
 """
 
@@ -30,14 +31,14 @@ __all__ = ["TaskVecEnv"]
 
 class TaskVecEnv(VecEnv):
     """``TaskVectorEnv(num_envs, task, dims, **kwargs)`` as an sb3 ``VecEnv`` whose agents
-    train on ``fold``'s environments (None: all of them)."""
+    train on ``fold``'s environments (a list: those of every fold in it; None: all)."""
 
     def __init__(
         self,
         num_envs: int,
         task: str,
         dims: int,
-        fold: int | None = None,
+        fold: int | Sequence[int] | None = None,
         seed: int | None = None,
         **kwargs: Any,
     ) -> None:
@@ -56,7 +57,8 @@ class TaskVecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         seed = self._seeds[0] if self._seeds[0] is not None else self._first_seed
         self._first_seed = None
-        options = {} if self.fold is None else {"fold": self.fold}
+        fold = self.fold
+        options = {} if fold is None else {"fold": fold if isinstance(fold, int) else list(fold)}
         observations, infos = self.vector.reset(seed=seed, options=options)
         self._reset_seeds()
         self.reset_infos = [{"environment": int(e)} for e in infos["environment"]]
