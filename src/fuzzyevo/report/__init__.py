@@ -31,7 +31,7 @@ from fuzzyevo.report.figures import (
     trajectory_figure,
 )
 from fuzzyevo.report.generic import group_figures, render_generic
-from fuzzyevo.report.groups import find_group, group_runs, reproduces_paper
+from fuzzyevo.report.groups import find_group, group_runs, reproduces_paper, training_notes
 from fuzzyevo.report.markdown import (
     baselines_section,
     best_ruleset_section,
@@ -143,6 +143,7 @@ def render(data: ReportData, figures: dict[tuple, str]) -> str:
         "95% confidence band (Student t); the paper's effective level, about 140, is dashed.",
         "- A fitness of about 150 means the goal was reached without collision; about -150, "
         "a collision; near 0 or below, the agent ran out of time.",
+        *training_notes(list(data.runs)),
     ]
     if data.baselines:
         out.append(

@@ -5,7 +5,9 @@ Each group is summarized by its runs' Best-of-Run testing fitness (median, inter
 range, mean) and the share of their test episodes that reach the goal (fitness >=
 ``GOAL_LEVEL``). The test depends on the seeds. A run's folds come from its seed, so
 where the same seeds appear in both groups a run of A and the run of B with its seed
-were trained, validated and tested on the same environments: those pairs are compared
+were trained, validated and tested on the same environments (validated and tested
+only, where the groups differ in ``ge.training_folds``: a run's training set is then
+its seed's fold in one group and eight folds in the other): those pairs are compared
 by a two-sided Wilcoxon signed-rank test of ``A - B`` (``statistics.wilcoxon_paired``)
 with the median paired difference and A12 over the paired runs; runs whose seed is in
 one group only are left out of the test. Where no seed is shared, the two groups are
@@ -21,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fuzzyevo.report.groups import Group
+from fuzzyevo.report.groups import DEFAULT, Group
 from fuzzyevo.report.markdown import _number, _p, table
 from fuzzyevo.report.statistics import (
     GOAL_LEVEL,
@@ -96,15 +98,37 @@ def _signed(value: float) -> str:
     return "n/a" if np.isnan(value) else f"{value:+.1f}"
 
 
-def describe(result: GroupComparison) -> str:
-    """The test of a comparison in words, as ``--compare`` prints it."""
+#: The setting that says how many folds a run trains on (a group's flattened key).
+TRAINING_KEY = "ge.training_folds"
+
+
+def same_training(a: Group, b: Group) -> bool:
+    """The runs of A and B train on the same folds for a seed (``ge.training_folds``
+    alike; a group whose runs lack the key trains on the seed's fold, the default)."""
+
+    def folds(group: Group) -> str:
+        value = group.value(TRAINING_KEY)
+        return "1" if value is DEFAULT else repr(value)
+
+    return folds(a) == folds(b)
+
+
+def describe(result: GroupComparison, shared_training: bool = True) -> str:
+    """The test of a comparison in words, as ``--compare`` prints it
+    (``shared_training``: the pairs also share their training folds)."""
     effect = f"A12 {result.a12:.2f} ({a12_magnitude(result.a12)})"
     if result.paired:
         seeds = ", ".join(str(s) for s in result.seeds)
+        share = (
+            "training, validation and testing folds"
+            if shared_training
+            else "validation and testing folds, not their training folds (ge.training_folds "
+            "differs)"
+        )
         return (
             f"Paired by seed over {result.n} pair{'' if result.n == 1 else 's'} (seeds {seeds}: "
-            "a run of A and the run of B with its seed share their training, validation and "
-            f"testing folds): median difference A - B {_signed(result.difference)}, {effect}; "
+            f"a run of A and the run of B with its seed share their {share}): median "
+            f"difference A - B {_signed(result.difference)}, {effect}; "
             f"two-sided Wilcoxon signed-rank W+ {_number(result.statistic)}, p {_p(result.p)}."
         )
     return (
@@ -122,6 +146,6 @@ def comparison_text(a: Group, b: Group) -> str:
             "",
             summary_table([a, b], ["A: ", "B: "]),
             "",
-            describe(compare(a, b)),
+            describe(compare(a, b), same_training(a, b)),
         ]
     )

@@ -18,7 +18,7 @@ import numpy as np
 from fuzzyevo.report.comparison import compare, summary_table
 from fuzzyevo.report.data import ReportData, best_run
 from fuzzyevo.report.figures import group_convergence_figure, trajectory_figure
-from fuzzyevo.report.groups import Group, paper_departures, show, varying
+from fuzzyevo.report.groups import Group, paper_departures, show, training_notes, varying
 from fuzzyevo.report.markdown import _number, _p, best_ruleset_lines, provenance, table, why_lines
 from fuzzyevo.report.statistics import a12_magnitude, holm
 from fuzzyevo.report.why import why_figures
@@ -196,5 +196,6 @@ def render_generic(data: ReportData, groups: list[Group], figures: dict[tuple, s
         "level, about 140, is dashed.",
         "- A fitness of about 150 means the goal was reached without collision; about -150, "
         "a collision; near 0 or below, the agent ran out of time.",
+        *training_notes(list(data.runs)),
     ]
     return "\n".join(out) + "\n"

@@ -8,6 +8,13 @@ and an environment set for its digest: :data:`SUMMARIZED`). Runs with the same s
 a group: they differ only in their seed, and so in their folds. No field is listed
 here: a key added to the specification splits groups as soon as its value differs
 between runs. A key some runs lack reads as ``default`` in the others' comparison.
+So runs that differ only in ``ge.training_folds`` (which a run's specification holds
+only at 8, the 1-fold default being every older run's) are never merged: they are
+two groups, ``ca-gs 2D full, ge.training_folds=default`` (the seed's fold) and
+``ca-gs 2D full, ge.training_folds=8``, and such an experiment is no longer the
+paper's grid (a setting differs between runs) but gets the generic report. An
+experiment whose runs all train on 8 folds is the paper's grid under the other
+reading of its cross-validation; its report says so (:func:`training_notes`).
 
 A group is named by its task, dims and controller as the paper's tables write them
 (``ca-gs 2D full``), then ``key=value`` for every other key whose value is not the
@@ -212,6 +219,34 @@ def paper_departures(runs: Sequence[Run]) -> list[str]:
     if differing:
         out.append("settings that differ between runs: " + ", ".join(differing))
     return out
+
+
+def training_folds(run: Run) -> int:
+    """How many folds the run trained on (its spec's ``ge.training_folds``, else 1)."""
+    ge = run.spec.get("ge", {})
+    return int(ge.get("training_folds", 1)) if isinstance(ge, Mapping) else 1
+
+
+def training_notes(runs: Sequence[Run]) -> list[str]:
+    """A report's line on which reading of the paper's cross-validation its runs
+    trained under, when any trained on more than its seed's fold (else none: the
+    default, whose reports stay as they were)."""
+    counts = sorted({training_folds(r) for r in runs})
+    if counts in ([], [1]):
+        return []
+    which = (
+        "every run trained"
+        if counts == [8]
+        else "the runs of the groups named `ge.training_folds=8` trained (the others on "
+        "their seed's fold alone)"
+    )
+    return [
+        f"- *Training folds*: {which} on the 8 folds other than their validation and "
+        "testing folds (32 of the 40 standard environments; 8/10 of an environment "
+        "file's), not on the seed's fold alone: the k-fold reading of the paper's \"ten "
+        'folds of four environments each for use in cross-validation" (README, '
+        "Experiments). Validation and testing folds are the seed's, as under the default."
+    ]
 
 
 def reproduces_paper(runs: Sequence[Run]) -> bool:

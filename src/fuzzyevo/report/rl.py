@@ -62,8 +62,21 @@ class Configuration:
         return int(min(c.steps[-1] for c in self.curves))
 
 
+def _training_folds(spec: str, table: str) -> int:
+    """How many folds a stored run trained on (``ge`` or ``rl`` ``training_folds``)."""
+    params = json.loads(spec or "{}").get(table, {})
+    return int(params.get("training_folds", 1)) if isinstance(params, dict) else 1
+
+
+def _named(name: str, training_folds: int) -> str:
+    """A configuration's name, with its training folds where they are not the seed's
+    one, so that runs of the two readings of the protocol are never one curve."""
+    return name if training_folds == 1 else f"{name} ({training_folds} training folds)"
+
+
 def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> list[Configuration]:
-    """The finished runs of the experiments, GE's and the learners', by configuration."""
+    """The finished runs of the experiments, GE's and the learners', by configuration
+    (a configuration that trains on 8 folds is named so: :func:`_named`)."""
     found: dict[tuple[str, int, str], list[Curve]] = {}
     points: dict[int, list[tuple[float, float]]] = {}
     for run_id, _training, validation, steps in queries.curves(db, experiment_ids):
@@ -73,7 +86,8 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
             continue
         steps, validation = np.array(points[row.id], dtype=float).T
         assert row.bor_test is not None
-        found.setdefault((row.task, row.dims, f"GE {row.controller}"), []).append(
+        name = _named(f"GE {row.controller}", _training_folds(row.spec, "ge"))
+        found.setdefault((row.task, row.dims, name), []).append(
             Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds)
         )
     learned: dict[int, list[tuple[float, float]]] = {}
@@ -84,14 +98,15 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
             continue
         steps, validation = np.array(learned[lrow.id], dtype=float).T
         assert lrow.bor_test is not None
-        name = f"{lrow.algorithm.upper()} {lrow.action}"
+        name = _named(f"{lrow.algorithm.upper()} {lrow.action}", _training_folds(lrow.spec, "rl"))
         found.setdefault((lrow.task, lrow.dims, name), []).append(
             Curve(lrow.seed, steps, validation, lrow.bor_test, lrow.seconds)
         )
     order = [f"GE {c}" for c in GE_ORDER] + ["PPO motor", "PPO doa", "SAC motor", "SAC doa"]
 
     def rank(key: tuple[str, int, str]) -> tuple:
-        return (key[0], key[1], order.index(key[2]) if key[2] in order else len(order), key[2])
+        base = key[2].split(" (")[0]  # an 8-fold configuration sorts beside its 1-fold one
+        return (key[0], key[1], order.index(base) if base in order else len(order), key[2])
 
     return [
         Configuration(name, task, dims, tuple(sorted(curves, key=lambda c: c.seed)))
@@ -176,9 +191,12 @@ def rl_section(
     versions = sorted({r.versions for r in queries.learner_runs(db, experiment_ids) if r.versions})
     rng = np.random.default_rng(20261214)
     out = ["## Reinforcement learning against GE", ""]
+    eight = any("training folds)" in c.name for c in configs)
     out += [
         "The same protocol as the GE runs (paper, section 6): the runs of seed s train on "
-        "fold s mod 10, select on fold (s + 1) mod 10 and are scored on fold (s + 2) mod 10. "
+        "fold s mod 10"
+        + (" (those named with 8 training folds: on every fold but the next two)" if eight else "")
+        + ", select on fold (s + 1) mod 10 and are scored on fold (s + 2) mod 10. "
         "A learner's controller is evaluated (deterministic policy, every validation "
         "environment) every `eval_every` training agent-steps; its Best of Run is the "
         "evaluated model with the best mean validation fitness, scored once on the testing "

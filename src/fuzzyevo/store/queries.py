@@ -308,6 +308,7 @@ class LearnerRunRow(NamedTuple):
     bor_test: float | None
     bor_test_per_env: str | None  # JSON list
     versions: str | None  # JSON
+    spec: str = "{}"  # JSON (``RLSpec.as_dict``)
 
 
 class LearnerCurvePoint(NamedTuple):
@@ -325,7 +326,8 @@ def learner_runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> lis
         db,
         "rl_runs",
         "SELECT id, task, dims, algorithm, action, seed, budget, status, seconds, "
-        "bor_agent_steps, bor_validation, bor_test, bor_test_per_env, versions FROM rl_runs "
+        "bor_agent_steps, bor_validation, bor_test, bor_test_per_env, versions, spec "
+        "FROM rl_runs "
         f"WHERE experiment_id IN ({_marks(experiment_ids)}) ORDER BY id",
         experiment_ids,
     )

@@ -13,6 +13,12 @@ generation 0 validated whole), ``baselines`` (controllers that are not evolved,
 scored per seed with the runs' folds), ``rl_runs`` / ``rl_curves`` / ``rl_checkpoints``
 (learner runs, their learning curves and their last checkpoint with the model's
 bytes). How an older file becomes this version: :mod:`fuzzyevo.store.migrations`.
+
+A row's ``train_fold``, ``validation_fold`` and ``test_fold`` are its seed's
+(``fuzzyevo.experiment.folds.seed_folds``). A run that trains on 8 folds (its spec's
+``ge.training_folds`` or ``rl.training_folds``) keeps the seed's own fold, one of the
+eight, in ``train_fold``: the spec, not that column, says what it trained on, so no
+column and no version changed when the parameter came.
 """
 
 from __future__ import annotations
