@@ -86,6 +86,15 @@ def test_reset_picks_an_environment_and_the_world_is_the_constructors():
     assert env.environment == 7
     drawn = {env.reset(seed=s, options={"fold": 3})[1]["environment"] for s in range(20)}
     assert drawn <= {12, 13, 14, 15} and len(drawn) > 1
+    # several folds (a learner training on 8): a draw from any of theirs, and one fold
+    # as a list draws what the fold as a number draws
+    several = {env.reset(seed=s, options={"fold": [0, 3]})[1]["environment"] for s in range(40)}
+    assert several <= {0, 1, 2, 3, 12, 13, 14, 15} and several & {0, 1, 2, 3}
+    assert several & {12, 13, 14, 15}
+    alone = [env.reset(seed=s, options={"fold": [3]})[1]["environment"] for s in range(9)]
+    assert alone == [env.reset(seed=s, options={"fold": 3})[1]["environment"] for s in range(9)]
+    with pytest.raises(ValueError, match=r"not among 0\.\.3, 12\.\.15"):
+        env.reset(options={"environment": 5, "fold": [0, 3]})
     assert env.reset(seed=4)[1]["environment"] == env.reset(seed=4)[1]["environment"]
     with pytest.raises(ValueError, match="not among"):
         env.reset(options={"environment": 2, "fold": 3})

@@ -45,6 +45,19 @@ def test_folds_labels_and_keys():
     assert len({spec.key(), *(c.key() for c in changed)}) == 5
 
 
+def test_training_folds_are_checked_and_left_out_of_the_key_at_one():
+    for bad in (0, 3, 2.5, "8", True):
+        with pytest.raises(LearnerError, match="training_folds must be 1 or 8"):
+            RLParams(training_folds=bad)
+    plain = RLSpec("ca-gs", 2, "ppo", "motor", 3)
+    assert "training_folds" not in plain.as_dict()["rl"] and plain.train_folds == (3,)
+    eight = RLSpec("ca-gs", 2, "ppo", "motor", 3, RLParams(training_folds=8))
+    assert eight.as_dict()["rl"]["training_folds"] == 8 and eight.key() != plain.key()
+    assert RLSpec.from_dict(eight.as_dict()) == eight and eight.folds == plain.folds
+    assert eight.train_folds == (0, 1, 2, 3, 6, 7, 8, 9)
+    assert eight.label == "ca-gs/2d/ppo-motor/seed3/train8folds"
+
+
 def test_each_interval_has_its_own_seed_from_the_runs_seed_and_configuration():
     spec = RLSpec("ca-gs", 2, "ppo", "motor", 3)
     seeds = [spec.piece_seed(k) for k in range(5)]

@@ -75,6 +75,24 @@ def test_adapter_is_the_vector_environment_in_sb3_terms():
     assert len(ours.returns) == truncations + terminations
 
 
+def test_a_learner_on_eight_folds_trains_in_their_environments_only():
+    from fuzzyevo.experiment.learners import RLParams, RLSpec
+    from fuzzyevo.rl.learn import training_fold
+
+    eight = RLSpec("ca-gs-ra", 2, "ppo", "motor", 3, RLParams(training_folds=8))
+    assert training_fold(eight) == [0, 1, 2, 3, 6, 7, 8, 9]
+    assert training_fold(RLSpec("ca-gs-ra", 2, "ppo", "motor", 3)) == 3
+    env = TaskVecEnv(64, "ca-gs-ra", 2, fold=training_fold(eight), seed=5)
+    env.reset()
+    drawn = {info["environment"] for info in env.reset_infos}
+    assert drawn <= set(range(40)) - set(range(16, 24)) and len(drawn) > 16  # not 4 or 5
+    # the seed's fold alone, as a number or a one-fold list, draws what it always drew
+    one = TaskVecEnv(8, "ca-gs-ra", 2, fold=3, seed=5)
+    listed = TaskVecEnv(8, "ca-gs-ra", 2, fold=[3], seed=5)
+    np.testing.assert_array_equal(one.reset(), listed.reset())
+    assert one.reset_infos == listed.reset_infos
+
+
 def _parameters(policy) -> list:
     return [p.detach().clone() for p in policy.parameters()]
 
@@ -212,6 +230,8 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
         (("eval_every = 512", "eval_every = 1.5"), "block[0].rl.eval_every", "whole"),
         (("n_steps = 64", "n_step = 64"), "block[0].rl.ppo", "'n_step'"),
         (("[block.rl]", "ge = { population = 5 }\n[block.rl]"), "block[0].ge", "GE blocks"),
+        (("n_envs = 8", "n_envs = 8\ntraining_folds = 3"), "block[0].rl", "1 or 8, not 3"),
+        (("n_envs = 8", 'n_envs = 8\ntraining_folds = "8"'), "block[0].rl", "1 or 8, not '8'"),
     ],
 )
 def test_bad_learner_blocks_are_one_line_naming_the_file_and_key(
