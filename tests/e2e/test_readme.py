@@ -387,6 +387,11 @@ def _check_best(out: str, err: str, tmp: Path) -> None:
     assert out.startswith("ca-gs/2d/full/seed1: folds train 1") and "Best of Run" in out, out
 
 
+def _check_eight_folds(out: str, err: str, tmp: Path) -> None:
+    first = "ca-gs/2d/full/seed1/train8folds: folds train 0 1 4 5 6 7 8 9, validation 2, test 3"
+    assert out.startswith(first) and "Best of Run" in out, out
+
+
 def _check_bench(out: str, err: str, tmp: Path) -> None:
     import json
 
@@ -616,6 +621,12 @@ EXAMPLES: list[tuple[str, str | None, int, Callable[[str, str, Path], None]]] = 
         None,
         0,
         _check_best,
+    ),
+    (
+        "evolve ca-gs --controller full --seed 1 --generations 2 --population 4 --training-folds 8",
+        None,
+        0,
+        _check_eight_folds,
     ),
     (
         "environments ca-gs-ra --dims 3 --generator resampled --seed 2 --world-preset compact "
