@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fuzzyevo.report.comparison import compare, summary_table
+from fuzzyevo.report.comparison import TRAINING_KEY, compare, summary_table
 from fuzzyevo.report.data import ReportData, best_run
 from fuzzyevo.report.figures import group_convergence_figure, trajectory_figure
 from fuzzyevo.report.groups import Group, paper_departures, show, training_notes, varying
@@ -99,7 +99,13 @@ def comparisons_section(groups: list[Group]) -> str:
             "two-sided Mann-Whitney U over all runs, the difference being that of the "
             "medians. A12 is the probability that a run of A beats a run of B (over the "
             "runs the test uses); p (Holm) is corrected over the pairs of this table. "
-            "`fuzzyevo report DB --compare A B` gives any two groups in full.",
+            "`fuzzyevo report DB --compare A B` gives any two groups in full."
+            + (
+                " Where the setting is `ge.training_folds`, a pair shares its validation and "
+                "testing folds but not its training folds (one fold against eight)."
+                if any(key == TRAINING_KEY for key, _, _ in pairs)
+                else ""
+            ),
             "",
             table(
                 ("setting", "A", "B", "test", "difference A - B", "A12", "p", "p (Holm)"),

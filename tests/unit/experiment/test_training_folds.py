@@ -20,6 +20,7 @@ from fuzzyevo.experiment.grid import load_experiment, parse_experiment
 from fuzzyevo.experiment.parameters import GEParams, ParameterError, RunSpec
 from fuzzyevo.report.comparison import compare, describe, same_training
 from fuzzyevo.report.data import Run
+from fuzzyevo.report.generic import comparisons_section
 from fuzzyevo.report.groups import group_runs, paper_departures, training_notes
 from fuzzyevo.store import Store
 from fuzzyevo.store.migrations import STORED_GENERATIONS_PER_TASK
@@ -233,3 +234,7 @@ def test_runs_differing_only_in_training_folds_are_never_one_group():
     text = describe(compare(a, b), same_training(a, b))
     assert "share their validation and testing folds, not their training folds" in text
     assert "share their training, validation and testing folds" in describe(compare(a, a))
+    table = comparisons_section(groups)
+    assert "ge.training_folds: default against 8" in table
+    assert "shares its validation and testing folds but not its training folds" in table
+    assert "not its training folds" not in comparisons_section(group_runs(_runs(ones)))
