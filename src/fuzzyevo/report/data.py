@@ -105,7 +105,7 @@ class Baseline:
     seed: int
     folds: tuple[int, int, int]  # training, validation, testing
     description: str  # for "constant": the DOA terms it holds, e.g. "HIGH, LOW"
-    training: float  # mean fitness on the training fold
+    training: float  # mean fitness on the training folds (the seed's, or its runs' 8)
     validation: float  # mean fitness on the validation fold
     test: float  # mean fitness on the testing fold
     test_goal_share: float  # share of the testing fold's episodes that reach the goal
