@@ -138,7 +138,7 @@ def experiment_protocol(experiment: Any) -> str:
     """The protocol of an experiment (:class:`fuzzyevo.experiment.grid.Experiment`) as
     this version's rules decide it."""
     specs = [*experiment.specs, *(p.spec for p in experiment.planned), *experiment.learner_runs]
-    labels = [s.label.rsplit("/seed", 1)[0] for s in specs]
+    labels = [s.label.replace(f"/seed{s.seed}", "", 1) for s in specs]
     return protocol_text(experiment.name, experiment.config, labels)
 
 
