@@ -38,19 +38,18 @@ from scipy.stats import norm
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.report.claims import Claim, check_claims
-from fuzzyevo.report.claims.common import FITNESS_MARGIN
+from fuzzyevo.report.claims.common import (
+    FITNESS_MARGIN,
+    PLANNING_SD,
+    POWER,
+    equivalence_margin,
+)
 from fuzzyevo.report.data import ReportData
 from fuzzyevo.report.statistics import ALPHA
 from fuzzyevo.store import StoredProtocol
 
 #: The protocol file's format (a reader refuses another).
 FORMAT = 1
-#: The planning standard deviation of paired BoR testing fitness differences, in points:
-#: the upper end of the 25 to 47 measured in the committed paper-world reference run
-#: (issue 22), rounded down to a round number.
-PLANNING_SD = 40.0
-#: The power the plan is written for.
-POWER = 0.8
 #: The marker of a verdict whose rule is not the one stored with the first run.
 CHANGED = "rule changed after data"
 
@@ -79,19 +78,21 @@ def experiment_digest(config: dict) -> str:
 
 
 def power_plan(n: int, sigma: float = PLANNING_SD, alpha: float = ALPHA) -> dict[str, float]:
-    """The module's formulas at ``n`` seeds."""
+    """The module's formulas at ``n`` seeds: the minimal detectable paired differences,
+    claim 5's equivalence margin there, and TOST's power and needed seeds at the
+    fixed floor margin ``FITNESS_MARGIN``."""
     effective = 3.0 * n / math.pi
     z_power = float(norm.ppf(POWER))
     two, one = float(norm.ppf(1 - alpha / 2)), float(norm.ppf(1 - alpha))
-    tost = 2.0 * float(norm.cdf(FITNESS_MARGIN * math.sqrt(effective) / sigma - one)) - 1.0
-    need = (math.pi / 3.0) * (
-        (one + float(norm.ppf(1 - (1 - POWER) / 2))) * sigma / FITNESS_MARGIN
-    ) ** 2
+    floor = FITNESS_MARGIN
+    tost = 2.0 * float(norm.cdf(floor * math.sqrt(effective) / sigma - one)) - 1.0
+    need = (math.pi / 3.0) * ((one + float(norm.ppf(1 - (1 - POWER) / 2))) * sigma / floor) ** 2
     return {
         "mde_two_sided": round((two + z_power) * sigma / math.sqrt(effective), 3),
         "mde_one_sided": round((one + z_power) * sigma / math.sqrt(effective), 3),
-        "tost_power_at_margin": round(max(tost, 0.0), 3),
-        "tost_seeds_for_power": math.ceil(need),
+        "equivalence_margin": equivalence_margin(n),
+        f"tost_power_at_{floor:g}_points": round(max(tost, 0.0), 3),
+        f"tost_seeds_for_{floor:g}_points": math.ceil(need),
     }
 
 
@@ -113,7 +114,7 @@ def protocol_text(name: str, config: dict, labels: list[str]) -> str:
         f"alpha = {ALPHA!r}",
         f"power = {POWER!r}",
         f"planning_sd = {PLANNING_SD!r}",
-        f"equivalence_margin = {FITNESS_MARGIN!r}",
+        f"equivalence_margin_floor = {FITNESS_MARGIN!r}",
         "",
         "[runs]  # seeds per configuration",
         *(f"{_toml_string(label)} = {count}" for label, count in sorted(counts.items())),

@@ -62,11 +62,17 @@ def test_the_power_plan_is_its_formulas():
         (z(0.95) + z(0.8)) * 40 / math.sqrt(n_eff), abs=1e-3
     )
     tost = 2 * norm.cdf(10 * math.sqrt(n_eff) / 40 - z(0.95)) - 1
-    assert plan["tost_power_at_margin"] == max(round(tost, 3), 0.0) == 0.0  # C5 cannot pass at 30
+    assert plan["tost_power_at_10_points"] == max(round(tost, 3), 0.0) == 0.0  # not at 30 seeds
     need = math.pi / 3 * ((z(0.95) + z(0.9)) * 40 / 10) ** 2
-    assert plan["tost_seeds_for_power"] == math.ceil(need) == 144
+    assert plan["tost_seeds_for_10_points"] == math.ceil(need) == 144
+    # claim 5's margin at 30 seeds: the one TOST shows with power 0.8 there
+    margin = (z(0.95) + z(0.9)) * 40 / math.sqrt(n_eff)
+    assert plan["equivalence_margin"] == round(margin, 1) == 21.9
+    power_there = 2 * norm.cdf(margin * math.sqrt(n_eff) / 40 - z(0.95)) - 1
+    assert power_there == pytest.approx(0.8, abs=1e-9)
     big = power_plan(400)
-    assert big["tost_power_at_margin"] > 0.8 and big["mde_two_sided"] < 6
+    assert big["tost_power_at_10_points"] > 0.8 and big["mde_two_sided"] < 6
+    assert big["equivalence_margin"] == 10.0  # never below the floor
 
 
 def test_a_changed_rule_is_found_and_only_that_one():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from fuzzyevo.report.claims import (
+    INCONCLUSIVE,
     NOT_SUPPORTED,
     NOT_TESTED,
     PARTLY,
@@ -90,6 +91,19 @@ def test_no_traction_fails_on_the_per_run_trend_alone():
     assert "does not hold: (b)" in claim.measured and "(a)" not in claim.measured
 
 
+def test_a_significant_gain_below_the_smallest_effect_is_no_traction():
+    """Issue 22's review: a trend test counted +6.9 points as traction. Every run gains
+    4.5 points between its first and last windows (significant by Wilcoxon) and stays
+    flat by the effect-size rule; runs that gain 12.7 have traction."""
+    small = [_run("monolithic", 2, np.linspace(-40, -33, 12) + k, -30, k) for k in range(12)]
+    claim = monolithic_no_traction(_data(small))
+    assert "Wilcoxon p 0.00027" in claim.measured and "median change +4.5" in claim.measured
+    assert claim.verdict == SUPPORTED
+    gain = [_run("monolithic", 2, np.linspace(-40, -20, 12) + k, -30, k) for k in range(12)]
+    assert monolithic_no_traction(_data(gain)).verdict == NOT_SUPPORTED
+    assert "a median gain below 10 points" in claim.rule
+
+
 def test_no_traction_fails_on_the_goal_share_alone():
     # flat and low on validation, yet a quarter of the test episodes reach the goal
     runs = [_run("monolithic", 3, _flat(k), -30, k, per_env=(148, -40, -40, -40))
@@ -133,22 +147,24 @@ def test_late_success_is_not_immediate():
     assert "80% of runs" in claim.measured and "median curve first at 6" in claim.measured
 
 
-def test_immediate_success_is_uninformative_when_a_state_free_composite_does_as_well():
+def test_immediate_success_is_decided_by_its_own_measure_whatever_the_constant_does():
+    """Claim 2 says how fast evolution finds an effective composite, not whether the
+    composite needs the state: a state-free composite as good sets nothing aside."""
     runs = [_run("full", 2, [148] * 10, 148, k) for k in range(30)]
     same = composites_immediately(_data(runs, _constant("ca-gs", 2, 148)))
-    assert same.verdict == UNINFORMATIVE and same.uninformative == ("ca-gs 2D full",)
-    assert "**uninformative in ca-gs 2D full**" in same.measured
-    beaten = composites_immediately(_data(runs, _constant("ca-gs", 2, -20)))
-    assert beaten.verdict == SUPPORTED and beaten.uninformative == ()
-    assert "cannot be told" in composites_immediately(_data(runs)).rule
+    assert same.verdict == SUPPORTED and same.uninformative == ()
+    assert "uninformative" not in same.measured
+    late = [_run("full", 2, [0] * 8 + [148] * 2, 148, k) for k in range(30)]
+    assert composites_immediately(_data(late, _constant("ca-gs", 2, 148))).verdict == NOT_SUPPORTED
+    assert "Decided by its own measure" in composites_immediately(_data(runs)).rule
 
 
-def test_a_level_that_does_not_beat_the_constant_baseline_is_set_aside_alone():
+def test_every_level_is_decided_beside_a_constant_baseline_as_good():
     better = [_run("full", 2, [148] * 10, 148, k) for k in range(30)]
-    constant_like = [_run("small", 2, [148] * 10, 100, k) for k in range(30)]
+    constant_like = [_run("small", 2, [0] * 9 + [148], 100, k) for k in range(30)]
     claim = composites_immediately(_data(better + constant_like, _constant("ca-gs", 2, 100)))
-    assert claim.verdict == SUPPORTED  # decided by full, the level that beats it
-    assert claim.uninformative == ("ca-gs 2D small",)
+    assert claim.verdict == PARTLY  # small, as slow as it is, is decided too
+    assert claim.uninformative == ()
 
 
 # ------------------------------------------------------------------ 3: against monolithic
@@ -215,10 +231,12 @@ def test_the_survey_of_all_fifty_is_shown_but_does_not_decide():
     assert "(survey) in 100%" in claim.measured
 
 
-def test_the_initial_population_rule_is_uninformative_when_constants_do_as_well():
+def test_the_initial_population_rule_is_decided_beside_constants_as_good():
     runs = [_gen0("full", 3, True, k) for k in range(30)]
     claim = initial_population_3d(_data(runs, _constant("ca-gs", 3, 148)))
-    assert claim.verdict == UNINFORMATIVE and claim.uninformative == ("ca-gs 3D full",)
+    assert claim.verdict == SUPPORTED and claim.uninformative == ()
+    none = [_gen0("full", 3, False, k) for k in range(30)]
+    assert initial_population_3d(_data(none, _constant("ca-gs", 3, 148))).verdict == NOT_SUPPORTED
 
 
 # ------------------------------------------------------------------ 5: no difference
@@ -235,7 +253,7 @@ def test_equal_levels_are_shown_equivalent():
     runs = _level("full", tests) + _level("small", tests + rng.normal(0, 2, 30))
     claim = no_difference_between_abstractions(_data(runs))
     assert claim.verdict == SUPPORTED
-    assert "equivalent (holds)" in claim.measured
+    assert "equivalent within +-21.9 points (holds)" in claim.measured  # 30 seeds' margin
 
 
 def test_no_significant_difference_is_not_equivalence():
@@ -244,9 +262,10 @@ def test_no_significant_difference_is_not_equivalence():
     full = [148.0] * 21 + [-150.0] * 9
     small = [-150.0] * 9 + [148.0] * 21
     claim = no_difference_between_abstractions(_data(_level("full", full) + _level("small", small)))
-    assert claim.verdict == NOT_SUPPORTED
+    assert claim.verdict == INCONCLUSIVE  # neither a difference nor equivalence is shown
     assert "Kruskal-Wallis p 1.000" in claim.measured
-    assert "equivalence not shown in testing fitness" in claim.measured
+    assert "neither a difference (Kruskal-Wallis) nor equivalence" in claim.measured
+    assert "in testing fitness shown (inconclusive)" in claim.measured
 
 
 def test_levels_that_differ_or_evolve_at_different_speeds_are_not_equivalent():
@@ -256,6 +275,7 @@ def test_levels_that_differ_or_evolve_at_different_speeds_are_not_equivalent():
     slow = _level("full", [148.0] * 30) + _level("small", [148.0] * 30, first=10)
     claim = no_difference_between_abstractions(_data(slow))
     assert claim.verdict == NOT_SUPPORTED
+    assert "the levels differ in speed" in claim.measured
     assert "equivalence not shown in speed" in claim.measured
 
 

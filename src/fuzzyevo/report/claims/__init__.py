@@ -27,6 +27,7 @@ from fuzzyevo.report.claims.baseline import (
     evolution_beats_constant,
 )
 from fuzzyevo.report.claims.common import (
+    INCONCLUSIVE,
     NOT_SUPPORTED,
     NOT_TESTED,
     PARTLY,
@@ -47,6 +48,7 @@ from fuzzyevo.report.data import ReportData
 
 __all__ = [
     "CLAIMS",
+    "INCONCLUSIVE",
     "NOT_SUPPORTED",
     "NOT_TESTED",
     "PARTLY",

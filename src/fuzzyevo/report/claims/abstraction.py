@@ -14,6 +14,8 @@ from fuzzyevo.report.claims.common import (
     CONSISTENTLY,
     FITNESS_MARGIN,
     IMMEDIATE_GENERATIONS,
+    PLANNING_SD,
+    POWER,
     SPEED_MARGIN,
     SUCCEEDING,
     Claim,
@@ -21,6 +23,7 @@ from fuzzyevo.report.claims.common import (
     bullets,
     by_seed,
     composite_configurations,
+    equivalence_margin,
     first_effective,
     goal_share,
     initial_effective_share,
@@ -49,10 +52,10 @@ def _never(generation: int | None) -> str:
 
 
 def composites_immediately(data: ReportData) -> Claim:
-    holds, lines, set_aside = [], [], []
+    holds: list[bool | None] = []
+    lines: list[str] = []
     worlds = [w for w in composite_configurations(data) if w[0] == "ca-gs"]  # Figure 5
     for task, dims in worlds:
-        beating = beating_constant(data, task, dims)
         parts = []
         for controller in abstractions(data, task, dims):
             runs = data.select(task, dims, controller)
@@ -70,10 +73,6 @@ def composites_immediately(data: ReportData) -> Claim:
                 f"{IMMEDIATE_GENERATIONS - 1}, median curve first at {_never(median_first)}, "
                 f"mean curve at {_never(mean_first)}"
             )
-            if beating is not None and controller not in beating:
-                set_aside.append(f"{task} {dims}D {controller}")
-                parts.append(f"{text}: {UNINFORMATIVE_NOTE}")
-                continue
             holds.append(held)
             parts.append(f"{text} ({'holds' if held else 'does not hold'})")
         if parts:
@@ -87,10 +86,11 @@ def composites_immediately(data: ReportData) -> Claim:
         f"{IMMEDIATE_GENERATIONS} generations (0 to {IMMEDIATE_GENERATIONS - 1}) and the "
         "median over runs of the BoG validation fitness reaches it within them too. The "
         "mean curve (Figure 5's) is shown beside them, not used: a few collisions at -150 "
-        "pull the mean of near three-valued runs below the level." + informative_note(data, worlds),
-        bullets(set_aside_first(lines, set_aside, len(holds))),
-        verdict(holds, len(set_aside)),
-        tuple(set_aside),
+        "pull the mean of near three-valued runs below the level. Decided by its own measure "
+        "in every world: it says how fast evolution finds an effective composite, not "
+        "whether the composite needs the state (the last claim does).",
+        bullets(lines),
+        verdict(holds),
     )
 
 
@@ -103,11 +103,11 @@ def _base_rate(runs: list[Run]) -> list[float] | None:
 
 
 def initial_population_3d(data: ReportData) -> Claim:
-    holds, lines, set_aside = [], [], []
+    holds: list[bool | None] = []
+    lines: list[str] = []
     no_base_rate = False
     worlds = [w for w in composite_configurations(data) if w[1] == 3]
     for task, dims in worlds:
-        beating = beating_constant(data, task, dims)
         parts = []
         for controller in abstractions(data, task, dims):
             runs = data.select(task, dims, controller)
@@ -137,10 +137,6 @@ def initial_population_3d(data: ReportData) -> Claim:
                 text += f"; some ruleset of generation 0 effective (survey) in {best:.0%}"
             if task != "ca-gs":  # the claim is made of CA-GS; CA-GS-RA is shown beside it
                 parts.append(text)
-                continue
-            if beating is not None and controller not in beating:
-                set_aside.append(f"{task} {dims}D {controller}")
-                parts.append(f"{text}: {UNINFORMATIVE_NOTE}")
                 continue
             holds.append(at_zero >= CONSISTENTLY)
             if contrast is not None:
@@ -172,10 +168,10 @@ def initial_population_3d(data: ReportData) -> Claim:
         'task" implies: the per-run share of generation-0 rulesets effective on validation '
         f"is larger in 3D (one-sided Mann-Whitney p < {ALPHA:g}; for levels run in both). "
         "Whether any of the 50 is effective (the survey) is shown, not used: the best of 50 "
-        "chosen on the fold that scores it is an oracle." + informative_note(data, worlds),
-        bullets(set_aside_first(lines, set_aside, len(holds))),
-        verdict(holds, len(set_aside)),
-        tuple(set_aside),
+        "chosen on the fold that scores it is an oracle. Decided by its own measure in every "
+        "world (what the initial population holds, not whether it needs the state).",
+        bullets(lines),
+        verdict(holds),
     )
 
 
@@ -203,31 +199,42 @@ def _widest(tests: list[tuple[str, Equivalence]]) -> str:
 
 
 def no_difference_between_abstractions(data: ReportData) -> Claim:
-    holds, lines, set_aside = [], [], []
+    holds: list[bool | None] = []
+    lines, set_aside = [], []
     worlds = [w for w in composite_configurations(data) if len(abstractions(data, *w)) >= 2]
     for task, dims in worlds:
         levels = abstractions(data, task, dims)
         runs = {c: data.select(task, dims, c) for c in levels}
         _, p = kruskal([[r.bor_test for r in runs[c]] for c in levels])
-        fitness = _pairwise({c: by_seed(runs[c]) for c in levels}, FITNESS_MARGIN)
-        speed = _pairwise(
-            {c: {r.seed: _first_or_end(r) for r in runs[c]} for c in levels}, SPEED_MARGIN
-        )
+        firsts = {c: {r.seed: _first_or_end(r) for r in runs[c]} for c in levels}
+        _, p_speed = kruskal([list(firsts[c].values()) for c in levels])
+        margin = equivalence_margin(min(len(runs[c]) for c in levels))
+        fitness = _pairwise({c: by_seed(runs[c]) for c in levels}, margin)
+        speed = _pairwise(firsts, SPEED_MARGIN)
         missing = [
             name
             for name, tests in (("testing fitness", fitness), ("speed", speed))
             if not all(e.equivalent for _, e in tests)
         ]
-        equivalent = not missing
-        if equivalent:
-            status = "equivalent (holds)"
+        decided: bool | None = None if missing else True
+        if not missing:
+            status = f"equivalent within +-{margin:g} points (holds)"
+        elif p < ALPHA or p_speed < ALPHA:
+            decided = False
+            differ = [n for n, q in (("testing fitness", p), ("speed", p_speed)) if q < ALPHA]
+            status = (
+                f"the levels differ in {' and '.join(differ)} (Kruskal-Wallis); equivalence "
+                f"not shown in {' and '.join(missing)} (does not hold)"
+            )
         else:
             status = (
-                "the levels differ in testing fitness (Kruskal-Wallis); " if p < ALPHA else ""
-            ) + f"equivalence not shown in {' and '.join(missing)} (does not hold)"
+                f"neither a difference (Kruskal-Wallis) nor equivalence within +-{margin:g} "
+                f"points in {' and '.join(missing)} shown (inconclusive)"
+            )
         goals = ", ".join(f"{c} {goal_share(runs[c]):.0%}" for c in levels)
         text = (
-            f"{task} {dims}D: Kruskal-Wallis p {p_text(p)}; BoR testing fitness, "
+            f"{task} {dims}D: Kruskal-Wallis p {p_text(p)} (speed {p_text(p_speed)}); BoR "
+            "testing fitness, "
             f"{_widest(fitness)}; first effective generation, {_widest(speed)}; test episodes "
             f"reaching the goal {goals}"
         )
@@ -236,7 +243,7 @@ def no_difference_between_abstractions(data: ReportData) -> Claim:
             set_aside.append(f"{task} {dims}D")
             lines.append(f"{text}: {UNINFORMATIVE_NOTE}")
             continue
-        holds.append(equivalent)
+        holds.append(decided)
         lines.append(f"{text}: {status}")
     return Claim(
         "No significant difference between the abstraction levels",
@@ -248,11 +255,14 @@ def no_difference_between_abstractions(data: ReportData) -> Claim:
         "dims) when every pair of abstraction levels is shown equivalent, paired by seed "
         f"(runs of one seed share their folds), by two one-sided t tests (TOST, p < {ALPHA:g} "
         f"each; no correction is needed for requiring all): in BoR testing fitness within "
-        f"+-{FITNESS_MARGIN:g} points, and in the first generation whose BoG is effective "
-        f"(>= {EFFECTIVE:g}; never: the run's length) within +-{SPEED_MARGIN:g} generations. "
-        "The Kruskal-Wallis p over the levels (the paper's test, p >= "
-        f"{ALPHA:g} for no significant difference) tells a difference from an inconclusive "
-        "result." + informative_note(data, worlds),
+        f"+-M(n) points, the margin such a test shows with {POWER:.0%} power at the n seeds "
+        f"of the levels (M(n) = max({FITNESS_MARGIN:g}, (z(1 - {ALPHA:g}) + z(1 - "
+        f"{(1 - POWER) / 2:g})) x {PLANNING_SD:g} / sqrt(3n / pi)), a paired SD of "
+        f"{PLANNING_SD:g} planned: {equivalence_margin(30):g} at n = 30), and in the first "
+        f"generation whose BoG is effective (>= {EFFECTIVE:g}; never: the run's length) "
+        f"within +-{SPEED_MARGIN:g} generations. It does not hold where the levels differ "
+        f"in either (Kruskal-Wallis over the levels, the paper's test, p < {ALPHA:g}) and is "
+        "inconclusive where neither is shown." + informative_note(data, worlds),
         bullets(set_aside_first(lines, set_aside, len(holds))),
         verdict(holds, len(set_aside)),
         tuple(set_aside),

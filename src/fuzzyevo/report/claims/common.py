@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fuzzyevo.report.data import ABSTRACTIONS, ReportData, Run, stacked
-from fuzzyevo.report.statistics import EFFECTIVE, GOAL_LEVEL
+from fuzzyevo.report.statistics import ALPHA, EFFECTIVE, GOAL_LEVEL
 
 COMPOSITE_TASKS = ("ca-gs", "ca-gs-ra")
-SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, UNINFORMATIVE = (
+SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, UNINFORMATIVE, INCONCLUSIVE = (
     "supported",
     "partly supported",
     "not supported",
@@ -24,6 +24,8 @@ SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, UNINFORMATIVE = (
     # the rule could be applied, but in this world it cannot tell abstraction levels
     # apart: evolved composites do no better than a state-free one
     "uninformative",
+    # neither the test nor its counterpart (equivalence, or a difference) decided
+    "inconclusive",
 )
 
 #: "Almost immediately": within the first tenth of the paper's 50 generations.
@@ -39,6 +41,11 @@ TRACTION = 70.0
 GOAL_SHARE_NO_TRACTION = 0.1
 #: The per-run trend compares the mean of the first and of the last this many generations.
 TREND_WINDOW = 5
+#: "No traction": the smallest median per-run gain (last against first generations,
+#: fitness points) that counts as improving, beside the trend test's p: a significant
+#: +6.9 is not traction (issue 22's review). A fifteenth of the distance between
+#: reaching the goal and colliding, as the equivalence margins' floor.
+TREND_EFFECT = 10.0
 #: Vargha and Delaney's threshold of a large effect.
 LARGE_A12 = 0.71
 #: Equivalence margins of the abstraction levels: BoR testing fitness points (a fifteenth
@@ -46,6 +53,30 @@ LARGE_A12 = 0.71
 #: first effective BoG (the "almost immediately" window).
 FITNESS_MARGIN = 10.0
 SPEED_MARGIN = float(IMMEDIATE_GENERATIONS)
+#: The planning standard deviation of paired BoR testing fitness differences, in points:
+#: the upper end of the 25 to 47 of the committed paper-world reference run (issue 22),
+#: rounded down.
+PLANNING_SD = 40.0
+#: The power the equivalence margins are planned for.
+POWER = 0.8
+
+
+def equivalence_margin(n: int) -> float:
+    """The fitness margin a paired TOST at level ALPHA shows with power POWER at ``n``
+    seeds when the true difference is 0, for a paired SD of PLANNING_SD and the
+    Wilcoxon test's efficiency 3/pi (``n_eff = 3 n / pi``), and never below
+    FITNESS_MARGIN: ``max(FITNESS_MARGIN, (z(1 - ALPHA) + z(1 - (1 - POWER) / 2)) *
+    PLANNING_SD / sqrt(n_eff))`` (21.9 points at 30 seeds)."""
+    from math import pi, sqrt
+
+    from scipy.stats import norm
+
+    if n < 2:
+        return float("inf")
+    z = float(norm.ppf(1 - ALPHA)) + float(norm.ppf(1 - (1 - POWER) / 2))
+    return max(FITNESS_MARGIN, round(z * PLANNING_SD / sqrt(3 * n / pi), 1))
+
+
 #: The paper's evolved GOALSEEK: mean BoR testing fitness 139, BoG fitness above 140.
 PAPER_GOALSEEK_TEST, GOALSEEK_TOLERANCE, PAPER_GOALSEEK_BOG = 139.0, 5.0, 140.0
 
@@ -62,14 +93,21 @@ class Claim:
     uninformative: tuple[str, ...] = ()
 
 
-def verdict(holds: Sequence[bool], uninformative: int = 0) -> str:
-    """All held: supported; some: partly; none: not supported. Nothing decided: not
-    tested, or uninformative when every entry was set aside as uninformative."""
+def verdict(holds: Sequence[bool | None], uninformative: int = 0) -> str:
+    """Each entry held (True), did not (False) or was not decided by its test or the
+    test's counterpart (None). All held: supported; none held: not supported; none
+    decided: inconclusive; else partly. No entry: not tested, or uninformative when
+    every entry was set aside as uninformative."""
     if not holds:
         return UNINFORMATIVE if uninformative else NOT_TESTED
-    if all(holds):
+    decided = [h for h in holds if h is not None]
+    if not decided:
+        return INCONCLUSIVE
+    if len(decided) == len(holds) and all(decided):
         return SUPPORTED
-    return PARTLY if any(holds) else NOT_SUPPORTED
+    if len(decided) == len(holds) and not any(decided):
+        return NOT_SUPPORTED
+    return PARTLY
 
 
 def bullets(lines: Iterable[str]) -> str:

@@ -8,6 +8,7 @@ from fuzzyevo.report.claims.common import (
     GOAL_SHARE_NO_TRACTION,
     LARGE_A12,
     TRACTION,
+    TREND_EFFECT,
     TREND_WINDOW,
     Claim,
     abstractions,
@@ -66,7 +67,11 @@ def monolithic_no_traction(data: ReportData) -> Claim:
         curve = mean_curve(data, task, dims, "monolithic")
         goals = goal_share(runs)
         improving = trend(data, task, dims, "monolithic")
-        flat = improving is None or improving[1].p >= ALPHA
+        flat = (
+            improving is None
+            or improving[1].p >= ALPHA
+            or improving[1].median_difference < TREND_EFFECT
+        )
         parts = {"a": curve.max() < TRACTION, "b": flat, "c": goals <= GOAL_SHARE_NO_TRACTION}
         held = all(parts.values())
         holds.append(held)
@@ -93,7 +98,8 @@ def monolithic_no_traction(data: ReportData) -> Claim:
         f"holds for a (task, dims) when (a) the monolithic mean BoG validation fitness stays "
         f"below {TRACTION:g} in every generation, (b) the runs do not improve: the mean BoG "
         f"validation fitness of each run's last {TREND_WINDOW} generations against its first "
-        f"{TREND_WINDOW}, one-sided Wilcoxon signed-rank paired by run, p >= {ALPHA:g}, and "
+        f"{TREND_WINDOW}, one-sided Wilcoxon signed-rank paired by run, p >= {ALPHA:g}, or a "
+        f"median gain below {TREND_EFFECT:g} points (the smallest that counts as traction), and "
         f"(c) at most {GOAL_SHARE_NO_TRACTION:.0%} of the BoR rulesets' test episodes reach "
         f"the goal (fitness >= {GOAL_LEVEL:g}: +150 less the dense costs; a timeout scores "
         "at most 0). The share of runs with an effective BoR is shown beside them.",
