@@ -14,6 +14,8 @@ from typing import Literal
 import numpy as np
 from scipy import stats
 
+from fuzzyevo.report import rl_statistics
+
 #: The paper's "effective" level is about 140; 130 leaves room for noise.
 EFFECTIVE = 130.0
 ALPHA = 0.05
@@ -272,28 +274,25 @@ def fisher_exact(
 def iqm(values: Values) -> float:
     """The interquartile mean: the mean of the values left after dropping the lowest
     and the highest ``floor(n / 4)`` (scipy's ``trim_mean(x, 0.25)``; Agarwal et al.
-    2021, rliable's aggregate)."""
-    x = np.sort(np.asarray(values, dtype=float))
-    cut = len(x) // 4
-    return float(np.mean(x[cut : len(x) - cut]))
+    2021, rliable's aggregate). One definition: :func:`fuzzyevo.report.rl_statistics.iqm`."""
+    return rl_statistics.iqm(values)
 
 
 def stratified_bootstrap(
     strata: Sequence[Values],
-    statistic=iqm,
+    statistic: rl_statistics.Statistic = rl_statistics.pooled_iqm,
     rng: np.random.Generator | None = None,
     resamples: int = 10_000,
     confidence: float = 0.95,
 ) -> tuple[float, float, float]:
     """``statistic`` of all the values pooled, and its percentile bootstrap confidence
     interval, resampling with replacement within each stratum (a task: each keeps its
-    number of runs, as rliable does). Returns (point, low, high)."""
+    number of runs, as rliable does). Returns (point, low, high); the estimator is
+    :func:`fuzzyevo.report.rl_statistics.stratified_bootstrap_ci`, ``statistic`` in its
+    vectorised form."""
     rng = rng if rng is not None else np.random.default_rng(0)
-    arrays = [np.asarray(s, dtype=float) for s in strata]
-    point = statistic(np.concatenate(arrays))
-    samples = np.empty(resamples)
-    for b in range(resamples):
-        samples[b] = statistic(np.concatenate([a[rng.integers(0, len(a), len(a))] for a in arrays]))
-    tail = (1 - confidence) / 2
-    low, high = np.quantile(samples, [tail, 1 - tail])
-    return point, float(low), float(high)
+    by_task = {str(k): np.asarray(s, dtype=float) for k, s in enumerate(strata)}
+    found = rl_statistics.stratified_bootstrap_ci(
+        by_task, statistic, rng=rng, reps=resamples, confidence=confidence
+    )
+    return found.point, found.low, found.high
