@@ -254,7 +254,8 @@ class Survival:
     def at(self, t: ArrayLike) -> np.ndarray:
         """``S`` at each of ``t`` (right-continuous: the step at an event time is in)."""
         index = np.searchsorted(self.times, np.asarray(t, dtype=float), side="right") - 1
-        return np.where(index >= 0, self.survival[np.clip(index, 0, None)], 1.0)
+        steps = np.r_[1.0, self.survival]  # 1 before the first event (or with none)
+        return steps[index + 1]
 
 
 #: ``S <= 1/2`` with this slack: S is a product of fractions, and a curve exactly at
@@ -267,9 +268,7 @@ def _first_at_or_below_half(times: np.ndarray, curve: np.ndarray) -> float:
     return float(times[below[0]]) if below.size else float("inf")
 
 
-def kaplan_meier(
-    durations: ArrayLike, observed: ArrayLike, confidence: float = 0.95
-) -> Survival:
+def kaplan_meier(durations: ArrayLike, observed: ArrayLike, confidence: float = 0.95) -> Survival:
     """The product-limit estimate of the survival of ``durations``.
 
     ``observed[i]`` is true when run i reached the event at ``durations[i]`` and false
