@@ -12,7 +12,8 @@ agent-steps (no curve is extended past its budget). Then the Best-of-Run testing
 fitness per configuration (the interquartile mean, IQM, with a stratified bootstrap
 95% interval: runs resampled within each task, 10,000 times, with a seeded
 generator), the agent-steps each configuration's runs needed to first put an
-effective controller on the validation fold, and the wall time the runs took.
+effective controller on the validation fold, and the wall time the runs took. Last,
+the same runs in the statistics the RL field reports (:mod:`fuzzyevo.report.rl_field`).
 """
 
 from __future__ import annotations
@@ -247,6 +248,11 @@ def rl_section(
             "agent-steps of the axis by them.",
             "",
         ]
+    # rl_field reads this module's configurations: imported here, not at the top
+    from fuzzyevo.report.rl_field import field_section
+
+    baselines = queries.baselines(db, experiment_ids)
+    out += [field_section(configs, baselines, figures, np.random.default_rng(20261215)), ""]
     if versions:
         libraries = ", ".join(f"{k} {v}" for k, v in sorted(json.loads(versions[-1]).items()))
         out += [f"Learner libraries: {libraries}.", ""]
