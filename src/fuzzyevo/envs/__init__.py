@@ -3,10 +3,12 @@
 Importing this module registers, for every shipped task and world dims, an id
 ``fuzzyevo/<Task><dims>D-v0``: ``fuzzyevo/CaGs2D-v0``, ``fuzzyevo/CaGsRa3D-v0``,
 ``fuzzyevo/GoalSeek2D-v0``, ... (:data:`IDS`), made with
-``gymnasium.make(id, world=..., world_params=...)``, and for the tasks with a behavior
-hierarchy the action-abstracted variant ``fuzzyevo/CaGs2D-DOA-v0`` (the action is the
-DOAs of the hand-made primitives). What the observations, actions and rewards are:
-:mod:`fuzzyevo.envs.task_env`; many agents per call: :class:`TaskVectorEnv`
+``gymnasium.make(id, world=..., world_params=...)`` (and ``seed=S, split="train" |
+"validation" | "test"`` for a GE run's folds: :mod:`fuzzyevo.envs.splits`), and for the
+tasks with a behavior hierarchy the action-abstracted variant
+``fuzzyevo/CaGs2D-DOA-v0`` (the action, in [-1, 1], is the DOAs of the hand-made
+primitives as ``(a + 1) / 2``: :mod:`fuzzyevo.envs.actions`). What the observations,
+actions and rewards are: :mod:`fuzzyevo.envs.task_env`; many agents per call: :class:`TaskVectorEnv`
 (:mod:`fuzzyevo.envs.vector`); a fuzzy controller as a policy: :class:`FuzzyPolicy`.
 """
 
@@ -18,16 +20,22 @@ except ImportError as error:  # pragma: no cover - the rl extra is not installed
     raise ImportError("fuzzyevo.envs needs gymnasium: pip install 'fuzzyevo[rl]'") from error
 
 from fuzzyevo.behaviors.tasks import get_task
+from fuzzyevo.envs.actions import ACTIONS, action_of_doa, doa_of_action
 from fuzzyevo.envs.policy import FuzzyPolicy
-from fuzzyevo.envs.task_env import ACTIONS, TaskEnv, observation_names
+from fuzzyevo.envs.splits import SPLITS, SplitError
+from fuzzyevo.envs.task_env import TaskEnv, observation_names
 from fuzzyevo.envs.vector import TaskVectorEnv
 
 __all__ = [
     "ACTIONS",
     "IDS",
+    "SPLITS",
     "FuzzyPolicy",
+    "SplitError",
     "TaskEnv",
     "TaskVectorEnv",
+    "action_of_doa",
+    "doa_of_action",
     "env_id",
     "observation_names",
 ]

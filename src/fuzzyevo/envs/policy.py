@@ -6,10 +6,19 @@ task's hierarchy (``kind="hierarchy"``, the default when the task has one; anoth
 hierarchy with ``hierarchy=``) or a single ruleset giving the motor commands
 (``kind="single"``: a monolithic controller, or a primitive alone). With
 ``output="motor"`` it gives the motor commands (the action of ``action="motor"``
-environments); with ``output="doa"`` a hierarchy's DOAs of the root's children (the
-action of ``action="doa"`` environments). It evaluates the tree one state at a time
-with the batch kernel's operations (:func:`fuzzyevo.world.control.tree_commands`), so
-driving an environment with it gives the kernel's trajectory and fitness to the bit.
+environments); with ``output="doa"`` the action of ``action="doa"`` environments:
+the DOAs ``d`` of the root's children that the hierarchy's composite gives, as the
+actions ``2 d - 1`` that the environment maps back to them
+(:func:`fuzzyevo.envs.actions.action_of_doa`; :meth:`FuzzyPolicy.doas` gives the DOAs
+themselves). It evaluates the tree one state at a time with the batch kernel's
+operations (:func:`fuzzyevo.world.control.tree_commands`), so driving a motor
+environment with it gives the kernel's trajectory and fitness to the bit. In a DOA
+environment, ``env.step(policy(obs))`` is the kernel's episode wherever the round trip
+of the DOAs through the action is exact (a DOA of 0 or of at least 0.25; below it,
+within 2**-55, as no float action in [-1, 1] can hold a small DOA's every bit:
+:mod:`fuzzyevo.envs.actions`); ``env.unwrapped.step_doas(policy.doas(obs))`` gives
+the DOAs themselves and is the kernel's episode to the bit
+(:func:`fuzzyevo.rl.evaluate` steps a DOA FuzzyPolicy so).
 
 An observation has the sensed features only; the primitives' dynamic priorities, when
 a composite reads them, are computed from it as the kernel computes them.
@@ -25,6 +34,7 @@ import numpy as np
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import Task, get_task
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.envs.actions import action_of_doa
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import load_ruleset
 from fuzzyevo.world import sensors
@@ -73,6 +83,17 @@ class FuzzyPolicy:
         self.action_size = self._n_doa if output == "doa" else n_motor
 
     def __call__(self, observation: Any) -> np.ndarray:
+        """The action for ``observation`` (the module says which)."""
+        commands, doas = self._evaluate(observation)
+        return action_of_doa(doas) if self.output == "doa" else commands
+
+    def doas(self, observation: Any) -> np.ndarray:
+        """The DOAs of the root's children for ``observation`` (in [0, 1])."""
+        if self._n_doa == 0:
+            raise ValueError("a single ruleset has no DOAs")
+        return self._evaluate(observation)[1]
+
+    def _evaluate(self, observation: Any) -> tuple[np.ndarray, np.ndarray]:
         values = np.asarray(observation, dtype=np.float64)
         single = values.ndim == 1
         rows = np.atleast_2d(values)
@@ -86,8 +107,7 @@ class FuzzyPolicy:
         commands = np.zeros((n, len(motors(self.dims))))
         doas = np.zeros((n, self._n_doa))
         tree_commands(self._pack, self._tree, self._index, states, np.zeros((n, 0)), commands, doas)
-        out = doas if self.output == "doa" else commands
-        return out[0] if single else out
+        return (commands[0], doas[0]) if single else (commands, doas)
 
     def predict(
         self,

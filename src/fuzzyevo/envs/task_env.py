@@ -35,7 +35,10 @@ controller would read.)
 
 Action (a ``Box`` in [-1, 1], float64): the motor commands, as a controller's
 outputs: ``steer-dir`` (turn by ``-steer * max_turn``: negative turns left), in 3D
-``steer-dir-phi`` (pitch up by ``+steer * max_turn``), then ``steer-speed``.
+``steer-dir-phi`` (pitch up by ``+steer * max_turn``), then ``steer-speed`` (change
+the speed by ``steer-speed * max_speed_change``). The box is symmetric and the kernel's
+own range: an untrained zero-mean policy's first actions (all 0) go straight on at
+the start speed.
 
 Reward: Table 2's terms for the state the agent is in before it acts (minus
 ``distance_weight * min(goal distance / distance_cap, 1)`` and minus
@@ -47,20 +50,32 @@ collision; ``truncated``: ``max_steps`` steps.
 
 With ``action="doa"`` (the action-abstracted variant, ids ``fuzzyevo/CaGs2D-DOA-v0``
 and so on), the action is instead the degree of applicability of each of the
-hierarchy's top-level behaviors (``Box`` in [0, 1], in the hierarchy's order, e.g.
-``collision-avoidance-doa``, ``goal-seek-doa``): the hand-made primitives give the
-motor commands and the Center of Sums fuses them, as when the composite's rules give
-those DOAs (:mod:`fuzzyevo.world.control`).
+hierarchy's top-level behaviors (``Box`` in [-1, 1], in the hierarchy's order, e.g.
+``collision-avoidance-doa``, ``goal-seek-doa``), mapped affinely to the DOA
+``(a + 1) / 2`` (:func:`fuzzyevo.envs.actions.doa_of_action`, the one place the map
+is: -1 is DOA 0, 0 is DOA 0.5, 1 is DOA 1): the hand-made primitives give the motor
+commands and the Center of Sums fuses them, as when the composite's rules give those
+DOAs (:mod:`fuzzyevo.world.control`). An untrained zero-mean policy's first actions
+(all 0) are DOA 0.5 for every primitive: the equal-DOA composite.
+
+Splits: ``TaskEnv(..., seed=S, split="train" | "validation" | "test")`` (as
+``gym.make(ID, seed=S, split=...)``) draws only from the environments a GE run with
+seed ``S`` trains, validates or tests on (:mod:`fuzzyevo.envs.splits`; with
+``training_folds=8`` the training split is the 8 other folds); ``folds=[f, ...]``
+names the folds instead. ``seed`` chooses the folds only: the draws are seeded by
+``reset(seed=...)``. :attr:`TaskEnv.candidates` lists the split's environments (their
+indices among all of them, so ``info["environment"]`` is the GE run's index).
 
 ``reset(options={"environment": i})`` picks the task's standard environment ``i``
-(0-39); ``{"fold": f}`` draws one of fold ``f``'s from the seeded generator;
-``{"generated": True}`` makes a new one from the task's generator settings and the
-seeded generator (``reset(seed=s, options={"generated": True})`` is the same world
-for the same ``s``); no option draws one of all. The world (``world``: a preset
-name or :class:`~fuzzyevo.world.params.WorldParams`; ``world_params``: fields over
-it) is the constructor's, as are the environments (default: the task's standard
-ones). ``render_mode="rgb_array"``: :meth:`render` draws the environment and the
-path so far as the trajectory figures do (:func:`~fuzzyevo.viz.paths.render_frame`).
+(0-39, one of the split's); ``{"fold": f}`` draws one of fold ``f``'s (a fold of the
+split's) from the seeded generator; ``{"generated": True}`` makes a new one from the
+task's generator settings and the seeded generator (``reset(seed=s,
+options={"generated": True})`` is the same world for the same ``s``); no option draws
+one of the split's (of all, without a split). The world (``world``: a preset name or
+:class:`~fuzzyevo.world.params.WorldParams`; ``world_params``: fields over it) is the
+constructor's, as are the environments (default: the task's standard ones).
+``render_mode="rgb_array"``: :meth:`render` draws the environment and the path so far
+as the trajectory figures do (:func:`~fuzzyevo.viz.paths.render_frame`).
 """
 
 from __future__ import annotations
@@ -78,6 +93,9 @@ from fuzzyevo.behaviors.catalog import catalog
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import Task, get_task, task_environments
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.envs.actions import ACTION_HIGH, ACTION_LOW, ACTIONS, doa_of_action
+from fuzzyevo.envs.splits import SplitError, split_environments
+from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import agent_kernels, empty_agents
 from fuzzyevo.world.control import tree_commands
@@ -92,9 +110,6 @@ from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import COLLISION, GOAL, RUNNING, TIMEOUT
 
 __all__ = ["ACTIONS", "TaskEnv", "observation_names"]
-
-#: The action spaces: the motor commands, or the DOAs of the top-level behaviors.
-ACTIONS = ("motor", "doa")
 
 
 def observation_names(dims: int) -> tuple[str, ...]:
@@ -117,6 +132,10 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         action: str = "motor",
         hierarchy: str | Hierarchy | None = None,
+        seed: int | None = None,
+        split: str | None = None,
+        folds: Sequence[int] | None = None,
+        training_folds: int = DEFAULT_TRAINING_FOLDS,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode is 'rgb_array' or None, not {render_mode!r}")
@@ -138,6 +157,11 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self.environments = tuple(environments)
         if not self.environments or any(e.dims != self.dims for e in self.environments):
             raise ValueError(f"the environments must be {self.dims}D, and some")
+        #: the environments a reset draws from (a run's split, or all), by index
+        self.candidates = split_environments(
+            len(self.environments), seed, split, folds, training_folds
+        )
+        self.split = split
         self._env = env_arrays(EnvironmentBatch.of(list(self.environments)))
         self._world = self.task.scored(params).kernel_record()
         self._reset, self._step, self._steps = agent_kernels(sensors.user_sensors())
@@ -150,14 +174,15 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         self.motor_names = motors(self.dims)
         self.action_names = self.motor_names
-        low = -1.0
         if action == "doa":
             self._doa_setup(hierarchy)
-            low = 0.0
         elif hierarchy is not None:
             raise ValueError("a hierarchy is for action='doa' (the motor commands need none)")
-        self.action_low = low
-        self.action_space = spaces.Box(low, 1.0, (len(self.action_names),), dtype=np.float64)
+        # one symmetric box for both variants (fuzzyevo.envs.actions says why)
+        self.action_low, self.action_high = ACTION_LOW, ACTION_HIGH
+        self.action_space = spaces.Box(
+            ACTION_LOW, ACTION_HIGH, (len(self.action_names),), dtype=np.float64
+        )
         self._agents = empty_agents(1)  # the one agent (world.step.Agents)
         self._agent_steps = np.zeros(1, np.int64)
         self._states = np.zeros((1, len(features(self.dims))))
@@ -209,9 +234,12 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
                 raise ValueError("the reset option generated takes no environment or fold")
             return -1
         count = len(self.environments)
-        candidates = list(range(count))
+        candidates = list(self.candidates)
         if options.get("fold") is not None:
-            candidates = fold_indices(int(options["fold"]), count)
+            fold = set(fold_indices(int(options["fold"]), count))
+            candidates = [e for e in candidates if e in fold]
+            if not candidates:
+                raise SplitError(f"fold {options['fold']} is not in the {self.split} split")
         if options.get("environment") is not None:
             e = int(options["environment"])
             if e not in candidates:
@@ -279,7 +307,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             geometry(self.current_environment(), self.params.goal_radius), path, outcome, title
         )
 
-    def _checked(self, action: Any) -> np.ndarray:
+    def _checked(self, action: Any, given_doas: bool = False) -> np.ndarray:
         try:
             values = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
@@ -295,16 +323,17 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         if not np.all(np.isfinite(values)):
             raise ValueError(f"the action {values.tolist()} is not finite")
-        low = self.action_low
-        if np.any(values < low) or np.any(values > 1.0):
-            raise ValueError(f"{what} are in [{low:g}, 1], not {values.tolist()}")
+        low = 0.0 if given_doas else ACTION_LOW
+        if np.any(values < low) or np.any(values > ACTION_HIGH):
+            kind = "DOAs" if given_doas else ("DOA actions" if self.action == "doa" else what)
+            raise ValueError(f"{kind} are in [{low:g}, 1], not {values.tolist()}")
         if self.action == "doa":
             tree_commands(
                 self._pack,
                 self._tree,
                 -1,
                 self._states,
-                values[None, :],
+                values[None, :] if given_doas else doa_of_action(values[None, :]),
                 self._commands,
                 np.zeros((1, 0)),
             )
@@ -314,11 +343,27 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        return self._advance(action, given_doas=False)
+
+    def step_doas(
+        self, doas: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """:meth:`step` with the DOAs themselves (in [0, 1]) instead of the action that
+        maps to them, for a controller that gives DOAs
+        (:meth:`fuzzyevo.envs.FuzzyPolicy.doas`): no rounding in between, so the
+        episode is the batch kernel's to the bit (``action="doa"`` only)."""
+        if self.action != "doa":
+            raise ValueError("step_doas is for action='doa' environments")
+        return self._advance(doas, given_doas=True)
+
+    def _advance(
+        self, action: Any, given_doas: bool
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._ended != RUNNING:
             raise gym.error.ResetNeeded(
                 "the episode has ended (or never began): call reset() before step()"
             )
-        values = self._checked(action)
+        values = self._checked(action, given_doas)
         e, env = self._arrays
         ended, terminal, step_term = self._step(
             self._agents,

@@ -9,8 +9,11 @@ the same actions goes, to the bit). Episodes reset themselves in the step that e
 them (``autoreset_mode`` SAME_STEP): that step returns the new episode's first
 observation, and ``infos["final_obs"][i]`` / ``infos["final_info"][i]`` the ended
 one's last (masked by ``infos["_final_obs"]``). A reset draws each agent's
-environment from the candidates (all the environments, or fold ``f``'s after
-``reset(options={"fold": f})``) with the vector environment's seeded generator.
+environment from the candidates (the split's environments, :attr:`TaskEnv.candidates`:
+all of them without a split; or fold ``f``'s of them after ``reset(options={"fold":
+f})``) with the vector environment's seeded generator. The actions are
+:class:`TaskEnv`'s, in the same symmetric box (a DOA action ``a`` is DOA ``(a + 1) /
+2``: :func:`fuzzyevo.envs.actions.doa_of_action`).
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from fuzzyevo.envs.actions import ACTION_HIGH, ACTION_LOW, doa_of_action
+from fuzzyevo.envs.splits import SplitError
 from fuzzyevo.envs.task_env import TaskEnv
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import empty_agents
@@ -59,7 +64,7 @@ class TaskVectorEnv(VectorEnv):
         self._terminal = np.zeros(n)
         self._step_term = np.zeros(n)
         self._commands = np.zeros((n, len(one.motor_names)))
-        self._candidates = list(range(len(one.environments)))
+        self._candidates = list(one.candidates)
         self._started = False
 
     def _start(self, i: int) -> None:
@@ -98,7 +103,12 @@ class TaskVectorEnv(VectorEnv):
             raise ValueError(f"unknown reset options {sorted(set(options) - {'fold'})} (fold)")
         count = len(self.one.environments)
         fold = options.get("fold")
-        self._candidates = list(range(count)) if fold is None else fold_indices(int(fold), count)
+        self._candidates = list(self.one.candidates)
+        if fold is not None:
+            chosen = set(fold_indices(int(fold), count))
+            self._candidates = [e for e in self._candidates if e in chosen]
+            if not self._candidates:
+                raise SplitError(f"fold {fold} is not in the {self.one.split} split")
         for i in range(self.num_envs):
             self._start(i)
         self._started = True
@@ -114,16 +124,15 @@ class TaskVectorEnv(VectorEnv):
             )
         if not np.all(np.isfinite(values)):
             raise ValueError("an action is not finite")
-        low = one.action_low
-        if np.any(values < low) or np.any(values > 1.0):
-            raise ValueError(f"the actions are in [{low:g}, 1]")
+        if np.any(values < ACTION_LOW) or np.any(values > ACTION_HIGH):
+            raise ValueError("the actions are in [-1, 1]")
         if one.action == "doa":
             tree_commands(
                 one._pack,
                 one._tree,
                 -1,
                 self._rows,
-                values,
+                doa_of_action(values),
                 self._commands,
                 np.zeros((self.num_envs, 0)),
             )

@@ -29,9 +29,9 @@ import numpy as np
 
 from fuzzyevo.behaviors.tasks import get_task
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.folds import seed_folds
 from fuzzyevo.registry import Registry
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
-from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.params import WorldParams
 
 #: The action spaces a learner acts in: the motor commands, or the DOAs of the
@@ -159,7 +159,8 @@ class RLSpec:
 
     @property
     def folds(self) -> tuple[int, int, int]:
-        return (self.seed % FOLDS, (self.seed + 1) % FOLDS, (self.seed + 2) % FOLDS)
+        """The seed's (training, validation, testing) folds (:mod:`fuzzyevo.experiment.folds`)."""
+        return seed_folds(self.seed)
 
     @property
     def label(self) -> str:

@@ -13,9 +13,9 @@ import numpy as np
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
 from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.experiment.folds import seed_folds
 from fuzzyevo.store.migrations import STORED_GENERATIONS_PER_TASK
 from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
-from fuzzyevo.world.environments import FOLDS
 from fuzzyevo.world.fusion import DEFAULT_FUSION
 from fuzzyevo.world.params import WorldParams
 
@@ -140,7 +140,8 @@ class RunSpec:
 
     @property
     def folds(self) -> tuple[int, int, int]:
-        return (self.seed % FOLDS, (self.seed + 1) % FOLDS, (self.seed + 2) % FOLDS)
+        """The seed's (training, validation, testing) folds (:mod:`fuzzyevo.experiment.folds`)."""
+        return seed_folds(self.seed)
 
     @property
     def label(self) -> str:

@@ -14,12 +14,14 @@ from fuzzyevo.envs import FuzzyPolicy, TaskEnv, TaskVectorEnv  # noqa: E402
 from fuzzyevo.world.environments import EnvironmentBatch  # noqa: E402
 
 
-def episode(env, policy, e):
-    """One episode in environment ``e``: (fitness by the kernel's sum, return, steps)."""
+def episode(env, policy, e, step=None):
+    """One episode in environment ``e``: (fitness by the kernel's sum, return, steps);
+    ``step``: how to step with the policy's output (default ``env.step``)."""
+    step = step or env.step
     observation, _ = env.reset(options={"environment": e})
     total, done = 0.0, False
     while not done:
-        observation, reward, terminated, truncated, info = env.step(policy(observation))
+        observation, reward, terminated, truncated, info = step(policy(observation))
         total += reward
         done = terminated or truncated
     return info["fitness"], total, info["steps"], info["outcome"]
@@ -34,7 +36,9 @@ def kernel(task, dims, kind, ruleset, env, picked):
 @pytest.mark.parametrize(("task", "dims"), [("ca-gs", 2), ("ca-gs-ra", 2), ("ca-gs-ra", 3)])
 def test_a_hierarchy_as_a_policy_is_the_kernel_to_the_bit(task, dims):
     """The example composite as a FuzzyPolicy in the motor environment, and as DOAs
-    in the action-abstracted one: the kernel's steps, outcome and fitness, to the bit."""
+    in the action-abstracted one (given as DOAs, ``step_doas``): the kernel's steps,
+    outcome and fitness, to the bit; as actions through the [-1, 1] map (``step``), to
+    within the map's rounding of DOAs below 0.25."""
     composite = example_composite(get_task(task), dims)
     picked = [0, 5, 12, 26]
     motor_env = TaskEnv(task, dims)
@@ -43,12 +47,15 @@ def test_a_hierarchy_as_a_policy_is_the_kernel_to_the_bit(task, dims):
     motor = FuzzyPolicy(task, dims, composite)
     doas = FuzzyPolicy(task, dims, composite, output="doa")
     assert doas.action_size == doa_env.action_space.shape[0]
+    exact = (doa_env.step_doas, doas.doas)
     for a, e in enumerate(picked):
-        for env, policy in ((motor_env, motor), (doa_env, doas)):
-            fitness, total, steps, _ = episode(env, policy, e)
+        for env, policy, step in ((motor_env, motor, None), (doa_env, exact[1], exact[0])):
+            fitness, total, steps, _ = episode(env, policy, e, step)
             assert fitness == result.fitness[a]
             assert steps == result.steps[a]
             assert total == pytest.approx(fitness, rel=1e-12, abs=1e-9)
+        fitness, _, steps, _ = episode(doa_env, doas, e)
+        assert fitness == pytest.approx(result.fitness[a], rel=1e-9)
 
 
 def test_a_single_ruleset_as_a_policy_is_the_kernel_to_the_bit():
@@ -121,8 +128,10 @@ def test_bad_arguments_are_clear_errors():
         TaskEnv("ca-gs", 2, render_mode="human")
     env = TaskEnv("ca-gs", 2, action="doa")
     env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"DOA actions are in \[-1, 1\]"):
+        env.step([-1.5, 1.0])
     with pytest.raises(ValueError, match=r"DOAs are in \[0, 1\]"):
-        env.step([-0.5, 1.0])
+        env.step_doas([-0.5, 1.0])
     with pytest.raises(ValueError, match="generated takes no"):
         env.reset(options={"generated": True, "fold": 2})
     with pytest.raises(gym.error.NameNotFound):
