@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -49,6 +49,9 @@ class Learner:
     defaults: Mapping[str, float | int]  # the hyperparameters it takes, with defaults
     advance: Callable[..., RLOutcome]
     description: str = ""
+    #: named settings of the hyperparameters (a block's ``setting = NAME``), each
+    #: giving every hyperparameter: e.g. ``sb3-defaults``, the library's own
+    settings: Mapping[str, Mapping[str, float | int]] = field(default_factory=dict)
 
 
 def _checked(name: str, learner: object) -> Learner:
@@ -115,7 +118,21 @@ class RLParams:
 
     @property
     def evaluations(self) -> int:
+        """The training intervals (the curve has one point more: the untrained policy)."""
         return -(-self.budget // self.eval_every)
+
+    def with_setting(self, algorithm: str, name: str, **over: float | int) -> RLParams:
+        """These parameters with learner ``algorithm``'s named setting ``name`` (e.g.
+        ``sb3-defaults``) as the hyperparameters, ``over`` over it: what a block's
+        ``setting = NAME`` gives."""
+        settings = get_learner(algorithm).settings
+        if name not in settings:
+            raise LearnerError(
+                f"unknown setting {name!r} of {algorithm} (choose from "
+                f"{', '.join(sorted(settings)) or 'none'})"
+            )
+        values = {**settings[name], **over}
+        return replace(self, hyperparameters=tuple(sorted(values.items())))
 
     def as_dict(self) -> dict:
         return {

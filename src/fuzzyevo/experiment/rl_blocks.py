@@ -13,6 +13,7 @@
     n_envs = 16                        # agents per vector-environment call
     [block.rl.ppo]                     # hyperparameters over the learner's defaults
     learning_rate = 0.0003
+    # setting = "sb3-defaults"         # or over a named setting: sb3's own defaults
 
 A block's controllers are all GE controllers or all learners. Learner blocks take
 the block keys ``tasks``, ``dims``, ``seeds``, ``world``, ``environments`` /
@@ -69,6 +70,8 @@ def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
     if not isinstance(own, dict):
         raise fail(f"{where}.{algorithm}", "must be a table")
     defaults = known[algorithm].defaults
+    if "setting" in own:
+        own = _setting(fail, f"{where}.{algorithm}.setting", own, known[algorithm].settings)
     for key, value in own.items():
         if key not in defaults:
             raise fail(
@@ -88,6 +91,17 @@ def _params(fail: Fail, where: str, table: Any, algorithm: str) -> RLParams:
         return RLParams(**schedule, hyperparameters=tuple(sorted(own.items())))
     except FuzzyevoError as error:
         raise fail(where, str(error)) from None
+
+
+def _setting(fail: Fail, where: str, own: dict, settings: Any) -> dict:
+    """A table with ``setting = NAME``: the named setting's hyperparameters, then the
+    table's own keys over them."""
+    name = own["setting"]
+    if not isinstance(name, str) or name not in settings:
+        near = did_you_mean(name, settings) if isinstance(name, str) else ""
+        allowed = ", ".join(sorted(settings)) or "none"
+        raise fail(where, f"unknown setting {name!r}{near} (choose from {allowed})")
+    return {**settings[name], **{k: v for k, v in own.items() if k != "setting"}}
 
 
 def learner_specs(

@@ -1,8 +1,9 @@
 """The report's section on learner runs (reinforcement learning) against GE.
 
 Read from the database through :mod:`fuzzyevo.store.queries` only: the learner
-runs' learning curves (the deterministic policy's mean validation fitness after each
-evaluation interval, against the training agent-steps consumed) and the GE runs'
+runs' learning curves (the deterministic policy's mean validation fitness untrained,
+at agent-step 0, then after each evaluation interval, against the training
+agent-steps consumed; on the logarithmic axis the untrained level is drawn from 1) and the GE runs'
 (each generation's Best-of-Generation validation fitness, against the cumulative
 agent-steps the run simulated: ``generations.simulated_steps``, the training
 episodes of the distinct phenotypes not seen before in the run and the BoG's

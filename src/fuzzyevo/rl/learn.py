@@ -1,12 +1,15 @@
 """PPO and SAC (stable-baselines3) on a task, one evaluation interval per call.
 
 :func:`advance` is the learners' ``advance`` (:mod:`fuzzyevo.experiment.learners`):
-from the run's last checkpoint (none: a new model), train ``eval_every`` agent-steps on
-the training fold's environments with ``n_envs`` agents per call (:class:`TaskVecEnv`),
-score the deterministic policy on each validation environment (the episode's return,
-which is the controller's fitness there), keep the model if its mean validation
-fitness beats the best so far, and once the budget is spent score that Best-of-Run
-on the testing fold.
+from the run's last checkpoint (none: a new model, whose untrained policy is scored on
+the validation fold first, as evaluation 0 at agent-step 0), train ``eval_every``
+agent-steps on the training fold's environments with ``n_envs`` agents per call
+(:class:`TaskVecEnv`), score the deterministic policy on each validation environment
+(the episode's return, which is the controller's fitness there;
+:func:`fuzzyevo.rl.evaluation.run_episodes`), keep the model if its mean validation
+fitness beats the best so far (the untrained policy included), and once the budget is
+spent score that Best-of-Run on the testing fold. Evaluation ``k`` of the curve is the
+policy after ``k`` intervals.
 
 Every interval starts the same way, killed or not: the model (and SAC's replay
 buffer) loaded from the checkpoint's bytes, torch, numpy, Python's ``random`` and the
@@ -31,6 +34,7 @@ import numpy as np
 from fuzzyevo.behaviors.tasks import get_task, task_environments
 from fuzzyevo.envs import TaskEnv
 from fuzzyevo.experiment.learners import RLOutcome, RLRecord, RLResult, RLSpec, RLState
+from fuzzyevo.rl.evaluation import run_episodes
 from fuzzyevo.rl.vec_env import TaskVecEnv
 from fuzzyevo.world.environments import Environment, fold_indices
 
@@ -126,21 +130,7 @@ def evaluate(
         )
         for _ in indices
     ]
-    observations = np.stack(
-        [env.reset(options={"environment": i})[0] for env, i in zip(envs, indices, strict=True)]
-    )
-    fitness: list[float | None] = [None] * len(envs)
-    while any(f is None for f in fitness):
-        actions, _ = model.predict(observations, deterministic=True)
-        for k, env in enumerate(envs):
-            if fitness[k] is not None:
-                continue
-            action = np.clip(np.asarray(actions[k], np.float64), env.action_low, 1.0)
-            observation, _, terminated, truncated, info = env.step(action)
-            observations[k] = observation
-            if terminated or truncated:
-                fitness[k] = float(info["fitness"])
-    return tuple(float(f) for f in fitness if f is not None)
+    return run_episodes(model, envs, indices).fitness
 
 
 def advance(
@@ -153,11 +143,12 @@ def advance(
 
     started = time.perf_counter()
     torch.set_num_threads(1)  # one torch thread per worker, whatever ``threads`` says
-    evaluation = 0 if state is None else state.evaluations
-    seed = spec.piece_seed(evaluation)
+    interval = 0 if state is None else state.evaluations  # intervals done so far
+    seed = spec.piece_seed(interval)
     set_random_seed(seed)
     environments = _environments(spec)
     train, validation, test = spec.folds
+    validation_fold = fold_indices(validation, len(environments))
     env = TaskVecEnv(
         spec.rl.n_envs,
         spec.task,
@@ -168,22 +159,31 @@ def advance(
         environments=environments,
         action=spec.action,
     )
+    records: list[RLRecord] = []
     if state is None:
         model = _new_model(spec, env, seed)
         done = 0
+        # the untrained policy, scored before any learning (a deterministic forward
+        # pass draws no random numbers, so the training that follows is unchanged)
+        untrained = evaluate(model, spec, environments, validation_fold)
+        records.append(RLRecord(0, 0, float(np.mean(untrained)), untrained, None, 0, 0.0))
+        state = RLState(0, 0, b"", _save(model), 0, 0, records[0].validation, untrained)
+        records[0] = replace(records[0], seconds=time.perf_counter() - started)
     else:
         model = load_model(spec, state.model, env)
         if state.buffer is not None:
             model.load_replay_buffer(io.BytesIO(state.buffer))
         model.set_random_seed(seed)
         done = state.agent_steps
+    trained_from = time.perf_counter()
     steps = min(spec.rl.eval_every, spec.rl.budget - done)
     env.returns.clear()
     model.learn(steps, reset_num_timesteps=False, progress_bar=False)
     agent_steps = int(model.num_timesteps)
-    per_env = evaluate(model, spec, environments, fold_indices(validation, len(environments)))
+    per_env = evaluate(model, spec, environments, validation_fold)
     mean = float(np.mean(per_env))
     returns = list(env.returns)
+    evaluation = interval + 1  # the policy after this many intervals
     record = RLRecord(
         evaluation,
         agent_steps,
@@ -194,8 +194,8 @@ def advance(
         0.0,
     )
     current = _save(model)
-    best = state if state is not None else None
-    if best is None or mean > best.best_validation:
+    best = state
+    if mean > best.best_validation:
         best_fields = (current, evaluation, agent_steps, mean, per_env)
     else:
         best_fields = (
@@ -206,7 +206,7 @@ def advance(
             best.best_validation_per_env,
         )
     new_state = RLState(
-        evaluation + 1,
+        interval + 1,
         agent_steps,
         current,
         best_fields[0],
@@ -230,6 +230,6 @@ def advance(
             new_state.best_model,
         )
     seconds = time.perf_counter() - started
-    record = replace(record, seconds=seconds)
+    records.append(replace(record, seconds=time.perf_counter() - trained_from))
     assert math.isfinite(mean)
-    return RLOutcome(run_id, new_state, [record], result, seconds, os.getpid(), versions())
+    return RLOutcome(run_id, new_state, records, result, seconds, os.getpid(), versions())

@@ -119,6 +119,52 @@ def test_learners_train_on_the_adapter():
     assert np.any(ppo.rollout_buffer.rewards != 0)  # and PPO's last rollout had them too
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+def test_a_run_scores_its_untrained_policy_at_agent_step_0_first(algorithm):
+    """The first point of every run's curve is the model it starts from, before any
+    training, scored on the validation fold; the training that follows is the same as
+    without it (the evaluation draws no random numbers)."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    from fuzzyevo import rl
+    from fuzzyevo.experiment.learners import RLParams, RLSpec
+    from fuzzyevo.rl import learn
+
+    small = {
+        "ppo": {"n_steps": 32, "batch_size": 64, "n_epochs": 1},
+        "sac": {"learning_starts": 64},
+    }
+    params = RLParams(256, 128, 4, tuple(sorted(small[algorithm].items())))
+    spec = RLSpec("ca-gs-ra", 2, algorithm, "doa", 3, params)
+    outcome = learn.advance(0, spec, None)
+    first, trained = outcome.records
+    assert (first.evaluation, first.agent_steps, first.episodes) == (0, 0, 0)
+    assert (trained.evaluation, trained.agent_steps) == (1, 128)
+    assert outcome.state.evaluations == 1  # one interval done: the next job's seed
+    seed = spec.piece_seed(0)
+    set_random_seed(seed)
+    env = TaskVecEnv(4, "ca-gs-ra", 2, fold=3, seed=seed, action="doa")
+    untrained = learn._new_model(spec, env, seed)
+    expected = rl.evaluate(untrained, "fuzzyevo/CaGsRa2D-DOA-v0", seed=3, split="validation")
+    assert first.validation_per_env == expected.fitness
+    assert first.validation == expected.mean
+    # and the interval trained from it as it would have without that evaluation
+    monkey = pytest.MonkeyPatch()
+    monkey.setattr(learn, "evaluate", lambda model, *args: (0.0,) * 4)
+    try:
+        quiet = learn.advance(0, spec, None)
+    finally:
+        monkey.undo()
+    # (the zips differ in their timestamps: compare the weights)
+    weights = [
+        learn.load_model(spec, s.model).policy.state_dict() for s in (quiet.state, outcome.state)
+    ]
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
 def _write(tmp_path: Path, text: str, name: str = "rl.toml") -> Path:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
@@ -145,7 +191,8 @@ def test_tiny_ppo_run_through_the_cli_the_store_and_the_report(tmp_path, capsys)
     assert all(r[8] > 1000 for r in runs) and left == 0
     for run_id, *_ in runs:
         points = [c for c in curve if c[0] == run_id]
-        assert [p[1] for p in points] == [0, 1] and [p[2] for p in points] == [512, 1024]
+        # the untrained policy first, at agent-step 0 (issue 24), then each interval's
+        assert [p[1] for p in points] == [0, 1, 2] and [p[2] for p in points] == [0, 512, 1024]
     out = tmp_path / "report"
     assert main(["report", str(db), "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
@@ -187,7 +234,9 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
     parts = tmp_path / "parts.db"
     assert run_experiment(experiment, str(parts), workers=1).interrupted
     with sqlite3.connect(parts) as connection:
-        assert connection.execute("SELECT count(*) FROM rl_curves").fetchone()[0] == 1
+        # the first job's checkpoint holds the untrained policy's point and the first
+        # interval's
+        assert connection.execute("SELECT count(*) FROM rl_curves").fetchone()[0] == 2
         assert connection.execute("SELECT count(*) FROM rl_checkpoints").fetchone()[0] == 1
     monkeypatch.setattr(Store, "save_progress", original)
     assert run_experiment(experiment, str(parts), workers=1).finished_now == 1
