@@ -267,7 +267,26 @@ SHELL = {
     TEST_JOB: "test_the_test_job_is_what_ci_runs",
     "fuzzyevo reproduce --quick": "test_the_main_job_runs_in_a_clean_copy_from_a_cold_cache",
     "fuzzyevo reproduce": "test_the_whole_reproduction_starts_and_stops_cleanly",
+    "python -m fuzzyevo.rl.throughput --seconds 10": "test_the_throughput_command_runs",
 }
+
+
+@pytest.mark.slow
+def test_the_throughput_command_runs(capsys):
+    """The README's throughput command (timed for 0.2 s a rate, not 10), and the
+    README's table names every rate it prints, with a number."""
+    pytest.importorskip("stable_baselines3")
+    from fuzzyevo.rl import throughput
+
+    words = next(line for line in shell_lines() if "fuzzyevo.rl.throughput" in line).split()
+    assert words[:3] == ["python", "-m", "fuzzyevo.rl.throughput"] and words[-2] == "--seconds"
+    assert throughput.main([*words[3:-1], "0.2"]) == 0
+    rows = capsys.readouterr().out.splitlines()[2:]
+    assert len(rows) == 8
+    for row in rows:
+        what, action = row[:24].strip(), row[24:32].strip()
+        quoted = re.search(rf"^\| {re.escape(what)} \| {action} \| [\d,]+ \|$", README, re.M)
+        assert quoted, f"the README's throughput table has no row {what!r} {action!r}"
 
 
 def test_every_shell_line_of_the_readme_is_run_here():

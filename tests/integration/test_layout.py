@@ -29,7 +29,7 @@ ALLOWED: dict[str, set[str]] = {
     "experiment": {"fuzzy", "ge", "world", "behaviors", "store"},
     "viz": {"fuzzy", "world"},
     "report": {"fuzzy", "world", "behaviors", "experiment", "store", "viz"},
-    "envs": {"fuzzy", "world", "behaviors", "viz"},
+    "envs": {"fuzzy", "world", "behaviors", "experiment", "viz"},
     "rl": {"fuzzy", "world", "behaviors", "experiment", "store", "envs"},
     "bench_sketch": set(),
     "bench": {"fuzzy", "ge", "world", "behaviors", "experiment", "store", "bench_sketch"},

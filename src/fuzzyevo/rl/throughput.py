@@ -1,10 +1,12 @@
 """What an agent-step costs a learner: ``python -m fuzzyevo.rl.throughput``.
 
-Three rates on one torch thread, in agent-steps per second of wall time: the vector
+Rates on one torch thread, in agent-steps per second of wall time: the vector
 environment alone (:class:`TaskVecEnv`, uniform random actions from a seeded
-generator, ``n_envs`` agents per call), and PPO's and SAC's ``learn`` on it with the
+generator, ``n_envs`` agents per call), PPO's and SAC's ``learn`` on it with the
 hyperparameters of :data:`fuzzyevo.rl.LEARNER_DEFAULTS` (their rollouts, gradient
-steps and replay included; no evaluation, no checkpoint). Each is timed for about
+steps and replay included; no evaluation, no checkpoint), and the obvious path a new
+user takes, ``PPO("MlpPolicy", gym.make(ID))`` with sb3's defaults (sb3 wraps the one
+environment in its ``DummyVecEnv``: one agent per call). Each is timed for about
 ``--seconds`` after a short warm-up (numba's compilation and sb3's set-up are not
 counted). On a shared machine the numbers move with the load.
 """
@@ -73,6 +75,27 @@ def learning_rate(spec: RLSpec, seconds: float) -> float:
     return steps / (time.perf_counter() - started)
 
 
+def gym_make_rate(spec: RLSpec, seconds: float) -> float:
+    """PPO with sb3's defaults on one ``gym.make`` environment of the spec's task."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from fuzzyevo.envs import env_id
+
+    torch.set_num_threads(1)
+    env = gym.make(env_id(spec.task, spec.dims, spec.action), seed=spec.seed, split="train")
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")
+    chunk = 2048  # sb3's default rollout: one update per chunk
+    model.learn(chunk)  # warm-up
+    steps, started = 0, time.perf_counter()
+    while time.perf_counter() - started < seconds:
+        before = model.num_timesteps
+        model.learn(chunk, reset_num_timesteps=False)
+        steps += model.num_timesteps - before
+    return steps / (time.perf_counter() - started)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m fuzzyevo.rl.throughput")
     parser.add_argument("--task", default="ca-gs-ra")
@@ -93,6 +116,10 @@ def main(argv: list[str] | None = None) -> int:
             spec = RLSpec(args.task, args.dims, algorithm, action, 0, params)
             rate = learning_rate(spec, args.seconds)
             print(f"{algorithm.upper()} learning{'':12}{action:6}  {rate:13,.0f}")
+    for action in ("motor", "doa"):
+        spec = RLSpec(args.task, args.dims, "ppo", action, 0, params)
+        rate = gym_make_rate(spec, args.seconds)
+        print(f"PPO gym.make, 1 agent   {action:6}  {rate:13,.0f}")
     return 0
 
 

@@ -12,7 +12,11 @@ steps) feeds sb3's episode statistics as its ``Monitor`` would.
 
 ``reset()`` draws every agent's environment from ``fold`` (the training fold: the
 candidates that :meth:`TaskVectorEnv.reset` takes), seeded by ``seed`` the first time
-and by the environment's own generator after that.
+and by the environment's own generator after that. ``split="train"`` (or
+``"validation"``, ``"test"``) draws from that split of a GE run with seed ``seed``
+instead (:mod:`fuzzyevo.envs.splits`): ``TaskVecEnv(16, "ca-gs-ra", 2, seed=0,
+split="train")`` trains where a GE run of seed 0 does. The actions are the
+environment's, in [-1, 1] (a DOA action ``a`` is DOA ``(a + 1) / 2``).
 """
 
 from __future__ import annotations
@@ -39,8 +43,11 @@ class TaskVecEnv(VecEnv):
         dims: int,
         fold: int | None = None,
         seed: int | None = None,
+        split: str | None = None,
         **kwargs: Any,
     ) -> None:
+        if split is not None:  # the run's seed picks the split's folds too
+            kwargs.update(seed=seed, split=split)
         self.vector = TaskVectorEnv(num_envs, task, dims, **kwargs)
         self.fold = fold
         self.render_mode = None

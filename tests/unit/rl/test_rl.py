@@ -75,6 +75,18 @@ def test_adapter_is_the_vector_environment_in_sb3_terms():
     assert len(ours.returns) == truncations + terminations
 
 
+def test_the_adapter_takes_a_runs_split():
+    """``split=`` with ``seed=``: the run's folds (seed 3 trains on fold 3), the same
+    draws as naming the fold."""
+    by_split = TaskVecEnv(6, "ca-gs-ra", 2, seed=3, split="train")
+    by_fold = TaskVecEnv(6, "ca-gs-ra", 2, fold=3, seed=3)
+    np.testing.assert_array_equal(by_split.reset(), by_fold.reset())
+    assert {i["environment"] for i in by_split.reset_infos} <= {12, 13, 14, 15}
+    tested = TaskVecEnv(6, "ca-gs-ra", 2, seed=3, split="test")
+    tested.reset()
+    assert {i["environment"] for i in tested.reset_infos} <= {20, 21, 22, 23}
+
+
 def _parameters(policy) -> list:
     return [p.detach().clone() for p in policy.parameters()]
 
