@@ -272,6 +272,11 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
         (("budget = 1024", "budget = -5"), "block[0].rl.budget", ">= 1"),
         (("eval_every = 512", "eval_every = 1.5"), "block[0].rl.eval_every", "whole"),
         (("n_steps = 64", "n_step = 64"), "block[0].rl.ppo", "'n_step'"),
+        (
+            ("n_epochs = 1", 'setting = "sb3-default"'),
+            "block[0].rl.ppo.setting",
+            "unknown setting 'sb3-default' (did you mean 'sb3-defaults'?)",
+        ),
         (("[block.rl]", "ge = { population = 5 }\n[block.rl]"), "block[0].ge", "GE blocks"),
     ],
 )
@@ -286,6 +291,13 @@ def test_bad_learner_blocks_are_one_line_naming_the_file_and_key(
     assert len(err.splitlines()) == 1, err
     assert str(path) in err and where in err and says in err, err
     assert not (tmp_path / "x.db").exists()
+
+
+def test_a_named_setting_gives_sb3s_defaults_under_the_tables_own_keys():
+    experiment = parse_experiment(TINY.replace("n_epochs = 1", 'setting = "sb3-defaults"'))
+    hyperparameters = dict(experiment.learner_runs[0].rl.hyperparameters)
+    assert hyperparameters["n_epochs"] == 10 and hyperparameters["gae_lambda"] == 0.95  # sb3's
+    assert hyperparameters["n_steps"] == 64 and hyperparameters["batch_size"] == 128  # the table's
 
 
 def test_rl_keys_in_a_ge_block_are_refused(tmp_path, capsys):
