@@ -68,14 +68,15 @@ indices among all of them, so ``info["environment"]`` is the GE run's index).
 
 ``reset(options={"environment": i})`` picks the task's standard environment ``i``
 (0-39, one of the split's); ``{"fold": f}`` draws one of fold ``f``'s (a fold of the
-split's) from the seeded generator; ``{"generated": True}`` makes a new one from the
-task's generator settings and the seeded generator (``reset(seed=s,
-options={"generated": True})`` is the same world for the same ``s``); no option draws
-one of the split's (of all, without a split). The world (``world``: a preset name or
-:class:`~fuzzyevo.world.params.WorldParams`; ``world_params``: fields over it) is the
-constructor's, as are the environments (default: the task's standard ones).
-``render_mode="rgb_array"``: :meth:`render` draws the environment and the path so far
-as the trajectory figures do (:func:`~fuzzyevo.viz.paths.render_frame`).
+split's; ``{"fold": [f, g, ...]}``: one of those folds') from the seeded generator;
+``{"generated": True}`` makes a new one from the task's generator settings and the
+seeded generator (``reset(seed=s, options={"generated": True})`` is the same world for
+the same ``s``); no option draws one of the split's (of all, without a split). The
+world (``world``: a preset name or :class:`~fuzzyevo.world.params.WorldParams`;
+``world_params``: fields over it) is the constructor's, as are the environments
+(default: the task's standard ones). ``render_mode="rgb_array"``: :meth:`render` draws
+the environment and the path so far as the trajectory figures do
+(:func:`~fuzzyevo.viz.paths.render_frame`).
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import agent_kernels, empty_agents
 from fuzzyevo.world.control import tree_commands
-from fuzzyevo.world.environments import Environment, EnvironmentBatch, fold_indices, generate
+from fuzzyevo.world.environments import Environment, EnvironmentBatch, folds_indices, generate
 from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.generators import task_world
@@ -115,6 +116,17 @@ __all__ = ["ACTIONS", "TaskEnv", "observation_names"]
 def observation_names(dims: int) -> tuple[str, ...]:
     """The feature at each index of the observation (the table above)."""
     return sensors.sensed_features(dims)
+
+
+def _ranges(indices: list[int]) -> str:
+    """``0..3`` for one fold's environments, ``0..3, 12..15`` for several folds'."""
+    runs: list[list[int]] = []
+    for i in indices:
+        if runs and i == runs[-1][1] + 1:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return ", ".join(f"{a}..{b}" for a, b in runs)
 
 
 class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -235,15 +247,17 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             return -1
         count = len(self.environments)
         candidates = list(self.candidates)
-        if options.get("fold") is not None:
-            fold = set(fold_indices(int(options["fold"]), count))
-            candidates = [e for e in candidates if e in fold]
+        fold = options.get("fold")
+        if fold is not None:
+            folds = [int(f) for f in fold] if isinstance(fold, list | tuple) else int(fold)
+            chosen = set(folds_indices(folds, count))
+            candidates = [e for e in candidates if e in chosen]
             if not candidates:
-                raise SplitError(f"fold {options['fold']} is not in the {self.split} split")
+                raise SplitError(f"fold {fold} is not in the {self.split} split")
         if options.get("environment") is not None:
             e = int(options["environment"])
             if e not in candidates:
-                raise ValueError(f"environment {e} is not among {candidates[0]}..{candidates[-1]}")
+                raise ValueError(f"environment {e} is not among {_ranges(candidates)}")
             return e
         return int(candidates[int(self.np_random.integers(len(candidates)))])
 

@@ -11,7 +11,8 @@ observation, and ``infos["final_obs"][i]`` / ``infos["final_info"][i]`` the ende
 one's last (masked by ``infos["_final_obs"]``). A reset draws each agent's
 environment from the candidates (the split's environments, :attr:`TaskEnv.candidates`:
 all of them without a split; or fold ``f``'s of them after ``reset(options={"fold":
-f})``) with the vector environment's seeded generator. The actions are
+f})``, or those of several folds after ``{"fold": [f, g, ...]}``: a learner that
+trains on 8 folds) with the vector environment's seeded generator. The actions are
 :class:`TaskEnv`'s, in the same symmetric box (a DOA action ``a`` is DOA ``(a + 1) /
 2``: :func:`fuzzyevo.envs.actions.doa_of_action`).
 """
@@ -31,11 +32,18 @@ from fuzzyevo.envs.task_env import TaskEnv
 from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import empty_agents
 from fuzzyevo.world.control import tree_commands
-from fuzzyevo.world.environments import fold_indices
+from fuzzyevo.world.environments import folds_indices
 from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import COLLISION, GOAL, RUNNING
 
 __all__ = ["TaskVectorEnv"]
+
+
+def _folds(fold: Any, count: int) -> list[int]:
+    """The environments of the ``fold`` option: one fold, or a list of them."""
+    if isinstance(fold, list | tuple):
+        return folds_indices([int(f) for f in fold], count)
+    return folds_indices(int(fold), count)
 
 
 class TaskVectorEnv(VectorEnv):
@@ -105,7 +113,7 @@ class TaskVectorEnv(VectorEnv):
         fold = options.get("fold")
         self._candidates = list(self.one.candidates)
         if fold is not None:
-            chosen = set(fold_indices(int(fold), count))
+            chosen = set(_folds(fold, count))
             self._candidates = [e for e in self._candidates if e in chosen]
             if not self._candidates:
                 raise SplitError(f"fold {fold} is not in the {self.one.split} split")
