@@ -75,6 +75,18 @@ def test_adapter_is_the_vector_environment_in_sb3_terms():
     assert len(ours.returns) == truncations + terminations
 
 
+def test_the_adapter_takes_a_runs_split():
+    """``split=`` with ``seed=``: the run's folds (seed 3 trains on fold 3), the same
+    draws as naming the fold."""
+    by_split = TaskVecEnv(6, "ca-gs-ra", 2, seed=3, split="train")
+    by_fold = TaskVecEnv(6, "ca-gs-ra", 2, fold=3, seed=3)
+    np.testing.assert_array_equal(by_split.reset(), by_fold.reset())
+    assert {i["environment"] for i in by_split.reset_infos} <= {12, 13, 14, 15}
+    tested = TaskVecEnv(6, "ca-gs-ra", 2, seed=3, split="test")
+    tested.reset()
+    assert {i["environment"] for i in tested.reset_infos} <= {20, 21, 22, 23}
+
+
 def test_a_learner_on_eight_folds_trains_in_their_environments_only():
     from fuzzyevo.experiment.learners import RLParams, RLSpec
     from fuzzyevo.rl.learn import training_fold
@@ -137,6 +149,52 @@ def test_learners_train_on_the_adapter():
     assert np.any(ppo.rollout_buffer.rewards != 0)  # and PPO's last rollout had them too
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+def test_a_run_scores_its_untrained_policy_at_agent_step_0_first(algorithm):
+    """The first point of every run's curve is the model it starts from, before any
+    training, scored on the validation fold; the training that follows is the same as
+    without it (the evaluation draws no random numbers)."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+
+    from fuzzyevo import rl
+    from fuzzyevo.experiment.learners import RLParams, RLSpec
+    from fuzzyevo.rl import learn
+
+    small = {
+        "ppo": {"n_steps": 32, "batch_size": 64, "n_epochs": 1},
+        "sac": {"learning_starts": 64},
+    }
+    params = RLParams(256, 128, 4, tuple(sorted(small[algorithm].items())))
+    spec = RLSpec("ca-gs-ra", 2, algorithm, "doa", 3, params)
+    outcome = learn.advance(0, spec, None)
+    first, trained = outcome.records
+    assert (first.evaluation, first.agent_steps, first.episodes) == (0, 0, 0)
+    assert (trained.evaluation, trained.agent_steps) == (1, 128)
+    assert outcome.state.evaluations == 1  # one interval done: the next job's seed
+    seed = spec.piece_seed(0)
+    set_random_seed(seed)
+    env = TaskVecEnv(4, "ca-gs-ra", 2, fold=3, seed=seed, action="doa")
+    untrained = learn._new_model(spec, env, seed)
+    expected = rl.evaluate(untrained, "fuzzyevo/CaGsRa2D-DOA-v0", seed=3, split="validation")
+    assert first.validation_per_env == expected.fitness
+    assert first.validation == expected.mean
+    # and the interval trained from it as it would have without that evaluation
+    monkey = pytest.MonkeyPatch()
+    monkey.setattr(learn, "evaluate", lambda model, *args: (0.0,) * 4)
+    try:
+        quiet = learn.advance(0, spec, None)
+    finally:
+        monkey.undo()
+    # (the zips differ in their timestamps: compare the weights)
+    weights = [
+        learn.load_model(spec, s.model).policy.state_dict() for s in (quiet.state, outcome.state)
+    ]
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
 def _write(tmp_path: Path, text: str, name: str = "rl.toml") -> Path:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
@@ -163,7 +221,8 @@ def test_tiny_ppo_run_through_the_cli_the_store_and_the_report(tmp_path, capsys)
     assert all(r[8] > 1000 for r in runs) and left == 0
     for run_id, *_ in runs:
         points = [c for c in curve if c[0] == run_id]
-        assert [p[1] for p in points] == [0, 1] and [p[2] for p in points] == [512, 1024]
+        # the untrained policy first, at agent-step 0 (issue 24), then each interval's
+        assert [p[1] for p in points] == [0, 1, 2] and [p[2] for p in points] == [0, 512, 1024]
     out = tmp_path / "report"
     assert main(["report", str(db), "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
@@ -205,7 +264,9 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
     parts = tmp_path / "parts.db"
     assert run_experiment(experiment, str(parts), workers=1).interrupted
     with sqlite3.connect(parts) as connection:
-        assert connection.execute("SELECT count(*) FROM rl_curves").fetchone()[0] == 1
+        # the first job's checkpoint holds the untrained policy's point and the first
+        # interval's
+        assert connection.execute("SELECT count(*) FROM rl_curves").fetchone()[0] == 2
         assert connection.execute("SELECT count(*) FROM rl_checkpoints").fetchone()[0] == 1
     monkeypatch.setattr(Store, "save_progress", original)
     assert run_experiment(experiment, str(parts), workers=1).finished_now == 1
@@ -229,6 +290,11 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
         (("budget = 1024", "budget = -5"), "block[0].rl.budget", ">= 1"),
         (("eval_every = 512", "eval_every = 1.5"), "block[0].rl.eval_every", "whole"),
         (("n_steps = 64", "n_step = 64"), "block[0].rl.ppo", "'n_step'"),
+        (
+            ("n_epochs = 1", 'setting = "sb3-default"'),
+            "block[0].rl.ppo.setting",
+            "unknown setting 'sb3-default' (did you mean 'sb3-defaults'?)",
+        ),
         (("[block.rl]", "ge = { population = 5 }\n[block.rl]"), "block[0].ge", "GE blocks"),
         (("n_envs = 8", "n_envs = 8\ntraining_folds = 3"), "block[0].rl", "1 or 8, not 3"),
         (("n_envs = 8", 'n_envs = 8\ntraining_folds = "8"'), "block[0].rl", "1 or 8, not '8'"),
@@ -245,6 +311,13 @@ def test_bad_learner_blocks_are_one_line_naming_the_file_and_key(
     assert len(err.splitlines()) == 1, err
     assert str(path) in err and where in err and says in err, err
     assert not (tmp_path / "x.db").exists()
+
+
+def test_a_named_setting_gives_sb3s_defaults_under_the_tables_own_keys():
+    experiment = parse_experiment(TINY.replace("n_epochs = 1", 'setting = "sb3-defaults"'))
+    hyperparameters = dict(experiment.learner_runs[0].rl.hyperparameters)
+    assert hyperparameters["n_epochs"] == 10 and hyperparameters["gae_lambda"] == 0.95  # sb3's
+    assert hyperparameters["n_steps"] == 64 and hyperparameters["batch_size"] == 128  # the table's
 
 
 def test_rl_keys_in_a_ge_block_are_refused(tmp_path, capsys):
