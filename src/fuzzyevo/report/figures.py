@@ -48,10 +48,10 @@ def _pyplot():
     return plt
 
 
-def _save(figure, directory: Path, stem: str) -> str:
+def _save(figure, directory: Path, stem: str, dpi: int = 130) -> str:
     directory.mkdir(parents=True, exist_ok=True)
     for suffix in ("png", "pdf"):
-        figure.savefig(directory / f"{stem}.{suffix}", dpi=130)
+        figure.savefig(directory / f"{stem}.{suffix}", dpi=dpi)
     _pyplot().close(figure)
     return f"{stem}.png"
 

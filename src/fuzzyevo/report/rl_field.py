@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fuzzyevo.report.figures import _pyplot
+from fuzzyevo.report.figures import _save as save_figure
 from fuzzyevo.report.rl import COLORS, Configuration, first_effective
 from fuzzyevo.report.rl_statistics import (
     Interval,
@@ -91,21 +93,8 @@ def floors(baselines: Sequence[queries.BaselineRow]) -> dict[str, dict[str, ByWo
     return out
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _save(figure, directory: Path, stem: str) -> str:
-    directory.mkdir(parents=True, exist_ok=True)
-    for suffix in ("png", "pdf"):
-        figure.savefig(directory / f"{stem}.{suffix}", dpi=120)
-    _pyplot().close(figure)
-    return f"{stem}.png"
+    return save_figure(figure, directory, stem, dpi=120)
 
 
 def profile_figure(

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -67,6 +68,12 @@ def learning_rate(spec: RLSpec, seconds: float) -> float:
     model = _new_model(spec, env, 0)
     chunk = 2048 if spec.algorithm == "ppo" else 512
     model.learn(chunk * 2)  # warm-up (and SAC's learning_starts)
+    return _learning_rate(model, chunk, seconds)
+
+
+def _learning_rate(model: Any, chunk: int, seconds: float) -> float:
+    """Agent-steps per second of ``model.learn`` in chunks of ``chunk`` for about
+    ``seconds`` (after the caller's warm-up)."""
     steps, started = 0, time.perf_counter()
     while time.perf_counter() - started < seconds:
         before = model.num_timesteps
@@ -88,12 +95,7 @@ def gym_make_rate(spec: RLSpec, seconds: float) -> float:
     model = PPO("MlpPolicy", env, seed=0, device="cpu")
     chunk = 2048  # sb3's default rollout: one update per chunk
     model.learn(chunk)  # warm-up
-    steps, started = 0, time.perf_counter()
-    while time.perf_counter() - started < seconds:
-        before = model.num_timesteps
-        model.learn(chunk, reset_num_timesteps=False)
-        steps += model.num_timesteps - before
-    return steps / (time.perf_counter() - started)
+    return _learning_rate(model, chunk, seconds)
 
 
 def main(argv: list[str] | None = None) -> int:
