@@ -63,6 +63,8 @@ STEER_SPEED_TERMS = ("MUCH_SLOWER", "SLOWER", "SAME", "FASTER", "MUCH_FASTER")
 ABSOLUTE_TERMS = ("ZERO", "SMALL", "MEDIUM", "LARGE")
 PRIORITY_TERMS = ("ZERO", "LOW", "MEDIUM", "HIGH")
 DOA_TERMS = ("ZERO", "LOW", "MEDIUM", "HIGH", "FULL")
+GAP_TERMS = ("TOUCHING", "NEAR", "MEDIUM", "FAR")
+CROWD_TERMS = ("NONE", "ONE", "FEW", "MANY")
 
 
 def direction(name: str) -> Variable:
@@ -204,6 +206,50 @@ def steer_speed(name: str = "steer-speed") -> Variable:
     )
 
 
+def gap(name: str = "agent-distance") -> Variable:
+    """The gap to another agent on [0, 1], in agent sensing radii (ours)."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                GAP_TERMS,
+                [
+                    ((0, 1), (0.05, 1), (0.15, 0)),
+                    ((0.05, 0), (0.15, 1), (0.35, 1), (0.5, 0)),
+                    ((0.35, 0), (0.5, 1), (0.7, 1), (0.85, 0)),
+                    ((0.7, 0), (0.85, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+    )
+
+
+def crowd(name: str = "agents-near") -> Variable:
+    """How many agents are near, a quarter per agent, capped at 1 (ours)."""
+    return Variable(
+        name,
+        0.0,
+        1.0,
+        tuple(
+            Term(n, p)
+            for n, p in zip(
+                CROWD_TERMS,
+                [
+                    ((0, 1), (0.125, 0)),
+                    ((0, 0), (0.25, 1), (0.5, 0)),
+                    ((0.25, 0), (0.5, 1), (0.75, 0)),
+                    ((0.5, 0), (0.75, 1), (1, 1)),
+                ],
+                strict=True,
+            )
+        ),
+    )
+
+
 def priority(name: str) -> Variable:
     """A dynamic priority or a strength on [0, 1] (points are ours)."""
     return Variable(
@@ -263,10 +309,13 @@ def _paper_variable(name: str) -> Variable | None:
         "steer-dir-phi": steer_pitch,
         "steer-speed": steer_speed,
         "runaway-strength": priority,
+        "agent-time-till-collision": time_till_collision,
+        "agent-distance": gap,
+        "agents-near": crowd,
     }
     if name in exact:
         return exact[name](name)
-    for prefix in ("collision", "goal", "runaway"):
+    for prefix in ("collision", "goal", "runaway", "agent"):
         if name in (f"{prefix}-dir", f"{prefix}-dir-theta"):
             return direction(name)
         if name == f"{prefix}-dir-phi":

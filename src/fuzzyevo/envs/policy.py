@@ -75,8 +75,15 @@ class FuzzyPolicy:
         self.controller = Controller(self.task, self.dims, kind, hierarchy)
         pack, self._tree, self._index = self.controller.compiled((ruleset,))
         self._pack = pack.arrays
-        self._n_sensed = len(sensors.sensed_features(self.dims))
+        observed = sensors.observed_features(self.dims)
+        self._observed = np.array([sensors.column(self.dims, n) for n in observed], np.int64)
+        self._n_sensed = len(observed)
         self._width = len(features(self.dims))
+        # the state of an agent alone: the team sensors read as if no one were near
+        self._alone = np.zeros(self._width)
+        for name, value in sensors.ALONE.items():
+            if name in features(self.dims):
+                self._alone[sensors.column(self.dims, name)] = value
         n_motor = len(motors(self.dims))
         spec = self.controller.tree_spec if kind == "hierarchy" else None
         self._n_doa = len(spec.nodes[0].children) if spec is not None else 0
@@ -102,8 +109,8 @@ class FuzzyPolicy:
                 f"an observation has {self._n_sensed} sensed features, not shape {values.shape}"
             )
         n = rows.shape[0]
-        states = np.zeros((n, self._width))
-        states[:, : self._n_sensed] = rows
+        states = np.tile(self._alone, (n, 1))
+        states[:, self._observed] = rows
         commands = np.zeros((n, len(motors(self.dims))))
         doas = np.zeros((n, self._n_doa))
         tree_commands(self._pack, self._tree, self._index, states, np.zeros((n, 0)), commands, doas)

@@ -1,8 +1,9 @@
 """A fuzzyevo task as a :class:`gymnasium.Env`: one agent, one environment at a time.
 
-Observation (a ``Box``, float64): the sensed features of the world's dims, in the
-sensor table's order (:func:`fuzzyevo.world.sensors.sensed_features`; the dynamic
-priorities are not sensed, so not observed), each within its fuzzy variable's
+Observation (a ``Box``, float64): the sensed features of the world's dims that an
+agent alone can tell apart, in the sensor table's order
+(:func:`fuzzyevo.world.sensors.observed_features`: not the team sensors, which read
+as if no agent were near; the dynamic priorities are not sensed, so not observed), each within its fuzzy variable's
 range. With the built-in sensors (registered sensors' features follow):
 
 =====  ======================  =========================  ======================
@@ -114,8 +115,14 @@ __all__ = ["ACTIONS", "TaskEnv", "observation_names"]
 
 
 def observation_names(dims: int) -> tuple[str, ...]:
-    """The feature at each index of the observation (the table above)."""
-    return sensors.sensed_features(dims)
+    """The feature at each index of the observation (the table above): the sensed
+    features an agent alone in its world can tell apart (not the team sensors')."""
+    return sensors.observed_features(dims)
+
+
+def observation_columns(dims: int) -> np.ndarray:
+    """The state columns of :func:`observation_names`, in their order."""
+    return np.array([sensors.column(dims, n) for n in observation_names(dims)], np.int64)
 
 
 def _ranges(indices: list[int]) -> str:
@@ -178,6 +185,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self._world = self.task.scored(params).kernel_record()
         self._reset, self._step, self._steps = agent_kernels(sensors.user_sensors())
         self.observation_names = observation_names(self.dims)
+        self._observed = observation_columns(self.dims)
         variables = [catalog()[n] for n in self.observation_names]
         self.observation_space = spaces.Box(
             np.array([v.low for v in variables]),
@@ -262,7 +270,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         return int(candidates[int(self.np_random.integers(len(candidates)))])
 
     def _observation(self) -> np.ndarray:
-        return self._row[: len(self.observation_names)].copy()
+        return self._row[self._observed]
 
     def _info(self) -> dict[str, Any]:
         return {

@@ -91,7 +91,7 @@ class TaskVectorEnv(VectorEnv):
         )
 
     def _observations(self) -> np.ndarray:
-        return self._rows[:, : len(self.one.observation_names)].copy()
+        return self._rows[:, self.one._observed]
 
     def _infos(self) -> dict[str, Any]:
         return {

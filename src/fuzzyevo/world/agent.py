@@ -41,6 +41,7 @@ from fuzzyevo.world.step import (
     scene_at,
     store,
 )
+from fuzzyevo.world.team import sense_alone
 
 __all__ = ["agent_kernels", "agent_reset", "agent_step", "agents_step", "empty_agents"]
 
@@ -63,6 +64,7 @@ def agent_reset(
     agent = start_pose(env, e, three, world)
     scene = scene_at(env, False, 0, env.obstacle_centers)
     distance, strength = observe(row, three, agent, e, scene, world, wanted)
+    sense_alone(row, three)
     store(agents, i, agent)
     agents[i].score = add_step_reward(0.0, distance, strength, world)
     steps[i] = 0
@@ -103,6 +105,7 @@ def agent_step(
     if ended == RUNNING and steps[i] >= world.max_steps:
         ended = TIMEOUT
     distance, strength = observe(row, three, agent, e, scene, world, wanted)
+    sense_alone(row, three)
     step_term = 0.0
     if ended == RUNNING:
         agents[i].score = add_step_reward(agent.score, distance, strength, world)

@@ -47,6 +47,7 @@ from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.fusion import fuse_command
 from fuzzyevo.world.params import KernelWorld
 from fuzzyevo.world.step import (
+    GOAL,
     RUNNING,
     TIMEOUT,
     Agent,
@@ -55,10 +56,13 @@ from fuzzyevo.world.step import (
     add_step_reward,
     empty_agents,
     load,
+    move,
     scene_at,
     sense,
+    settle,
     store,
 )
+from fuzzyevo.world.team import GONE, PRESENT_RUNNING, PRESENT_STOPPED, met_agent, sense_team
 
 __all__ = ["EnvArrays", "TreeArrays", "env_arrays", "run_range", "user_kernels"]
 
@@ -162,6 +166,18 @@ def trace_why(
             trace.shares[a, t, plan.primitive_of[k]] = share
 
 
+@njit(inline="always")
+def fused(
+    tree: TreeArrays, num: np.ndarray, den: np.ndarray, i: int, three: bool, n_motor: int
+) -> tuple[float, float, float]:
+    """The motor commands (turn, lift (3D; else 0), faster) of agent ``i``'s fusion
+    accumulators (``num[i]``, ``den[i]``), by the tree's method."""
+    turn = fuse_command(tree.fusion, num[i, 0], den[i, 0])
+    lift = fuse_command(tree.fusion, num[i, 1], den[i, 1]) if three else 0.0
+    faster = fuse_command(tree.fusion, num[i, n_motor - 1], den[i, n_motor - 1])
+    return turn, lift, faster
+
+
 class LoopScratch(NamedTuple):
     """The step loop's working arrays for ``n`` agents (:func:`run_range` allocates
     them; :func:`step_episodes` only reads and writes them)."""
@@ -178,6 +194,8 @@ class LoopScratch(NamedTuple):
     rows: np.ndarray  # a node's block of agents
     stack: np.ndarray  # the rules' expression stack
     centers: np.ndarray  # where the obstacles are at this step (if any moves)
+    presence: np.ndarray  # (n,): agent i running, stopped or gone (world.team)
+    met: np.ndarray  # (n,): agent i met another agent of its team this step
 
 
 @njit()
@@ -235,6 +253,8 @@ def run_range(
         np.empty(n, np.int64),
         np.zeros(max(p.stack_size[0], 1)),
         np.empty_like(env.obstacle_centers) if moving else env.obstacle_centers,
+        np.empty(n, np.int64),
+        np.zeros(n, np.bool_),
     )
     # The angles each agent's rulesets can read: its own ruleset's and, if the tree
     # has fixed rulesets, theirs; sensing leaves the others out.
@@ -300,6 +320,8 @@ def step_episodes(
     active = scratch.active
     record_path = trace.path_columns > 0
     record_why = trace.why
+    presence = scratch.presence
+    team = world.agents > 1.0
     for i in range(n):
         a = lo + i
         e = agent_env[a]
@@ -308,6 +330,7 @@ def step_episodes(
         outcome[a] = TIMEOUT
         steps_taken[a] = max_steps
         active[i] = i
+        presence[i] = PRESENT_RUNNING
         if record_path:
             trace.path[a, :, :] = np.nan
             trace_path(trace, a, 0, agent)
@@ -323,6 +346,7 @@ def step_episodes(
             distance, strength = observe(
                 states[i], three, agent, agent_env[lo + i], scene, world, wanted[i]
             )
+            sense_team(states[i], three, agent, i, agents, presence, world, wanted[i])
             agents[i].score = add_step_reward(agent.score, distance, strength, world)
         # --- the controller, fused into motor commands
         control_block(
@@ -347,12 +371,37 @@ def step_episodes(
         )
         # --- act, then end the episodes that end
         still = 0
+        if team:
+            # a team moves first, then everyone's moved position decides who met whom
+            for q in range(n_active):
+                i = active[q]
+                turn, lift, faster = fused(tree, motor_num, motor_den, i, three, n_motor)
+                if record_why:
+                    trace_why(trace, lo + i, step, tree, plan, weight[i], turn, lift, faster, three)
+                store(agents, i, move(three, load(agents, i), turn, lift, faster, world))
+            for q in range(n_active):
+                i = active[q]
+                scratch.met[i] = met_agent(i, agents, presence, world)
+            for q in range(n_active):
+                i = active[q]
+                a = lo + i
+                agent, ended = settle(load(agents, i), agent_env[a], scene, world, scratch.met[i])
+                store(agents, i, agent)
+                if record_path:
+                    trace_path(trace, a, step + 1, agent)
+                if ended != RUNNING:
+                    outcome[a] = ended
+                    steps_taken[a] = step + 1
+                    presence[i] = GONE if ended == GOAL else PRESENT_STOPPED
+                else:
+                    active[still] = i
+                    still += 1
+            n_active = still
+            continue
         for q in range(n_active):
             i = active[q]
             a = lo + i
-            turn = fuse_command(tree.fusion, motor_num[i, 0], motor_den[i, 0])
-            lift = fuse_command(tree.fusion, motor_num[i, 1], motor_den[i, 1]) if three else 0.0
-            faster = fuse_command(tree.fusion, motor_num[i, n_motor - 1], motor_den[i, n_motor - 1])
+            turn, lift, faster = fused(tree, motor_num, motor_den, i, three, n_motor)
             if record_why:
                 trace_why(trace, a, step, tree, plan, weight[i], turn, lift, faster, three)
             agent, ended = act(

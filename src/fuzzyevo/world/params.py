@@ -79,6 +79,12 @@ class WorldParams:
             angle (uniform; in 3D for yaw, and a third of it for pitch).
         max_elevation: in 3D, the goal's elevation seen from the start is within this.
         clearance: the least gap between an obstacle and the start or the goal area.
+    Teams (docs/multi-agent/model.md):
+        agents: the agents in one environment, stepped in lockstep, each an obstacle
+            for the others (1: the single-agent world; at most 16).
+        agent_sensing_radius: agent-distance is the gap to the agent on a collision
+            course in these units (capped at 1); agents-near counts the agents
+            within it.
     """
 
     # The defaults are the ``paper`` preset (world/presets.py says how it was
@@ -114,6 +120,8 @@ class WorldParams:
     heading_spread: float = math.pi / 2
     max_elevation: float = math.pi / 6
     clearance: float = 3.0
+    agents: int = 1
+    agent_sensing_radius: float = 10.0
 
     def __new__(cls, *args: Any, **kwargs: Any) -> Self:
         # Before the dataclass's __init__, which says only "unexpected keyword
@@ -140,6 +148,8 @@ class WorldParams:
             "obstacle_radius_min",
             "hazard_radius_min",
             "max_steps",
+            "agents",
+            "agent_sensing_radius",
         ]
         for name in positive:
             if getattr(self, name) <= 0:
@@ -183,7 +193,18 @@ class WorldParams:
             )
         if self.heading_spread > math.pi or self.max_elevation >= math.pi / 2:
             raise WorldParameterError("heading_spread must be at most pi, max_elevation below pi/2")
-        for name in ("max_steps", "obstacles_min", "obstacles_max", "hazards_min", "hazards_max"):
+        if self.agents > MAX_AGENTS:
+            raise WorldParameterError(
+                f"world parameter agents is the team size: 1 to {MAX_AGENTS}, not {self.agents}"
+            )
+        for name in (
+            "max_steps",
+            "agents",
+            "obstacles_min",
+            "obstacles_max",
+            "hazards_min",
+            "hazards_max",
+        ):
             if int(getattr(self, name)) != getattr(self, name):
                 raise WorldParameterError(f"world parameter {name} must be a whole number")
 
@@ -209,7 +230,14 @@ class WorldParams:
 
 #: Fields added after results were stored, each with the value that leaves a world as
 #: it was before the field existed: :meth:`WorldParams.record` leaves them out at it.
-LATER_FIELDS: dict[str, float] = {"obstacle_scatter": 0.0}
+LATER_FIELDS: dict[str, float] = {
+    "obstacle_scatter": 0.0,
+    "agents": 1,
+    "agent_sensing_radius": 10.0,
+}
+
+#: The largest team (the issue's range; agent-agent sensing is quadratic in it).
+MAX_AGENTS = 16
 
 
 class KernelWorld(NamedTuple):
@@ -233,3 +261,5 @@ class KernelWorld(NamedTuple):
     distance_cap: float
     goal_radius: float
     sensing_margin: float
+    agents: float
+    agent_sensing_radius: float

@@ -130,6 +130,7 @@ def sense(
     values.update(
         {"time-till-collision": ttc, "goal-arrival-time": arrival, "runaway-strength": strength}
     )
+    values.update({n: v for n, v in sensors.ALONE.items() if n in features(env.dims)})
     values.update(dict.fromkeys(PRIORITIES, 0.0))
     registered = [s for s in sensors.sensors(env.dims) if s.compute is not None]
     if registered:

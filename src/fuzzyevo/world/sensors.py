@@ -88,7 +88,9 @@ _NAME = re.compile(r"[a-z_][a-z0-9_\-]*")
 WANT_COLLISION_THETA, WANT_COLLISION_PHI = 1, 2
 WANT_GOAL_THETA, WANT_GOAL_PHI = 4, 8
 WANT_RUNAWAY_THETA, WANT_RUNAWAY_PHI = 16, 32
-WANT_ALL = 63
+#: The direction of the agent on a collision course (multi-agent worlds).
+WANT_AGENT_THETA, WANT_AGENT_PHI = 64, 128
+WANT_ALL = 255
 
 
 @dataclass(frozen=True)
@@ -145,6 +147,9 @@ class Sensor:
     name: str
     features: Mapping[int, tuple[Feature, ...]]
     compute: Callable[..., Any] | None = None
+    #: Sensed only in a team (other agents): alone in its world an agent reads
+    #: :data:`ALONE`, and a single-agent environment does not observe these features.
+    team: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -253,18 +258,44 @@ _MAGNITUDES = {
     "runaway": Feature("runaway-strength"),
 }
 
+
+def _agents() -> dict[int, tuple]:
+    """The other agents of a team (docs/multi-agent/model.md): the direction of the
+    one on a collision course and the time till that collision, the gap to it, and
+    how many agents are near; then the direction's absolute angles."""
+    relative = _relative(
+        "agent", WANT_AGENT_THETA, WANT_AGENT_PHI, Feature("agent-time-till-collision")
+    )
+    absolute = _absolute("agent", WANT_AGENT_THETA, WANT_AGENT_PHI)
+    extra = (Feature("agent-distance"), Feature("agents-near"))
+    return {d: (*relative[d], *extra, *absolute[d]) for d in DIMS}
+
+
 #: The sensors :func:`fuzzyevo.world.step.sense` computes, in column order: each
-#: behavior's relative direction and magnitude, then every absolute angle.
+#: behavior's relative direction and magnitude, then every absolute angle; then the
+#: other agents of a team (:func:`fuzzyevo.world.step.sense_team`), last so that the
+#: single-agent columns kept their places when they came.
 BUILTIN: tuple[Sensor, ...] = (
     *(Sensor(p, _relative(p, t, f, _MAGNITUDES[p])) for p, t, f in _DIRECTIONS),
     Sensor(
         "absolute-directions",
         {d: tuple(x for p, t, f in _DIRECTIONS for x in _absolute(p, t, f)[d]) for d in DIMS},
     ),
+    Sensor("agents", _agents(), team=True),
 )
 
-#: The behaviors whose dynamic priorities and DOAs the paper's tasks use.
-BEHAVIORS = ("collision-avoidance", "goal-seek", "runaway")
+#: The agent features of an agent alone in its world (docs/multi-agent/model.md):
+#: no agent on a collision course (DISTANT, no direction, FAR), none near.
+ALONE: dict[str, float] = {
+    "agent-time-till-collision": 1.0,
+    "agent-distance": 1.0,
+    "agents-near": 0.0,
+    **{f.name: 0.0 for f in (*_agents()[2], *_agents()[3]) if f.name.startswith("agent-dir")},
+}
+
+#: The behaviors whose dynamic priorities and DOAs the shipped tasks use (the
+#: paper's three, then AGENTAVOIDANCE of the multi-agent tasks).
+BEHAVIORS = ("collision-avoidance", "goal-seek", "runaway", "agent-avoidance")
 
 #: The state's last columns: the dynamic priorities (not sensed).
 PRIORITY_FEATURES = tuple(Feature(f"{b}-priority") for b in BEHAVIORS)
@@ -323,6 +354,12 @@ def state_features(dims: int) -> tuple[Feature, ...]:
 def sensed_features(dims: int) -> tuple[str, ...]:
     """The sensed features' names in column order (no priorities)."""
     return tuple(f.name for f in state_features(dims)[: -len(PRIORITY_FEATURES)])
+
+
+def observed_features(dims: int, team: bool = False) -> tuple[str, ...]:
+    """The sensed features an agent can tell apart: all of them in a team, else
+    without the team sensors' (alone, they read :data:`ALONE` whatever the state)."""
+    return tuple(f.name for s in sensors(dims) if team or not s.team for f in s.features[dims])
 
 
 def column(dims: int, name: str) -> int:

@@ -68,11 +68,11 @@ from fuzzyevo.world.episode import env_arrays, user_kernels
 from fuzzyevo.world.features import angle_bits, features, motors
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.sensors import user_sensors
-from fuzzyevo.world.step import COLLISION, GOAL, TIMEOUT
+from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL, TIMEOUT
 
-OUTCOMES = ("timeout", "goal", "collision")
+OUTCOMES = ("timeout", "goal", "collision", "agent-collision")
 assert OUTCOMES[TIMEOUT] == "timeout" and OUTCOMES[GOAL] == "goal"
-assert OUTCOMES[COLLISION] == "collision"
+assert OUTCOMES[COLLISION] == "collision" and OUTCOMES[AGENT_COLLISION] == "agent-collision"
 
 __all__ = ["OUTCOMES", "SimulationResult", "TreeArrays", "simulate"]
 
@@ -149,6 +149,10 @@ def kernel_inputs(
         raise FuzzyevoError("an agent's environment index is out of range")
     if n and (agent_ruleset.min() < 0 or agent_ruleset.max() >= pack.size):
         raise FuzzyevoError("an agent's ruleset index is out of range")
+    if n % params.agents:
+        raise FuzzyevoError(
+            f"{n} agents are not whole teams of {params.agents} (world parameter agents)"
+        )
     return (
         pack.arrays,
         tree,
@@ -209,20 +213,24 @@ def run_kernel(
     args = (*inputs, trace, outcome, steps, fitness)
     run_range = user_kernels(user_sensors())
     threads = nb.get_num_threads() if parallel else 1
-    if threads > 1 and n > 1:
-        run_threaded(run_range, args, n, threads)
+    if threads > 1 and n > params.agents:
+        run_threaded(run_range, args, n, threads, params.agents)
     elif n:
         run_range(*args, 0, n)
     return (outcome, steps, fitness), trace
 
 
-def run_threaded(run_range: Any, args: tuple[Any, ...], n: int, threads: int) -> None:
+def run_threaded(
+    run_range: Any, args: tuple[Any, ...], n: int, threads: int, team: int = 1
+) -> None:
     """``run_range`` over ``4 * threads`` slices of the ``n`` agents (at most ``n``),
-    on ``threads`` Python threads (the kernel releases the GIL). Four slices a thread
-    even out slices whose episodes end sooner; each agent's numbers do not depend on
-    its slice, so the results are those of one call over all of them."""
-    chunks = min(n, 4 * threads)
-    bounds = [(c * n // chunks, (c + 1) * n // chunks) for c in range(chunks)]
+    on ``threads`` Python threads (the kernel releases the GIL); a slice holds whole
+    teams of ``team`` agents. Four slices a thread even out slices whose episodes end
+    sooner; each agent's numbers do not depend on its slice, so the results are those
+    of one call over all of them."""
+    teams = n // team
+    chunks = min(teams, 4 * threads)
+    bounds = [(c * teams // chunks * team, (c + 1) * teams // chunks * team) for c in range(chunks)]
     for _ in _pool(threads).map(lambda b: run_range(*args, *b), bounds):
         pass
 

@@ -137,7 +137,8 @@ def store(agents: Agents, i: int, agent: Agent) -> None:
     r.score = agent.score
 
 
-TIMEOUT, GOAL, COLLISION = 0, 1, 2
+#: An episode's outcomes (an agent-collision: it met another agent of its team).
+TIMEOUT, GOAL, COLLISION, AGENT_COLLISION = 0, 1, 2, 3
 
 TINY_SPEED = 1e-9
 
@@ -418,26 +419,14 @@ RUNNING = -1
 
 
 @njit(inline="always")
-def act(
-    three: bool,
-    agent: Agent,
-    turn: float,
-    lift: float,
-    faster: float,
-    e: int,
-    env: Scene,
-    world: KernelWorld,
-) -> tuple[Agent, int]:
-    """Apply the motor commands (``turn``, ``lift`` (3D only) and ``faster``, each in
-    [-1, 1]) and end the episode if it ends: the agent turns by ``-turn * max_turn``
-    in yaw and ``+lift * max_turn`` in pitch (clamped to [-pi/2, pi/2]), changes its
-    speed by ``faster * max_speed_change`` (clamped), moves one step; then a collision
-    (with the obstacles where they are at this step) costs the collision penalty,
-    else reaching the goal earns the goal reward.
-
-    Returns ``(agent, ended)``, ``ended`` being COLLISION, GOAL or RUNNING (a timeout
-    is the caller's: it counts the steps). The step loop and the single agent
-    (:mod:`fuzzyevo.world.agent`) both step with this."""
+def move(
+    three: bool, agent: Agent, turn: float, lift: float, faster: float, world: KernelWorld
+) -> Agent:
+    """The agent after the motor commands (``turn``, ``lift`` (3D only) and
+    ``faster``, each in [-1, 1]) and one step: it turns by ``-turn * max_turn`` in yaw
+    and ``+lift * max_turn`` in pitch (clamped to [-pi/2, pi/2]), changes its speed by
+    ``faster * max_speed_change`` (clamped) and moves one step; its score is
+    unchanged (:func:`settle` scores where it arrived)."""
     max_turn = world.max_turn
     yaw, pitch = agent.yaw, agent.pitch
     cy, sy, cp, sp = agent.cy, agent.sy, agent.cp, agent.sp
@@ -461,12 +450,24 @@ def act(
     px = agent.px + speed * cp * cy
     py = agent.py + speed * cp * sy
     pz = agent.pz + speed * sp
+    return Agent(px, py, pz, yaw, pitch, cy, sy, cp, sp, speed, agent.score)
+
+
+@njit(inline="always")
+def settle(
+    agent: Agent, e: int, env: Scene, world: KernelWorld, met_agent: bool = False
+) -> tuple[Agent, int]:
+    """End the episode of an agent that has just moved, if it ends: a collision (with
+    the obstacles where they are at this step) costs the collision penalty; else
+    meeting another agent (``met_agent``: a team's, decided by the caller from
+    everyone's moved positions) costs it too; else reaching the goal earns the goal
+    reward. Returns ``(agent, ended)``: COLLISION, AGENT_COLLISION, GOAL or RUNNING."""
     score = agent.score
     ended = RUNNING
     if collided(
-        px,
-        py,
-        pz,
+        agent.px,
+        agent.py,
+        agent.pz,
         e,
         env.obstacle_centers,
         env.obstacle_radii,
@@ -475,10 +476,46 @@ def act(
     ):
         score -= world.collision_penalty
         ended = COLLISION
-    elif reached(px, py, pz, e, env.goal, world.goal_radius):
+    elif met_agent:
+        score -= world.collision_penalty
+        ended = AGENT_COLLISION
+    elif reached(agent.px, agent.py, agent.pz, e, env.goal, world.goal_radius):
         score += world.goal_reward
         ended = GOAL
-    return Agent(px, py, pz, yaw, pitch, cy, sy, cp, sp, speed, score), ended
+    moved = Agent(
+        agent.px,
+        agent.py,
+        agent.pz,
+        agent.yaw,
+        agent.pitch,
+        agent.cy,
+        agent.sy,
+        agent.cp,
+        agent.sp,
+        agent.speed,
+        score,
+    )
+    return moved, ended
+
+
+@njit(inline="always")
+def act(
+    three: bool,
+    agent: Agent,
+    turn: float,
+    lift: float,
+    faster: float,
+    e: int,
+    env: Scene,
+    world: KernelWorld,
+) -> tuple[Agent, int]:
+    """:func:`move`, then :func:`settle`: one agent alone in its world.
+
+    Returns ``(agent, ended)``, ``ended`` being COLLISION, GOAL or RUNNING (a timeout
+    is the caller's: it counts the steps). The step loop and the single agent
+    (:mod:`fuzzyevo.world.agent`) both step with this; a team's loop moves all its
+    agents first, then settles each (:mod:`fuzzyevo.world.team`)."""
+    return settle(move(three, agent, turn, lift, faster, world), e, env, world)
 
 
 @njit(inline="always")

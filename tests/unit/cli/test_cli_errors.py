@@ -129,7 +129,7 @@ def test_a_json_ruleset_names_the_likely_cause_too(folder, capsys):
 
 HIERARCHY = Path(__file__).parents[3] / "src/fuzzyevo/behaviors/data/hierarchies/ca-gs.toml"
 BLOCK = '[[block]]\ntasks = ["ca-gs"]\ndims = [2]\ncontrollers = ["full"]\nseeds = 1\n'
-WORLD_NAMES = "(world parameters: agent_radius, arrival_horizon, clearance,"
+WORLD_NAMES = "(world parameters: agent_radius, agent_sensing_radius, agents, arrival_horizon,"
 
 
 def _hierarchy(old: str, new: str) -> str:

@@ -14,7 +14,7 @@ from fuzzyevo.behaviors.controllers import Controller  # noqa: E402
 from fuzzyevo.behaviors.tasks import example_composite, get_task  # noqa: E402
 from fuzzyevo.envs import IDS, TaskEnv, task_env  # noqa: E402
 from fuzzyevo.world.environments import EnvironmentBatch  # noqa: E402
-from fuzzyevo.world.sensors import sensed_features  # noqa: E402
+from fuzzyevo.world.sensors import observed_features  # noqa: E402
 
 
 def test_every_shipped_task_is_registered_in_2d_and_3d():
@@ -36,8 +36,8 @@ def test_the_observation_table_is_the_sensor_table():
     rows = re.findall(r"^(\d+)\s+(\S+)(?:\s+(\S+))?", task_env.__doc__, re.MULTILINE)
     two = [r[1] for r in rows if r[2] and not r[2].startswith("[")]
     three = [r[2] if r[2] and not r[2].startswith("[") else r[1] for r in rows]
-    assert tuple(two) == sensed_features(2)
-    assert tuple(three) == sensed_features(3)
+    assert tuple(two) == observed_features(2)
+    assert tuple(three) == observed_features(3)
 
 
 @pytest.mark.parametrize(("task", "dims"), [("ca-gs", 2), ("ca-gs-ra", 2), ("ca-gs-ra", 3)])

@@ -186,7 +186,7 @@ def test_each_method_runs_in_the_step_loop_as_in_the_reference(tmp_path, method,
     the kernel's controller gives the reference's commands within 1e-9 in every state
     of the reference's episodes; and they are not Center of Sums'."""
     from fuzzyevo.envs import FuzzyPolicy
-    from fuzzyevo.world.sensors import sensed_features
+    from fuzzyevo.world.sensors import observed_features
 
     mine = with_fusion(tmp_path, method)
     cut = CUT if method == "threshold" else 0.0
@@ -212,7 +212,7 @@ def test_each_method_runs_in_the_step_loop_as_in_the_reference(tmp_path, method,
                 command = control(root, dict(state), dims, False, Why(), method, cut)
                 np.testing.assert_allclose(rec.commands[k, t], command, rtol=0, atol=1e-9)
             policy = FuzzyPolicy("ca-gs-ra", dims, ruleset, hierarchy=mine)
-            names = sensed_features(dims)
+            names = observed_features(dims)
             kernel = policy(np.array([[s[name] for name in names] for s in slow.states]))
             expected = [control(root, dict(s), dims, False, None, method, cut) for s in slow.states]
             np.testing.assert_allclose(kernel, np.array(expected), rtol=0, atol=1e-9)

@@ -17,7 +17,7 @@ from fuzzyevo.behaviors.tasks import get_task, primitive_state, task_environment
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy import Term, Variable, parse_ruleset
 from fuzzyevo.jit import PACKAGE, kernel_modules
-from fuzzyevo.world import episode, features, sensors, step
+from fuzzyevo.world import episode, features, sensors, step, team
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.reference import Node, run_episode
@@ -36,9 +36,16 @@ FEATURES_2D = (
     "collision-dir-abs",
     "goal-dir-abs",
     "runaway-dir-abs",
+    # the team sensors (issue 23), after the single-agent ones, which kept their columns
+    "agent-dir",
+    "agent-time-till-collision",
+    "agent-distance",
+    "agents-near",
+    "agent-dir-abs",
     "collision-avoidance-priority",
     "goal-seek-priority",
     "runaway-priority",
+    "agent-avoidance-priority",
 )
 FEATURES_3D = (
     "collision-dir-theta",
@@ -59,13 +66,32 @@ FEATURES_3D = (
     "runaway-dir-theta-abs",
     "runaway-dir-phi-abs",
     "runaway-dir-max-abs",
+    "agent-dir-theta",
+    "agent-dir-phi",
+    "agent-time-till-collision",
+    "agent-distance",
+    "agents-near",
+    "agent-dir-theta-abs",
+    "agent-dir-phi-abs",
+    "agent-dir-max-abs",
     "collision-avoidance-priority",
     "goal-seek-priority",
     "runaway-priority",
+    "agent-avoidance-priority",
 )
-ANGLE_BITS_2D = (1, 0, 4, 0, 16, 0, 1, 4, 16, 0, 0, 0)
-ANGLE_BITS_3D = (1, 2, 0, 4, 8, 0, 16, 32, 0, 1, 2, 3, 4, 8, 12, 16, 32, 48, 0, 0, 0)
-PRIORITIES = ("collision-avoidance-priority", "goal-seek-priority", "runaway-priority")
+ANGLE_BITS_2D = (1, 0, 4, 0, 16, 0, 1, 4, 16, 64, 0, 0, 0, 64, 0, 0, 0, 0)
+ANGLE_BITS_3D = (
+    *(1, 2, 0, 4, 8, 0, 16, 32, 0, 1, 2, 3, 4, 8, 12, 16, 32, 48),
+    *(64, 128, 0, 0, 0, 64, 128, 192),
+    *(0, 0, 0, 0),
+)
+PRIORITIES = (
+    "collision-avoidance-priority",
+    "goal-seek-priority",
+    "runaway-priority",
+    "agent-avoidance-priority",
+)
+N_PRIORITIES = len(PRIORITIES)
 
 
 def todays_catalog():
@@ -90,7 +116,19 @@ def todays_catalog():
             c.absolute_angle(f"{prefix}-dir-phi-abs"),
             c.absolute_angle(f"{prefix}-dir-max-abs"),
         ]
-    for behavior in ("collision-avoidance", "goal-seek", "runaway"):
+    variables += [
+        c.direction("agent-dir"),
+        c.direction("agent-dir-theta"),
+        c.elevation("agent-dir-phi"),
+        c.absolute_angle("agent-dir-abs"),
+        c.absolute_angle("agent-dir-theta-abs"),
+        c.absolute_angle("agent-dir-phi-abs"),
+        c.absolute_angle("agent-dir-max-abs"),
+        c.time_till_collision("agent-time-till-collision"),
+        c.gap(),
+        c.crowd(),
+    ]
+    for behavior in ("collision-avoidance", "goal-seek", "runaway", "agent-avoidance"):
         variables += [
             c.priority(f"{behavior}-priority"),
             c.degree_of_applicability(f"{behavior}-doa"),
@@ -101,8 +139,11 @@ def todays_catalog():
 def test_the_table_gives_todays_features_motors_and_angle_bits():
     assert features.features(2) == FEATURES_2D
     assert features.features(3) == FEATURES_3D
-    assert sensors.sensed_features(2) == FEATURES_2D[:-3]
-    assert sensors.sensed_features(3) == FEATURES_3D[:-3]
+    assert sensors.sensed_features(2) == FEATURES_2D[:-N_PRIORITIES]
+    assert sensors.sensed_features(3) == FEATURES_3D[:-N_PRIORITIES]
+    assert sensors.observed_features(2) == FEATURES_2D[:9]  # alone: no team sensors
+    assert sensors.observed_features(3) == FEATURES_3D[:18]
+    assert sensors.observed_features(2, team=True) == FEATURES_2D[:-N_PRIORITIES]
     assert features.PRIORITIES == PRIORITIES
     assert features.angle_bits(2) == ANGLE_BITS_2D
     assert features.angle_bits(3) == ANGLE_BITS_3D
@@ -119,7 +160,7 @@ def test_the_table_gives_todays_catalog_and_roles():
     assert list(fuzzy_catalog.catalog()) == list(sensors.named())  # the table's order
     assert fuzzy_catalog.output_names() == frozenset(
         {"steer-dir", "steer-dir-theta", "steer-dir-phi", "steer-speed"}
-        | {f"{b}-doa" for b in ("collision-avoidance", "goal-seek", "runaway")}
+        | {f"{b}-doa" for b in ("collision-avoidance", "goal-seek", "runaway", "agent-avoidance")}
     )
     assert fuzzy_catalog.either_role_names() == frozenset(PRIORITIES)
     for dims in (2, 3):
@@ -224,6 +265,7 @@ def test_sense_writes_each_feature_to_the_tables_column(dims):
                 0.0,
             )
             step.sense(row, dims == 3, agent, e, scene, world)
+            team.sense_alone(row, dims == 3)  # alone in the world (the team's own test)
             expected, _, _ = reference_sense(env, position, yaw, pitch, speed, params)
             for name in sensors.sensed_features(dims):
                 column = sensors.column(dims, name)
@@ -231,7 +273,8 @@ def test_sense_writes_each_feature_to_the_tables_column(dims):
                 if expected[name] != 0.0 and expected[name] != 1.0:
                     checked.add(name)
             assert np.isnan(row[len(sensors.sensed_features(dims)) :]).all()  # priorities
-    assert checked == set(sensors.sensed_features(dims)), "every feature took a value"
+    alone = set(sensors.observed_features(dims))
+    assert checked == alone, "every single-agent feature took a value"
 
 
 # ---------------------------------------------------------------- a user's sensor
@@ -305,9 +348,13 @@ IF goal-dir-phi IS SMALL_DOWN THEN steer-dir-phi IS SMALL_DOWN
 
 
 def test_a_users_sensor_runs_in_the_kernel_as_in_the_reference(registered):
-    assert features.features(2) == (*FEATURES_2D[:-3], "obstacle-proximity", *PRIORITIES)
-    assert features.features(3)[-4] == "obstacle-proximity"
-    assert features.angle_bits(2) == (*ANGLE_BITS_2D[:-3], 0, 0, 0, 0)
+    assert features.features(2) == (
+        *FEATURES_2D[:-N_PRIORITIES],
+        "obstacle-proximity",
+        *PRIORITIES,
+    )
+    assert features.features(3)[-N_PRIORITIES - 1] == "obstacle-proximity"
+    assert features.angle_bits(2) == (*ANGLE_BITS_2D[:-N_PRIORITIES], 0, *(0,) * N_PRIORITIES)
     assert sensors.feature("obstacle-proximity").variable == PROXIMITY
     params = WorldParams(max_steps=200)
     task = get_task("ca-gs")
