@@ -134,6 +134,12 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
     _hierarchy_arguments(p)
     _fusion_arguments(p)
     p.add_argument(
+        "--agents",
+        type=int,
+        metavar="K",
+        help="a multi-agent task's team size, 2 to 16 (default: the task's)",
+    )
+    p.add_argument(
         "--envs",
         help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
         "--environments)",

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -31,7 +32,8 @@ from fuzzyevo.world.params import WorldParameterError, WorldParams, check_parame
 from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.recording import Recording
 from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
-from fuzzyevo.world.step import GOAL
+from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL
+from fuzzyevo.world.teams import TeamOutcome, check_team, team_outcomes
 
 #: The last steps of an episode that ``why`` shows.
 WHY_STEPS = 3
@@ -94,7 +96,10 @@ class SimulationReport:
 
     def as_json(self, why: bool = False) -> dict:
         """With ``why`` (a recording needed), each episode that did not reach the goal
-        also says which behavior was in control at its last step (``why``)."""
+        also says which behavior was in control at its last step (``why``). A team's:
+        :meth:`team_json`."""
+        if self.agents > 1:
+            return self.team_json()
         environments = []
         for k, i in enumerate(self.indices):
             entry: dict[str, Any] = {
@@ -152,7 +157,69 @@ class SimulationReport:
             lines.append("(every episode reached the goal)")
         return "\n".join(lines)
 
+    @property
+    def agents(self) -> int:
+        """The team size (1: one agent per episode)."""
+        return int(self.params.agents)
+
+    def teams(self) -> list[TeamOutcome]:
+        """Each episode's team outcome (one agent per episode: teams of one)."""
+        r = self.result
+        return team_outcomes(r.outcome, r.steps, r.fitness, self.agents)
+
+    def team_json(self) -> dict[str, Any]:
+        """Per team world its outcome and its agents'; over all, the mean team fitness
+        and the shares of agents at their goals and in agent collisions."""
+        k, r = self.agents, self.result
+        entries = []
+        for t, (i, team) in enumerate(zip(self.indices, self.teams(), strict=True)):
+            agents = [
+                {
+                    "agent": m,
+                    "outcome": OUTCOMES[int(r.outcome[t * k + m])],
+                    "steps": int(r.steps[t * k + m]),
+                    "fitness": float(r.fitness[t * k + m]),
+                }
+                for m in range(k)
+            ]
+            entries.append({"index": i, **dataclasses.asdict(team), "agents": agents})
+        return {
+            "task": self.task,
+            "dims": self.dims,
+            "controller": self.controller,
+            "agents": k,
+            "teams": entries,
+            "mean_team_fitness": float(np.mean([t.fitness for t in self.teams()])),
+            "agents_at_goal": float(np.mean(r.outcome == GOAL)),
+            "agent_collisions": float(np.mean(r.outcome == AGENT_COLLISION)),
+            "mean_makespan": float(np.mean([t.makespan for t in self.teams()])),
+        }
+
+    def team_table(self) -> str:
+        k = self.agents
+        lines = [
+            f"{self.task} {self.dims}D, {self.controller} controller, teams of {k} agents",
+            f"{'env':>4} {'goal':>5} {'coll':>5} {'agent':>6} {'time':>5} "
+            f"{'makespan':>9} {'team fitness':>13}",
+        ]
+        for i, team in zip(self.indices, self.teams(), strict=True):
+            lines.append(
+                f"{i:>4} {team.goal:>5} {team.collision:>5} {team.agent_collision:>6} "
+                f"{team.timeout:>5} {team.makespan:>9} {team.fitness:>13.2f}"
+            )
+        summary = self.team_json()
+        lines.append(
+            f"mean team fitness {summary['mean_team_fitness']:.2f}; agents at goal "
+            f"{summary['agents_at_goal']:.0%}, in agent collisions "
+            f"{summary['agent_collisions']:.0%}, in obstacle collisions "
+            f"{np.mean(self.result.outcome == COLLISION):.0%}; mean makespan "
+            f"{summary['mean_makespan']:.0f} steps"
+        )
+        return "\n".join(lines)
+
     def table(self) -> str:
+        if self.agents > 1:
+            return self.team_table()
         lines = [
             f"{self.task} {self.dims}D, {self.controller} controller",
             f"{'env':>4} {'outcome':<10} {'steps':>6} {'fitness':>9}",
@@ -322,10 +389,18 @@ def run_simulation(
     its trajectories then are recorded as well)."""
     controller, ruleset = simulation_controller(task_name, dims, kind, rules, hierarchy, primitives)
     task = controller.task
+    params = task.team_world(params)
     everything = task_environments(task, dims, params, environments)
-    if indices and max(indices) >= len(everything):
-        raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{len(everything) - 1}")
-    chosen = [everything[i] for i in indices]
+    k = params.agents  # a team world is k consecutive environments (world.teams)
+    check_team(everything, params, environments.origin if environments else task.name)
+    worlds = len(everything) // k
+    if indices and max(indices) >= worlds:
+        raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{worlds - 1}")
+    chosen = [everything[i * k + m] for i in indices for m in range(k)]
+    if why and k > 1:
+        raise FuzzyevoError(
+            "--why, --plot and --animate draw one agent per episode: not yet a team's"
+        )
     batch = EnvironmentBatch.of(chosen)
     if why:
         recording = controller.record([ruleset], batch, params, parallel=len(chosen) > 1)

@@ -87,6 +87,10 @@ class Task:
     #: Fitness weights of the task, over the world's (Table 2's terms; e.g. the runaway
     #: task scores only the hazards' push). Applied wherever the task's controllers run.
     fitness_settings: tuple[tuple[str, float], ...] = ()
+    #: The team size of its worlds by default: 1, a single-agent task; 2 or more, a
+    #: multi-agent task (docs/multi-agent/model.md), whose world parameter ``agents``
+    #: may be any team size from 2 (``--agents K``).
+    agents: int = 1
 
     def scored(self, params: WorldParams) -> WorldParams:
         """The world as the task scores it."""
@@ -107,6 +111,24 @@ class Task:
             raise TaskError(f"task {self.name}: its controllers need a hierarchy")
         if any(c in PRIMITIVE_CONTROLLERS for c in self.controllers) and self.evolves is None:
             raise TaskError(f"task {self.name}: a primitive controller needs evolves = PRIMITIVE")
+
+    @property
+    def multi_agent(self) -> bool:
+        return self.agents > 1
+
+    def team_world(self, params: WorldParams) -> WorldParams:
+        """``params`` with the task's team size: a multi-agent task's default where
+        ``params`` leaves it at 1; refused if the sizes cannot go together."""
+        if not self.multi_agent:
+            if params.agents != 1:
+                raise TaskError(
+                    f"the {self.name} task is a single-agent task: agents must be 1, "
+                    f"not {params.agents}"
+                )
+            return params
+        if params.agents == 1:
+            return replace(params, agents=self.agents)
+        return params
 
     def default_hierarchy(self) -> Hierarchy:
         if self.hierarchy is None:

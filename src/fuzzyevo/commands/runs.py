@@ -41,9 +41,9 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
             fusion_cut=args.fusion_cut,
         )
         primitives = None  # swapped in the hierarchy already
-    params = parse_world_overrides(args.world, args.world_preset)
+    params = team_arguments(args, parse_world_overrides(args.world, args.world_preset))
     environments = environment_file(args.environments)
-    count = environments.count if environments else STANDARD_COUNT
+    count = environments.count // params.agents if environments else STANDARD_COUNT
     indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
     report = run_simulation(
         args.task,
@@ -59,6 +59,31 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
         why=why,
     )
     return report, environments
+
+
+def team_arguments(args: argparse.Namespace, params: Any) -> Any:
+    """``params`` with the task's team size, or ``--agents K`` checked against the
+    task: a multi-agent task takes 2 to 16 agents, a single-agent task none."""
+    from dataclasses import replace
+
+    from fuzzyevo.behaviors.tasks import get_task
+    from fuzzyevo.world.params import MAX_AGENTS
+
+    task = get_task(args.task)
+    given = getattr(args, "agents", None)
+    if given is not None:
+        if not task.multi_agent:
+            raise UsageError(
+                "fuzzyevo simulate", f"--agents: the {task.name} task is a single-agent task"
+            )
+        if not 2 <= given <= MAX_AGENTS:
+            raise UsageError(
+                "fuzzyevo simulate",
+                f"--agents: the {task.name} task is multi-agent: 2 to {MAX_AGENTS} agents, "
+                f"not {given}",
+            )
+        params = replace(params, agents=given)
+    return task.team_world(params)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -20,7 +20,8 @@ for (``generator = { name = "resampled", count = 120 }``, ``--count 120``), so a
 generator without it serves every request without one, and a request without one
 makes what it always made.
 
-Shipped: ``standard`` (the task's standard environments: the paper's generator from
+Shipped: ``crossing`` (team worlds, :mod:`fuzzyevo.world.teams`), ``standard`` (the
+task's standard environments: the paper's generator from
 the task's fixed seed; ``rng`` is not used; no count: they are 40) and ``resampled``
 (``count`` new environments, 40 by default, from the same generator and world
 settings, drawn from ``rng``: a fresh set per seed, e.g. to test on environments no
@@ -52,6 +53,7 @@ from fuzzyevo.world.environment_files import EnvironmentSet, TaskLike, environme
 from fuzzyevo.world.environments import FOLDS, STANDARD_COUNT, Environment, generate
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.standard import standard_environments
+from fuzzyevo.world.teams import crossing
 
 GROUP = "fuzzyevo.environments"
 #: Mixed into every generator's seed (as ``STANDARD_SEED`` is into the standard sets').
@@ -199,6 +201,6 @@ REGISTRY: Registry[Generator] = Registry(
     "environment generator",
     GROUP,
     check=_checked,
-    builtin={"standard": standard, "resampled": resampled},
+    builtin={"standard": standard, "resampled": resampled, "crossing": crossing},
     error=GeneratorError,
 )
