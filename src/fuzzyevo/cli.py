@@ -89,6 +89,15 @@ def _fusion_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _agents_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--agents",
+        type=int,
+        metavar="K",
+        help="a multi-agent task's team size, 2 to 16 (default: the task's)",
+    )
+
+
 def _environments_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--environments",
@@ -133,12 +142,7 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
     )
     _hierarchy_arguments(p)
     _fusion_arguments(p)
-    p.add_argument(
-        "--agents",
-        type=int,
-        metavar="K",
-        help="a multi-agent task's team size, 2 to 16 (default: the task's)",
-    )
+    _agents_argument(p)
     p.add_argument(
         "--envs",
         help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
@@ -358,6 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _hierarchy_arguments(p)
     _fusion_arguments(p)
+    _agents_argument(p)
     p.add_argument("--db", help="also store the run in this results database (resumable)")
     p.add_argument(
         "--out",

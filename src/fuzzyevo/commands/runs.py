@@ -61,7 +61,7 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
     return report, environments
 
 
-def team_arguments(args: argparse.Namespace, params: Any) -> Any:
+def team_arguments(args: argparse.Namespace, params: Any, prog: str = "simulate") -> Any:
     """``params`` with the task's team size, or ``--agents K`` checked against the
     task: a multi-agent task takes 2 to 16 agents, a single-agent task none."""
     from dataclasses import replace
@@ -74,11 +74,11 @@ def team_arguments(args: argparse.Namespace, params: Any) -> Any:
     if given is not None:
         if not task.multi_agent:
             raise UsageError(
-                "fuzzyevo simulate", f"--agents: the {task.name} task is a single-agent task"
+                f"fuzzyevo {prog}", f"--agents: the {task.name} task is a single-agent task"
             )
         if not 2 <= given <= MAX_AGENTS:
             raise UsageError(
-                "fuzzyevo simulate",
+                f"fuzzyevo {prog}",
                 f"--agents: the {task.name} task is multi-agent: 2 to {MAX_AGENTS} agents, "
                 f"not {given}",
             )
@@ -357,7 +357,7 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:  # named as the option is spelt: --training-folds
         option = str(error).split()[0].replace("_", "-")
         raise FuzzyevoError(f"--{option}: {error}") from None
-    world = parse_world_overrides(args.world, args.world_preset)
+    world = team_arguments(args, parse_world_overrides(args.world, args.world_preset), "evolve")
     if (args.fusion is not None or args.fusion_cut is not None) and args.controller not in LEVELS:
         raise FuzzyevoError(
             f"--fusion: needs a composite controller ({', '.join(LEVELS)}); "

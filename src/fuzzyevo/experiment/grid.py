@@ -310,11 +310,13 @@ def parse_experiment(
                     )
                     try:
                         controller_variables(get_task(task), d, controller, tree)
+                        # a multi-agent task's team size, unless the world gives one
+                        task_world = get_task(task).team_world(block_world)
                     except FuzzyevoError as error:
                         raise table_error(source, where, str(error)) from None
                     for _target_node, target in needs:
                         depends.setdefault(block_name, set()).add(target)
-                    sets = resolver.resolve(block_choice, get_task(task), d, block_world)
+                    sets = resolver.resolve(block_choice, get_task(task), d, task_world)
                     composite = controller in LEVELS
                     methods = fusions if composite else fusions[:1]
                     cut = block.get("fusion_cut")
@@ -325,7 +327,7 @@ def parse_experiment(
                             controller,
                             seed,
                             block_ge,
-                            block_world,
+                            task_world,
                             with_fusion(tree, task, method, cut) if composite else tree,
                             environments=sets,
                         )
