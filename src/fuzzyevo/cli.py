@@ -131,9 +131,10 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dims", type=int, choices=[2, 3], default=2)
     p.add_argument(
         "--controller",
-        choices=["hierarchy", "monolithic", "primitive"],
+        choices=["hierarchy", "monolithic", "primitive", "orca"],
         default="hierarchy",
-        help="hierarchy: RULES is the composite over the shipped primitives",
+        help="hierarchy: RULES is the composite over the shipped primitives; orca: "
+        "van den Berg et al.'s reciprocal collision avoidance driving every agent (2D)",
     )
     p.add_argument(
         "--rules",

@@ -15,6 +15,7 @@ from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.primitives import DefinitionError, load_primitive, replaced
 from fuzzyevo.behaviors.rule_files import load_controller_ruleset, primitive_cause
 from fuzzyevo.behaviors.tasks import (
+    Task,
     check_dims,
     get_task,
     task_environments,
@@ -387,17 +388,13 @@ def run_simulation(
     shipped name, a file, or one already read) with ``primitives`` swapped
     (:func:`swap_primitives`). ``why``: record why too (the report's ``recording``;
     its trajectories then are recorded as well)."""
+    if kind == "orca":
+        return _run_orca(task_name, dims, rules, indices, params, record, environments, why)
     controller, ruleset = simulation_controller(task_name, dims, kind, rules, hierarchy, primitives)
     task = controller.task
     params = task.team_world(params)
-    everything = task_environments(task, dims, params, environments)
-    k = params.agents  # a team world is k consecutive environments (world.teams)
-    check_team(everything, params, environments.origin if environments else task.name)
-    worlds = len(everything) // k
-    if indices and max(indices) >= worlds:
-        raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{worlds - 1}")
-    chosen = [everything[i * k + m] for i in indices for m in range(k)]
-    if why and k > 1:
+    chosen = team_environments(task, dims, indices, params, environments)
+    if why and params.agents > 1:
         raise FuzzyevoError(
             "--why, --plot and --animate draw one agent per episode: not yet a team's"
         )
@@ -408,3 +405,45 @@ def run_simulation(
         return SimulationReport(task.name, dims, kind, indices, chosen, result, params, recording)
     result = controller.run([ruleset], batch, params, record=record, parallel=len(chosen) > 1)
     return SimulationReport(task.name, dims, kind, indices, chosen, result, params)
+
+
+def team_environments(
+    task: Task,
+    dims: int,
+    indices: list[int],
+    params: WorldParams,
+    environments: EnvironmentSet | None,
+) -> list[Environment]:
+    """The environments of the team worlds ``indices`` (one agent each, team-major)."""
+    everything = task_environments(task, dims, params, environments)
+    k = params.agents
+    check_team(everything, params, environments.origin if environments else task.name)
+    worlds = len(everything) // k
+    if indices and max(indices) >= worlds:
+        raise FuzzyevoError(f"--envs: {max(indices)} is outside 0-{worlds - 1}")
+    return [everything[i * k + m] for i in indices for m in range(k)]
+
+
+def _run_orca(
+    task_name: str,
+    dims: int,
+    rules: str | Path | None,
+    indices: list[int],
+    params: WorldParams,
+    record: bool,
+    environments: EnvironmentSet | None,
+    why: bool,
+) -> SimulationReport:
+    """ORCA driving every agent (:mod:`fuzzyevo.world.orca_team`): no ruleset."""
+    from fuzzyevo.world.orca_team import run_orca
+
+    if rules is not None:
+        raise FuzzyevoError("--rules: ORCA takes no ruleset (--controller orca)")
+    if record or why:
+        raise FuzzyevoError("--controller orca records nothing yet: no --why, --plot, --animate")
+    task = get_task(task_name)
+    params = task.team_world(params)
+    chosen = team_environments(task, check_dims(dims), indices, params, environments)
+    outcome, steps, fitness = run_orca(EnvironmentBatch.of(chosen), task.scored(params))
+    result = SimulationResult(outcome, steps, fitness, None)
+    return SimulationReport(task.name, dims, "orca", indices, chosen, result, params)

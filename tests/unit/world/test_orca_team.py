@@ -1,0 +1,54 @@
+"""ORCA driving fuzzyevo's agents (world.orca_team): the commands that steer toward a
+velocity, and a team that crosses without meeting."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from fuzzyevo.errors import FuzzyevoError
+from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.orca_team import commands_toward, run_orca
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.step import AGENT_COLLISION, GOAL
+from fuzzyevo.world.teams import crossing
+
+OPEN = SimpleNamespace(name="orca-test", obstacles=False, hazards=False)
+
+
+def test_the_commands_turn_toward_the_velocity_and_meet_its_speed():
+    p = WorldParams()
+    # straight ahead at the same speed: no command
+    assert commands_toward(np.array([p.initial_speed, 0.0]), 0.0, p.initial_speed, p) == (0, 0)
+    # to the left (positive yaw) by less than one step's turn: exactly that turn
+    # (act turns by -turn * max_turn, so a left turn is a negative command)
+    small = 0.5 * p.max_turn
+    turn, _ = commands_toward(np.array([math.cos(small), math.sin(small)]), 0.0, 0.1, p)
+    assert turn == pytest.approx(-0.5)
+    # straight behind on the right: a full right turn; slower than min_speed: min_speed
+    turn, faster = commands_toward(np.array([-0.01, -1e-3]), 0.0, p.min_speed, p)
+    assert turn == 1.0 and faster == 0.0
+    # much faster than max_speed: full speed-up
+    assert commands_toward(np.array([5.0, 0.0]), 0.0, p.min_speed, p)[1] == 1.0
+
+
+def test_orca_crosses_the_circle_without_meeting():
+    p = WorldParams(agents=4, heading_spread=0.0)
+    envs = crossing(OPEN, 2, p, np.random.default_rng(5))[: 4 * 3]
+    outcome, steps, fitness = run_orca(EnvironmentBatch.of(envs), p)
+    assert not (outcome == AGENT_COLLISION).any()
+    assert (outcome == GOAL).all()
+    assert (fitness > 0).all() and (steps < p.max_steps).all()
+
+
+def test_orca_is_two_dimensional_and_takes_whole_teams():
+    p = WorldParams(agents=4)
+    envs = crossing(OPEN, 3, p, np.random.default_rng(0))[:4]
+    with pytest.raises(FuzzyevoError, match="ORCA is 2D"):
+        run_orca(EnvironmentBatch.of(envs), p)
+    envs = crossing(OPEN, 2, p, np.random.default_rng(0))[:6]
+    with pytest.raises(FuzzyevoError, match="not whole teams of 4"):
+        run_orca(EnvironmentBatch.of(envs), p)
