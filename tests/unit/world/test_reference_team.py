@@ -406,3 +406,19 @@ def test_a_heterogeneous_team_and_its_checks():
     other = place(2, (0, 0, 0), (1, 1, 0), obstacles=(((5.0, 5.0, 0.0), 1.0),))
     with pytest.raises(ValueError, match="share"):
         run_team_episode(rules(STRAIGHT), [envs[0], other], params)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_a_team_of_one_is_the_single_agent_reference(dims):
+    """K = 1 senses no one (the agent features read ALONE): run_episode's episode, to
+    the bit, states and commands too."""
+    from fuzzyevo.behaviors.tasks import get_task, task_environments
+    from fuzzyevo.world.reference import run_episode
+
+    params = WorldParams(max_steps=250)
+    root = rules(AWARE[dims])
+    for env in task_environments(get_task("ca-gs"), dims, params)[:2]:
+        one = run_team_episode(root, [env], params)
+        alone = run_episode(env, root, params)
+        assert one.agents[0] == alone
+        assert (one.fitness, one.makespan) == (alone.fitness, alone.steps)
