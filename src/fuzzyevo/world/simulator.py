@@ -153,6 +153,8 @@ def kernel_inputs(
         raise FuzzyevoError(
             f"{n} agents are not whole teams of {params.agents} (world parameter agents)"
         )
+    if params.agents > 1:
+        check_shared_worlds(environments, agent_env, params.agents)
     return (
         pack.arrays,
         tree,
@@ -163,6 +165,28 @@ def kernel_inputs(
         params.kernel_record(),
         agent_env,
         agent_ruleset,
+    )
+
+
+def check_shared_worlds(environments: EnvironmentBatch, agent_env: np.ndarray, k: int) -> None:
+    """Refuse teams (``k`` consecutive agents) whose agents' environments differ in
+    their obstacles or hazards: a team shares one world (docs/multi-agent/model.md)."""
+    rows = agent_env.reshape(-1, k)
+    first = rows[:, :1]
+    for name in ("obstacle_count", "obstacle_centers", "obstacle_radii"):
+        shared = getattr(environments, name)
+        if not (shared[rows] == shared[first]).all():
+            break
+    else:
+        for name in ("hazard_count", "hazard_centers", "hazard_radii"):
+            shared = getattr(environments, name)
+            if not (shared[rows] == shared[first]).all():
+                break
+        else:
+            return
+    raise FuzzyevoError(
+        f"a team of {k} agents shares one world, but its agents' environments differ in "
+        "their obstacles or hazards (team-major order: world.teams)"
     )
 
 

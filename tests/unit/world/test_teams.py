@@ -118,3 +118,19 @@ def test_team_outcomes_count_each_ending_and_take_the_makespan():
     assert first.makespan == 12 and second.makespan == 1500
     assert first.fitness == math.fsum([0.1, 0.2, 0.3]) / 3  # order-free
     assert second.fitness == 2.0
+
+
+def test_the_kernel_refuses_teams_whose_agents_are_in_different_worlds():
+    from fuzzyevo.behaviors.controllers import Controller
+    from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
+    from fuzzyevo.errors import FuzzyevoError
+    from fuzzyevo.world.environments import EnvironmentBatch
+
+    task = get_task("ca-gs")
+    single = task_environments(task, 2, WorldParams())[:4]  # four different worlds
+    controller = Controller(task, 2, "hierarchy")
+    rules = example_composite(task, 2)
+    with pytest.raises(FuzzyevoError, match="shares one world"):
+        controller.run([rules], EnvironmentBatch.of(single), WorldParams(agents=2))
+    team = crossing_world(np.random.default_rng(0), 2, WorldParams(agents=2), 2, True, False)
+    controller.run([rules], EnvironmentBatch.of(team), WorldParams(agents=2))  # one world
