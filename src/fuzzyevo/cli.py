@@ -61,8 +61,8 @@ def _hierarchy_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--hierarchy",
         metavar="FILE",
-        help="a behavior hierarchy (TOML, or a shipped name: ca-gs, ca-gs-ra) instead "
-        "of the task's",
+        help="a behavior hierarchy (TOML, or a shipped name: ca-gs, ca-gs-ra, gs-aa, "
+        "ca-gs-aa, ca-gs-ra-aa) instead of the task's",
     )
     p.add_argument(
         "--primitive",

@@ -22,7 +22,7 @@ def run(capsys, *args):
 
 def test_there_are_shipped_rulesets():
     assert {p.parent.name for p in SHIPPED_RULES} == {"primitives", "examples"}
-    assert len(SHIPPED_RULES) == 10
+    assert len(SHIPPED_RULES) == 18
 
 
 @pytest.mark.parametrize("path", SHIPPED_RULES, ids=lambda p: p.name)

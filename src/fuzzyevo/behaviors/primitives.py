@@ -242,7 +242,7 @@ def _load_toml(text: str, source: str) -> dict[str, Any]:
 
 
 #: The primitives shipped with the package, by name.
-SHIPPED = ("collision-avoidance", "goal-seek", "runaway")
+SHIPPED = ("collision-avoidance", "goal-seek", "runaway", "agent-avoidance")
 
 
 @functools.cache

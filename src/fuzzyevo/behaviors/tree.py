@@ -458,8 +458,9 @@ def load_hierarchy(path: str | Path) -> Hierarchy:
     return parse_hierarchy(text, str(path), path.parent)
 
 
-#: The hierarchies shipped with the package (the paper's), by name.
-SHIPPED = ("ca-gs", "ca-gs-ra")
+#: The hierarchies shipped with the package, by name: the paper's, then those of the
+#: multi-agent tasks (issue 23), which add AGENTAVOIDANCE.
+SHIPPED = ("ca-gs", "ca-gs-ra", "gs-aa", "ca-gs-aa", "ca-gs-ra-aa")
 
 
 @functools.cache

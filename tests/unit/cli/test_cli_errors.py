@@ -175,7 +175,7 @@ def _hierarchy(old: str, new: str) -> str:
         (
             "simulate ca-gs --hierarchy ca-gz",
             "ca-gz: no such file, nor a shipped hierarchy",
-            " (did you mean 'ca-gs'?) (there are: ca-gs, ca-gs-ra)",
+            " (did you mean 'ca-gs'?) (there are: ca-gs, ca-gs-ra, gs-aa, ca-gs-aa, ca-gs-ra-aa)",
         ),
         (
             "simulate ca-gs --hierarchy root.toml",
@@ -191,7 +191,8 @@ def _hierarchy(old: str, new: str) -> str:
         (
             "simulate ca-gs --hierarchy shipped.toml",
             "shipped.toml: nodes.goal-seek.primitive: 'goal-sek' is neither a shipped primitive",
-            " (did you mean 'goal-seek'?) (collision-avoidance, goal-seek, runaway)",
+            " (did you mean 'goal-seek'?) (collision-avoidance, goal-seek, runaway,"
+            " agent-avoidance)",
         ),
     ],
 )
