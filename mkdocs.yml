@@ -67,4 +67,5 @@ nav:
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
       - Multi-agent tasks (criteria): multi-agent/criteria.md
+      - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
   - API reference: api.md
