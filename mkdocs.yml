@@ -66,6 +66,7 @@ nav:
       - Against reinforcement learning: rl-comparison/README.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
+      - Multi-agent worlds (the model): multi-agent/model.md
       - Multi-agent tasks (criteria): multi-agent/criteria.md
       - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
   - API reference: api.md

@@ -3,8 +3,9 @@
 Observation (a ``Box``, float64): the sensed features of the world's dims that an
 agent alone can tell apart, in the sensor table's order
 (:func:`fuzzyevo.world.sensors.observed_features`: not the team sensors, which read
-as if no agent were near; the dynamic priorities are not sensed, so not observed), each within its fuzzy variable's
-range. With the built-in sensors (registered sensors' features follow):
+as if no agent were near; the dynamic priorities are not sensed, so not observed),
+each within its fuzzy variable's range. With the built-in sensors (registered sensors'
+features follow):
 
 =====  ======================  =========================  ======================
 index  2D                      3D                         range
