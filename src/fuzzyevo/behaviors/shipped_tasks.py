@@ -79,6 +79,48 @@ def tasks() -> list[Task]:
             generator_settings=HEADING_AT_GOAL,
             fitness_settings=(("distance_weight", 0.0), ("goal_reward", 0.0)),
         ),
+        *team_tasks(),
+    ]
+
+
+def team_tasks() -> list[Task]:
+    """The multi-agent tasks (issue 23; docs/multi-agent/): K agents, 4 unless
+    ``--agents K`` says otherwise, crossing a circle (sphere) to the antipodes, each
+    an obstacle for the others; the standard team worlds are made by the
+    ``crossing`` generator (world.teams) with every agent heading at its goal."""
+    common = {
+        "controllers": ("monolithic", *LEVELS),
+        "generator": "crossing",
+        "generator_settings": HEADING_AT_GOAL,
+        "agents": 4,
+    }
+    return [
+        Task(
+            "crossing",
+            obstacles=False,
+            hazards=False,
+            hierarchy="gs-aa",
+            description="K agents cross to the antipodes (GOALSEEK, AGENTAVOIDANCE)",
+            fitness=("distance", "collision", "goal"),
+            **common,  # type: ignore[arg-type]
+        ),
+        Task(
+            "ca-gs-ma",
+            obstacles=True,
+            hazards=False,
+            hierarchy="ca-gs-aa",
+            description="K agents cross past obstacles (adds COLLISIONAVOIDANCE)",
+            **common,  # type: ignore[arg-type]
+        ),
+        Task(
+            "ca-gs-ra-ma",
+            obstacles=True,
+            hazards=True,
+            hierarchy="ca-gs-ra-aa",
+            description="K agents cross past obstacles and hazards (adds RUNAWAY)",
+            fitness=("distance", "runaway", "collision", "goal"),
+            **common,  # type: ignore[arg-type]
+        ),
     ]
 
 
@@ -95,6 +137,8 @@ def environment_entries() -> list[ShippedEntry]:
     preset's name)."""
     entries = []
     for task in tasks():
+        if task.generator != "standard":  # made by its generator when asked (teams)
+            continue
         default = task_world(task, WorldParams())
         entries += [ShippedEntry(task.name, dims, default, task.hazards) for dims in (2, 3)]
         if task.name not in PRESET_TASKS:
