@@ -19,7 +19,7 @@ paths cross.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -151,6 +151,11 @@ def crossing(
     """The ``crossing`` generator: 40 team worlds of ``world.agents`` agents, flat
     (team-major); obstacles and hazards as the task senses them."""
     k = team_size(world)
+    # the task's own generator settings (its agents head at their goals), as
+    # generators.task_world applies them for the shipped generators
+    settings = dict(getattr(task, "generator_settings", ()))
+    if settings:
+        world = replace(world, **settings)
     obstacles = bool(getattr(task, "obstacles", False))
     hazards = bool(getattr(task, "hazards", False))
     return [

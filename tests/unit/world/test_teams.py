@@ -134,3 +134,15 @@ def test_the_kernel_refuses_teams_whose_agents_are_in_different_worlds():
         controller.run([rules], EnvironmentBatch.of(single), WorldParams(agents=2))
     team = crossing_world(np.random.default_rng(0), 2, WorldParams(agents=2), 2, True, False)
     controller.run([rules], EnvironmentBatch.of(team), WorldParams(agents=2))  # one world
+
+
+def test_the_tasks_generator_settings_hold_their_agents_heading_at_their_goals():
+    """A multi-agent task's generator_settings (heading_spread 0) reach its worlds."""
+    from fuzzyevo.behaviors.tasks import get_task, task_environments
+
+    task = get_task("crossing")
+    world = task.team_world(WorldParams())
+    assert world.heading_spread > 0  # the world's own spread, which the task overrides
+    for e in task_environments(task, 2, world)[:16]:
+        d = e.goal - e.start
+        assert math.atan2(d[1], d[0]) == pytest.approx(e.yaw, abs=1e-12)
