@@ -1,4 +1,6 @@
-"""A fuzzyevo task as a :class:`gymnasium.Env`: one agent, one environment at a time.
+"""A fuzzyevo task as a :class:`gymnasium.Env`: one agent, one environment at a time
+(a multi-agent task's team worlds, every agent at once, are a PettingZoo environment:
+:mod:`fuzzyevo.envs.team_env`).
 
 Observation (a ``Box``, float64): the sensed features of the world's dims that an
 agent alone can tell apart, in the sensor table's order
@@ -103,7 +105,7 @@ from fuzzyevo.world import sensors
 from fuzzyevo.world.agent import agent_kernels, empty_agents
 from fuzzyevo.world.control import tree_commands
 from fuzzyevo.world.environments import Environment, EnvironmentBatch, folds_indices, generate
-from fuzzyevo.world.episode import env_arrays
+from fuzzyevo.world.episode import TreeArrays, env_arrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.generators import task_world
 from fuzzyevo.world.geometry import geometry
@@ -135,6 +137,56 @@ def _ranges(indices: list[int]) -> str:
         else:
             runs.append([i, i])
     return ", ".join(f"{a}..{b}" for a, b in runs)
+
+
+def doa_controller(
+    task: Task, dims: int, hierarchy: str | Hierarchy | None
+) -> tuple[Hierarchy, Any, TreeArrays, tuple[str, ...]]:
+    """What ``action="doa"`` steps with: the hierarchy (the task's by default), the
+    pack of its fixed primitives and its tree, compiled once, and the action's names
+    (the DOAs of the root's children, in the hierarchy's order)."""
+    if isinstance(hierarchy, str):
+        hierarchy = resolve_hierarchy(hierarchy)
+    if hierarchy is None:
+        if not task.has_hierarchy:
+            raise ValueError(f"task {task.name} has no hierarchy: action='doa' needs one")
+        hierarchy = task.default_hierarchy()
+    controller = Controller(task, dims, "hierarchy", hierarchy)
+    pack, tree, _ = controller.compiled(())
+    if any(r < 0 for r in tree.node_ruleset[1:]):
+        raise ValueError(
+            f"{hierarchy.source}: action='doa' gives the root's DOAs; a node below it "
+            "is evolved (has no rules)"
+        )
+    names = tuple(hierarchy.node(c).doa for c in hierarchy.nodes[0].children)
+    return hierarchy, pack.arrays, tree, names
+
+
+def checked_action(
+    action: Any, names: Sequence[str], kind: str, given_doas: bool = False
+) -> np.ndarray:
+    """``action`` as the float64 array of one step's ``len(names)`` values, refused
+    (``ValueError``) if it has another shape, is not finite or leaves its box: [-1, 1]
+    (``kind``: ``motor`` or ``doa``), or [0, 1] for the DOAs themselves
+    (``given_doas``)."""
+    try:
+        values = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"an action is {len(names)} motor commands, not {action!r}") from None
+    what = "motor commands" if kind == "motor" else "DOAs"
+    shape = (len(names),)
+    if values.shape != shape:
+        raise ValueError(
+            f"an action is {len(names)} {what} ({', '.join(names)}), shape {shape}, "
+            f"not shape {values.shape}"
+        )
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"the action {values.tolist()} is not finite")
+    low = 0.0 if given_doas else ACTION_LOW
+    if np.any(values < low) or np.any(values > ACTION_HIGH):
+        kind_name = "DOAs" if given_doas else ("DOA actions" if kind == "doa" else what)
+        raise ValueError(f"{kind_name} are in [{low:g}, 1], not {values.tolist()}")
+    return np.ascontiguousarray(values)
 
 
 class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -216,23 +268,9 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _doa_setup(self, hierarchy: str | Hierarchy | None) -> None:
         """The fixed primitives under the hierarchy's root, compiled once."""
-        if isinstance(hierarchy, str):
-            hierarchy = resolve_hierarchy(hierarchy)
-        if hierarchy is None:
-            if not self.task.has_hierarchy:
-                raise ValueError(f"task {self.task.name} has no hierarchy: action='doa' needs one")
-            hierarchy = self.task.default_hierarchy()
-        controller = Controller(self.task, self.dims, "hierarchy", hierarchy)
-        pack, tree, _ = controller.compiled(())
-        if any(r < 0 for r in tree.node_ruleset[1:]):
-            raise ValueError(
-                f"{hierarchy.source}: action='doa' gives the root's DOAs; a node below it "
-                "is evolved (has no rules)"
-            )
-        self.hierarchy = hierarchy
-        self._pack = pack.arrays
-        self._tree = tree
-        self.action_names = tuple(hierarchy.node(c).doa for c in hierarchy.nodes[0].children)
+        self.hierarchy, self._pack, self._tree, self.action_names = doa_controller(
+            self.task, self.dims, hierarchy
+        )
 
     def _position(self) -> np.ndarray:
         agents = self._agents
@@ -331,25 +369,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         )
 
     def _checked(self, action: Any, given_doas: bool = False) -> np.ndarray:
-        try:
-            values = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"an action is {len(self.action_names)} motor commands, not {action!r}"
-            ) from None
-        what = "motor commands" if self.action == "motor" else "DOAs"
-        if values.shape != self.action_space.shape:
-            raise ValueError(
-                f"an action is {len(self.action_names)} {what} "
-                f"({', '.join(self.action_names)}), shape {self.action_space.shape}, "
-                f"not shape {values.shape}"
-            )
-        if not np.all(np.isfinite(values)):
-            raise ValueError(f"the action {values.tolist()} is not finite")
-        low = 0.0 if given_doas else ACTION_LOW
-        if np.any(values < low) or np.any(values > ACTION_HIGH):
-            kind = "DOAs" if given_doas else ("DOA actions" if self.action == "doa" else what)
-            raise ValueError(f"{kind} are in [{low:g}, 1], not {values.tolist()}")
+        values = checked_action(action, self.action_names, self.action, given_doas)
         if self.action == "doa":
             tree_commands(
                 self._pack,
@@ -361,7 +381,7 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
                 np.zeros((1, 0)),
             )
             return self._commands[0].copy()
-        return np.ascontiguousarray(values)
+        return values
 
     def step(
         self, action: np.ndarray

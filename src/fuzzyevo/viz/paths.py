@@ -23,6 +23,7 @@ COLORS = {
     "timeout": "tab:orange",
     "goal": "tab:green",
     "collision": "tab:red",
+    "agent-collision": "tab:purple",  # a team's agent that met another (world.teams)
     "running": "tab:blue",  # an episode under way (a gymnasium frame)
 }
 
@@ -87,15 +88,27 @@ def draw_panel(
 def render_frame(env: dict, path: np.ndarray, outcome: str, title: str) -> np.ndarray:
     """The drawing of :func:`plot_paths` for one environment as an RGB array (height,
     width, 3) of uint8: a gymnasium ``rgb_array`` frame (3D: the x-y and x-z views)."""
+    return render_team_frame([env], [path], [outcome], title)
+
+
+def render_team_frame(
+    envs: Sequence[dict], paths: Sequence[np.ndarray], outcomes: Sequence[str], title: str
+) -> np.ndarray:
+    """:func:`render_frame` for a team: every agent's start, goal and path (each
+    coloured by its outcome) in one drawing of the world the agents share (its
+    obstacles and hazards are ``envs[0]``'s)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    three = env["dims"] == 3
+    three = envs[0]["dims"] == 3
     views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
     figure = Figure(figsize=(3.6 * len(views), 3.6), dpi=80)
     for v, view in enumerate(views):
         ax = figure.add_subplot(1, len(views), v + 1)
-        draw_panel(ax, env, path, outcome, view)
+        for m, (env, path, outcome) in enumerate(zip(envs, paths, outcomes, strict=True)):
+            # the shared obstacles and hazards once (translucent hazards would darken)
+            agent = env if m == 0 else {**env, "obstacles": [], "hazards": []}
+            draw_panel(ax, agent, path, outcome, view)
     figure.suptitle(title, fontsize=9)
     figure.tight_layout()
     canvas = FigureCanvasAgg(figure)  # no pyplot: no global state, safe in any thread

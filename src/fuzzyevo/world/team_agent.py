@@ -46,7 +46,7 @@ from fuzzyevo.world.step import (
 )
 from fuzzyevo.world.team import GONE, PRESENT_RUNNING, PRESENT_STOPPED, met_agent, sense_team
 
-__all__ = ["team_kernels", "team_reset", "team_step"]
+__all__ = ["team_kernels", "team_observe", "team_observer", "team_reset", "team_step"]
 
 
 @njit(inline="always")
@@ -154,6 +154,36 @@ def team_step(
             outcome = TIMEOUT
         ended[i] = outcome
     _sense_running(agents, presence, ended, rows, three, first, scene, world, wanted, step_term)
+
+
+@njit()
+def team_observe(
+    agents: Agents,
+    presence: np.ndarray,
+    which: np.ndarray,
+    rows: np.ndarray,
+    three: bool,
+    first: int,
+    env: EnvArrays,
+    world: KernelWorld,
+    wanted: int,
+) -> None:
+    """Sense agent ``i`` into ``rows[i]`` where ``which[i]``, unscored: the last
+    observation of an agent whose episode ended in the step just taken (which
+    :func:`team_step`, like the step loop, senses no more), as a single agent's last
+    is (:func:`~fuzzyevo.world.agent.agent_step`). It changes no agent's fate."""
+    scene = scene_at(env, False, 0, env.obstacle_centers)
+    for i in range(agents.shape[0]):
+        if which[i]:
+            agent = load(agents, i)
+            observe(rows[i], three, agent, first + i, scene, world, wanted)
+            sense_team(rows[i], three, agent, i, agents, presence, world, wanted)
+
+
+@functools.cache
+def team_observer(user: tuple[sensors.Sensor, ...]) -> Any:
+    """:func:`team_observe` computing the registered sensors ``user`` too."""
+    return _rebound(team_observe, observe=observing(user)) if user else team_observe
 
 
 @functools.cache
