@@ -10,6 +10,12 @@ tasks with a behavior hierarchy the action-abstracted variant
 primitives as ``(a + 1) / 2``: :mod:`fuzzyevo.envs.actions`). What the observations,
 actions and rewards are: :mod:`fuzzyevo.envs.task_env`; many agents per call: :class:`TaskVectorEnv`
 (:mod:`fuzzyevo.envs.vector`); a fuzzy controller as a policy: :class:`FuzzyPolicy`.
+
+A multi-agent task's team worlds are a PettingZoo Parallel environment,
+:class:`~fuzzyevo.envs.team_env.TeamEnv` (``fuzzyevo.envs.TeamEnv``, or PettingZoo's
+factory ``fuzzyevo.envs.team_env.parallel_env(task, dims, **kwargs)``: PettingZoo has
+no registry of ids). PettingZoo is imported when the team environment is first used,
+not by importing this module.
 """
 
 from __future__ import annotations
@@ -39,6 +45,19 @@ __all__ = [
     "env_id",
     "observation_names",
 ]
+
+#: What the team environment's module gives, imported (with PettingZoo) on first use
+#: (not in ``__all__``, so that ``from fuzzyevo.envs import *`` needs no PettingZoo).
+_TEAM = ("TeamEnv", "parallel_env")
+
+
+def __getattr__(name: str) -> object:
+    if name in _TEAM:
+        from fuzzyevo.envs import team_env
+
+        return getattr(team_env, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: The shipped tasks' names in the ids.
 TASK_NAMES = {

@@ -21,7 +21,14 @@ the DOAs themselves and is the kernel's episode to the bit
 (:func:`fuzzyevo.rl.evaluate` steps a DOA FuzzyPolicy so).
 
 An observation has the sensed features only; the primitives' dynamic priorities, when
-a composite reads them, are computed from it as the kernel computes them.
+a composite reads them, are computed from it as the kernel computes them. It is a lone
+agent's (:class:`~fuzzyevo.envs.TaskEnv`: the team sensors then read as
+:data:`~fuzzyevo.world.sensors.ALONE`, no agent near) or a team agent's
+(:class:`~fuzzyevo.envs.team_env.TeamEnv`: the team sensors' features too, which a
+controller reading them reads), told apart by its width
+(:func:`~fuzzyevo.world.sensors.observed_features` with ``team=False`` or ``True``); a
+batch of observations is all of one kind. Driving every agent of a team with it gives
+the batch kernel's team episode, per agent, to the bit.
 """
 
 from __future__ import annotations
@@ -75,9 +82,15 @@ class FuzzyPolicy:
         self.controller = Controller(self.task, self.dims, kind, hierarchy)
         pack, self._tree, self._index = self.controller.compiled((ruleset,))
         self._pack = pack.arrays
-        observed = sensors.observed_features(self.dims)
-        self._observed = np.array([sensors.column(self.dims, n) for n in observed], np.int64)
-        self._n_sensed = len(observed)
+        # by its width, an observation is a lone agent's (TaskEnv) or a team agent's
+        # (TeamEnv: the team sensors too): the columns each one's features go to
+        self._observed = {}
+        for team in (False, True):
+            observed = sensors.observed_features(self.dims, team=team)
+            columns = np.array([sensors.column(self.dims, n) for n in observed], np.int64)
+            self._observed[len(observed)] = columns
+        self._n_sensed = len(sensors.observed_features(self.dims))
+        self._n_team = len(sensors.observed_features(self.dims, team=True))
         self._width = len(features(self.dims))
         # the state of an agent alone: the team sensors read as if no one were near
         self._alone = np.zeros(self._width)
@@ -104,13 +117,14 @@ class FuzzyPolicy:
         values = np.asarray(observation, dtype=np.float64)
         single = values.ndim == 1
         rows = np.atleast_2d(values)
-        if rows.ndim != 2 or rows.shape[1] != self._n_sensed:
+        if rows.ndim != 2 or rows.shape[1] not in self._observed:
             raise ValueError(
-                f"an observation has {self._n_sensed} sensed features, not shape {values.shape}"
+                f"an observation has {self._n_sensed} sensed features (a team agent's "
+                f"{self._n_team}), not shape {values.shape}"
             )
         n = rows.shape[0]
-        states = np.tile(self._alone, (n, 1))
-        states[:, self._observed] = rows
+        states = np.tile(self._alone, (n, 1))  # a team agent's overwrites the ALONE ones
+        states[:, self._observed[rows.shape[1]]] = rows
         commands = np.zeros((n, len(motors(self.dims))))
         doas = np.zeros((n, self._n_doa))
         tree_commands(self._pack, self._tree, self._index, states, np.zeros((n, 0)), commands, doas)
