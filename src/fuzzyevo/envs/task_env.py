@@ -96,7 +96,7 @@ from gymnasium import spaces
 
 from fuzzyevo.behaviors.catalog import catalog
 from fuzzyevo.behaviors.controllers import Controller
-from fuzzyevo.behaviors.tasks import Task, get_task, task_environments
+from fuzzyevo.behaviors.tasks import Task, TaskError, get_task, task_environments
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.envs.actions import ACTION_HIGH, ACTION_LOW, ACTIONS, doa_of_action
 from fuzzyevo.envs.splits import SplitError, split_environments
@@ -216,6 +216,11 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self.action = action
         self.task = get_task(task) if isinstance(task, str) else task
+        if self.task.multi_agent:
+            raise TaskError(
+                f"the {self.task.name} task is multi-agent: its environment is "
+                "fuzzyevo.envs.team_env.parallel_env (PettingZoo), not TaskEnv"
+            )
         self.dims = sensors.check_dims(dims)
         params = world_preset(world) if isinstance(world, str) else world
         if world_params:

@@ -361,3 +361,11 @@ def test_a_users_sensor_is_observed_and_read_as_in_the_kernel():
         teams = [3, 8]
         result = kernel(env, "single", ruleset, teams)
         held_to_the_kernel(env, FuzzyPolicy(TASK, 2, ruleset, kind="single"), result, teams)
+
+
+def test_a_multi_agent_task_is_not_a_single_agent_environment():
+    from fuzzyevo.behaviors.tasks import TaskError
+    from fuzzyevo.envs import TaskEnv
+
+    with pytest.raises(TaskError, match="crossing task is multi-agent: .*parallel_env"):
+        TaskEnv("crossing", 2)
