@@ -367,5 +367,5 @@ def test_a_multi_agent_task_is_not_a_single_agent_environment():
     from fuzzyevo.behaviors.tasks import TaskError
     from fuzzyevo.envs import TaskEnv
 
-    with pytest.raises(TaskError, match="crossing task is multi-agent: .*parallel_env"):
+    with pytest.raises(TaskError, match=r"crossing task is multi-agent: .*parallel_env"):
         TaskEnv("crossing", 2)
