@@ -69,4 +69,6 @@ nav:
       - Multi-agent worlds (the model): multi-agent/model.md
       - Multi-agent tasks (criteria): multi-agent/criteria.md
       - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
+      - Multi-agent tasks (findings): multi-agent/findings.md
+      - Multi-agent tasks (criteria measured): multi-agent/criteria-output.md
   - API reference: api.md

@@ -383,10 +383,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dims", type=int, choices=[2, 3], default=2)
     p.add_argument(
         "--generator",
-        default="standard",
-        help="the generator (default standard: the task's standard environments; "
-        "resampled: new ones from the same generator; or a registered one)",
+        help="the generator (default: the task's own, standard for the paper's tasks: "
+        "its standard environments; resampled: new ones from the same generator; or a "
+        "registered one)",
     )
+    _agents_argument(p)
     p.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
     p.add_argument(
         "--count",

@@ -459,6 +459,8 @@ def cmd_environments(args: argparse.Namespace) -> int:
 
     task = get_task(args.task)
     check_dims(args.dims)
+    if args.generator is None:
+        args.generator = task.generator
     for option, given in (("--seed", args.seed), ("--count", args.count is not None)):
         if args.generator == "standard" and given:
             raise UsageError(
@@ -471,7 +473,9 @@ def cmd_environments(args: argparse.Namespace) -> int:
             check_count(args.count)
         except FuzzyevoError as error:
             raise UsageError("fuzzyevo environments", f"--count: {error}") from None
-    world = parse_world_overrides(args.world, args.world_preset)
+    world = team_arguments(
+        args, parse_world_overrides(args.world, args.world_preset), "environments"
+    )
     if args.out:
         check_writable(Path(args.out))
     environments = generate_environments(

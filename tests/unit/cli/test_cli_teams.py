@@ -1,0 +1,73 @@
+"""The multi-agent tasks from the command line (issue 23): a team table, ORCA, and bad
+input that gets one line and exit 2 (a team size out of range, a multi-agent task
+with --agents 1, --agents for a single-agent task, an environment file whose agent
+starts overlap)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from fuzzyevo.cli import main
+
+
+def one_error_line(capsys, args: list[str]) -> str:
+    code = main(args)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "", (code, out, err)
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return err.strip()
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["simulate", "crossing", "--agents", "1"], "2 to 16 agents, not 1"),
+        (["simulate", "ca-gs-ma", "--agents", "17"], "2 to 16 agents, not 17"),
+        (["simulate", "ca-gs", "--agents", "4"], "the ca-gs task is a single-agent task"),
+        (
+            ["evolve", "crossing", "--controller", "full", "--agents", "0"],
+            "2 to 16 agents, not 0",
+        ),
+        (["environments", "ca-gs", "--agents", "2"], "single-agent task"),
+        (["simulate", "crossing", "--controller", "orca", "--dims", "3"], "ORCA is 2D"),
+    ],
+)
+def test_bad_team_arguments_are_one_line(capsys, args, says):
+    assert says in one_error_line(capsys, args)
+
+
+def test_an_environment_file_whose_starts_overlap_is_refused(capsys, tmp_path):
+    made = tmp_path / "teams.json"
+    assert main(["environments", "crossing", "--agents", "3", "--out", str(made)]) == 0
+    capsys.readouterr()
+    data = json.loads(made.read_text())
+    first = data["environments"][0]["start"]
+    data["environments"][1]["start"] = [first[0] + 0.5, first[1]]
+    bad = tmp_path / "overlap.json"
+    bad.write_text(json.dumps(data))
+    line = one_error_line(
+        capsys, ["simulate", "crossing", "--agents", "3", "--environments", str(bad)]
+    )
+    assert "overlap.json: environments[1]: its agent starts overlapping" in line
+
+
+def test_simulate_a_team_prints_per_team_results_and_json(capsys):
+    assert main(["simulate", "crossing", "--dims", "2", "--agents", "8"]) == 0
+    table = capsys.readouterr().out
+    assert "teams of 8 agents" in table and "mean team fitness" in table
+    assert len([line for line in table.splitlines() if line[:4].strip().isdigit()]) == 40
+    assert main(["simulate", "ca-gs-ma", "--agents", "4", "--envs", "0-1", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["agents"] == 4 and len(report["teams"]) == 2
+    team = report["teams"][0]
+    assert len(team["agents"]) == 4
+    assert team["goal"] + team["collision"] + team["agent_collision"] + team["timeout"] == 4
+    assert team["makespan"] == max(a["steps"] for a in team["agents"])
+
+
+@pytest.mark.slow
+def test_orca_drives_the_documented_team(capsys):
+    assert main(["simulate", "ca-gs-ma", "--controller", "orca"]) == 0
+    assert "orca controller, teams of 4 agents" in capsys.readouterr().out
