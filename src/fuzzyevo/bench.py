@@ -135,6 +135,30 @@ def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) 
     return figures
 
 
+#: Team sizes of the multi-agent figures (issue 23: agent-agent sensing is quadratic).
+TEAM_SIZES = (4, 8, 16)
+
+
+def team_figures(repeats: int = 5) -> dict[str, float]:
+    """Agent-steps per second of teams, one core: the crossing task's hand-made
+    composite (GOALSEEK, AGENTAVOIDANCE) in its 40 team worlds, 2D, K = 4, 8, 16
+    (beside the single-agent figures: what sensing each other costs)."""
+    from dataclasses import replace
+
+    task = get_task("crossing")
+    controller = Controller(task, 2, "hierarchy")
+    ruleset = example_composite(task, 2)
+    figures: dict[str, float] = {}
+    for k in TEAM_SIZES:
+        params = replace(world_preset(BENCH_WORLD), agents=k)
+        envs = EnvironmentBatch.of(task_environments(task, 2, task.team_world(params)))
+        steps = int(controller.run([ruleset], envs, params).steps.sum())
+        figures[f"team_crossing_2d_k{k}_one_core_agent_steps_per_s"] = median_rate(
+            functools.partial(controller.run, [ruleset], envs, params), steps, repeats
+        )
+    return figures
+
+
 def _generation_figures(repeats: int) -> dict[str, float]:
     """A generation's work as evolution sees it: 50 random Full composites of the
     paper's grammar (from 50 to 200 codons) in 4 environments each, one call."""
@@ -253,6 +277,7 @@ def run_benchmarks(repeats: int = 5, evolution: bool = False) -> dict[str, Any]:
         "machine": {**machine(), "numba_threads": nb.config.NUMBA_NUM_THREADS},
         **reference_figures(repeats),
         **simulator_figures(repeats),
+        **team_figures(repeats),
         **inference_figures(repeats=repeats),
         **mapping_figures(repeats),
         **(evolution_figures(repeats) if evolution else {}),
