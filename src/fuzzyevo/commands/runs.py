@@ -41,8 +41,8 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
             fusion_cut=args.fusion_cut,
         )
         primitives = None  # swapped in the hierarchy already
-    params = team_arguments(args, parse_world_overrides(args.world, args.world_preset))
     environments = environment_file(args.environments)
+    params = team_arguments(args, parse_world_overrides(args.world, args.world_preset))
     count = environments.count // params.agents if environments else STANDARD_COUNT
     indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
     report = run_simulation(
@@ -61,6 +61,16 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
     return report, environments
 
 
+def _file_team_size(path: str) -> int | None:
+    """The team size an environment file records (``fuzzyevo environments`` writes
+    it for team worlds), or None."""
+    from fuzzyevo.world.environment_files import read_environment_file
+
+    generator = read_environment_file(path).generator or {}
+    agents = generator.get("agents")
+    return agents if isinstance(agents, int) and not isinstance(agents, bool) else None
+
+
 def team_arguments(args: argparse.Namespace, params: Any, prog: str = "simulate") -> Any:
     """``params`` with the task's team size, or ``--agents K`` checked against the
     task: a multi-agent task takes 2 to 16 agents, a single-agent task none."""
@@ -71,6 +81,14 @@ def team_arguments(args: argparse.Namespace, params: Any, prog: str = "simulate"
 
     task = get_task(args.task)
     given = getattr(args, "agents", None)
+    path = getattr(args, "environments", None)
+    held = _file_team_size(path) if path else None
+    if held is not None:  # a file of team worlds says its team size
+        if given is not None and given != held:
+            raise UsageError(
+                f"fuzzyevo {prog}", f"--agents {given}: {path} holds teams of {held} agents"
+            )
+        given = held
     if given is not None:
         if not task.multi_agent:
             raise UsageError(
@@ -357,6 +375,7 @@ def cmd_evolve(args: argparse.Namespace) -> int:
     except FuzzyevoError as error:  # named as the option is spelt: --training-folds
         option = str(error).split()[0].replace("_", "-")
         raise FuzzyevoError(f"--{option}: {error}") from None
+    environments = environment_file(args.environments)
     world = team_arguments(args, parse_world_overrides(args.world, args.world_preset), "evolve")
     if (args.fusion is not None or args.fusion_cut is not None) and args.controller not in LEVELS:
         raise FuzzyevoError(
@@ -371,7 +390,6 @@ def cmd_evolve(args: argparse.Namespace) -> int:
         fusion=args.fusion,
         fusion_cut=args.fusion_cut,
     )
-    environments = environment_file(args.environments)
     spec = RunSpec(
         args.task,
         args.dims,
@@ -482,7 +500,9 @@ def cmd_environments(args: argparse.Namespace) -> int:
         args.generator, task, args.dims, world, args.seed, args.count
     )
     settings = generator_settings(task_world(task, world), task.hazards)
-    made_by = {"name": args.generator, "seed": args.seed}
+    made_by: dict[str, Any] = {"name": args.generator, "seed": args.seed}
+    if world.agents > 1:  # team worlds: K consecutive environments each
+        made_by["agents"] = world.agents
     if args.count is not None:  # only when asked: the file of a request without one is as it was
         made_by["count"] = args.count
     file = EnvironmentFile(environments, task.name, {**made_by, "settings": settings})

@@ -71,3 +71,16 @@ def test_simulate_a_team_prints_per_team_results_and_json(capsys):
 def test_orca_drives_the_documented_team(capsys):
     assert main(["simulate", "ca-gs-ma", "--controller", "orca"]) == 0
     assert "orca controller, teams of 4 agents" in capsys.readouterr().out
+
+
+def test_a_file_of_team_worlds_keeps_its_team_size(capsys, tmp_path):
+    made = tmp_path / "threes.json"
+    assert main(["environments", "crossing", "--agents", "3", "--out", str(made)]) == 0
+    capsys.readouterr()
+    assert json.loads(made.read_text())["generator"]["agents"] == 3
+    line = one_error_line(
+        capsys, ["simulate", "crossing", "--agents", "4", "--environments", str(made)]
+    )
+    assert line.endswith(f"--agents 4: {made} holds teams of 3 agents")
+    assert main(["simulate", "crossing", "--environments", str(made), "--envs", "0"]) == 0
+    assert "teams of 3 agents" in capsys.readouterr().out  # the file's size, not the task's
