@@ -24,6 +24,7 @@ term). ``Task.fitness`` says which, for the documentation.
 from __future__ import annotations
 
 import functools
+import operator
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
@@ -41,8 +42,9 @@ from fuzzyevo.world.environment_files import EnvironmentSet, check_fits
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.features import PRIORITIES, features, motors
 from fuzzyevo.world.generators import generate_environments, task_world
-from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.params import MAX_AGENTS, WorldParams
 from fuzzyevo.world.standard import standard_environments
+from fuzzyevo.world.teams import TeamError
 
 PRIMITIVE_CONTROLLERS = ("primitive", "primitive-priority")
 CONTROLLERS = ("monolithic", *LEVELS, *PRIMITIVE_CONTROLLERS)
@@ -116,9 +118,23 @@ class Task:
     def multi_agent(self) -> bool:
         return self.agents > 1
 
-    def team_world(self, params: WorldParams) -> WorldParams:
-        """``params`` with the task's team size: a multi-agent task's default where
-        ``params`` leaves it at 1; refused if the sizes cannot go together."""
+    def team_world(self, params: WorldParams, agents: object = None) -> WorldParams:
+        """``params`` with the task's team size: ``agents`` if given (2 to 16, a
+        multi-agent task only), else the world's, else a multi-agent task's default
+        where ``params`` leaves it at 1; refused (:class:`TeamError`) if the sizes
+        cannot go together."""
+        if agents is not None:
+            if not self.multi_agent:
+                raise TeamError(f"the {self.name} task is a single-agent task")
+            try:  # a whole number, numpy's too; not True, 2.5 or "4"
+                k = None if isinstance(agents, bool) else operator.index(agents)  # type: ignore[arg-type]
+            except TypeError:
+                k = None
+            if k is None or not 2 <= k <= MAX_AGENTS:
+                raise TeamError(
+                    f"the {self.name} task is multi-agent: 2 to {MAX_AGENTS} agents, not {agents!r}"
+                )
+            params = replace(params, agents=k)
         if not self.multi_agent:
             if params.agents != 1:
                 raise TaskError(

@@ -72,12 +72,11 @@ def _file_team_size(path: str) -> int | None:
 
 
 def team_arguments(args: argparse.Namespace, params: Any, prog: str = "simulate") -> Any:
-    """``params`` with the task's team size, or ``--agents K`` checked against the
-    task: a multi-agent task takes 2 to 16 agents, a single-agent task none."""
-    from dataclasses import replace
-
+    """``params`` with the task's team size, or ``--agents K`` (or an environment
+    file's) checked against the task: a multi-agent task takes 2 to 16 agents, a
+    single-agent task none (:meth:`~fuzzyevo.behaviors.tasks.Task.team_world`)."""
     from fuzzyevo.behaviors.tasks import get_task
-    from fuzzyevo.world.params import MAX_AGENTS
+    from fuzzyevo.world.teams import TeamError
 
     task = get_task(args.task)
     given = getattr(args, "agents", None)
@@ -89,19 +88,12 @@ def team_arguments(args: argparse.Namespace, params: Any, prog: str = "simulate"
                 f"fuzzyevo {prog}", f"--agents {given}: {path} holds teams of {held} agents"
             )
         given = held
-    if given is not None:
-        if not task.multi_agent:
-            raise UsageError(
-                f"fuzzyevo {prog}", f"--agents: the {task.name} task is a single-agent task"
-            )
-        if not 2 <= given <= MAX_AGENTS:
-            raise UsageError(
-                f"fuzzyevo {prog}",
-                f"--agents: the {task.name} task is multi-agent: 2 to {MAX_AGENTS} agents, "
-                f"not {given}",
-            )
-        params = replace(params, agents=given)
-    return task.team_world(params)
+    try:
+        return task.team_world(params, given)
+    except TeamError as error:
+        if given is None:
+            raise
+        raise UsageError(f"fuzzyevo {prog}", f"--agents: {error}") from None
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -80,7 +80,6 @@ agent not in the team) is a ``ValueError`` naming the agent.
 from __future__ import annotations
 
 import math
-import operator
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
@@ -112,7 +111,7 @@ from fuzzyevo.world.episode import env_arrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.generators import environment_generator
 from fuzzyevo.world.geometry import geometry
-from fuzzyevo.world.params import MAX_AGENTS, WorldParameterError, WorldParams
+from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import world_preset
 from fuzzyevo.world.simulator import OUTCOMES
 from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL, RUNNING, TIMEOUT, empty_agents
@@ -152,18 +151,10 @@ def team_params(task: Task, params: WorldParams, agents: int | None = None) -> W
             f"the {task.name} task is a single-agent task: a team environment needs a "
             "multi-agent task (a single agent's is TaskEnv)"
         )
-    if agents is not None:
-        try:
-            k = None if isinstance(agents, bool) else operator.index(agents)  # numpy's too
-        except TypeError:  # 2.5, "4"
-            k = None
-        if k is None or not 2 <= k <= MAX_AGENTS:
-            raise TeamError(
-                f"agents: the {task.name} task is multi-agent: 2 to {MAX_AGENTS} agents, "
-                f"not {agents!r}"
-            )
-        params = replace(params, agents=k)
-    return task.team_world(params)
+    try:
+        return task.team_world(params, agents)
+    except TeamError as error:
+        raise TeamError(f"agents: {error}") from None
 
 
 class TeamEnv(ParallelEnv):

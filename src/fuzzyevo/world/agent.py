@@ -64,7 +64,7 @@ def agent_reset(
     agent = start_pose(env, e, three, world)
     scene = scene_at(env, False, 0, env.obstacle_centers)
     distance, strength = observe(row, three, agent, e, scene, world, wanted)
-    sense_alone(row, three)
+    sense_alone(row, three)  # once: no step changes an agent alone's team features
     store(agents, i, agent)
     agents[i].score = add_step_reward(0.0, distance, strength, world)
     steps[i] = 0
@@ -105,7 +105,6 @@ def agent_step(
     if ended == RUNNING and steps[i] >= world.max_steps:
         ended = TIMEOUT
     distance, strength = observe(row, three, agent, e, scene, world, wanted)
-    sense_alone(row, three)
     step_term = 0.0
     if ended == RUNNING:
         agents[i].score = add_step_reward(agent.score, distance, strength, world)

@@ -62,7 +62,14 @@ from fuzzyevo.world.step import (
     settle,
     store,
 )
-from fuzzyevo.world.team import GONE, PRESENT_RUNNING, PRESENT_STOPPED, met_agent, sense_team
+from fuzzyevo.world.team import (
+    GONE,
+    PRESENT_RUNNING,
+    PRESENT_STOPPED,
+    met_agent,
+    sense_alone,
+    sense_team,
+)
 
 __all__ = ["EnvArrays", "TreeArrays", "env_arrays", "run_range", "user_kernels"]
 
@@ -331,6 +338,8 @@ def step_episodes(
         steps_taken[a] = max_steps
         active[i] = i
         presence[i] = PRESENT_RUNNING
+        if not team:  # alone: the team features never change, so they are written once
+            sense_alone(states[i], three)
         if record_path:
             trace.path[a, :, :] = np.nan
             trace_path(trace, a, 0, agent)
@@ -346,7 +355,8 @@ def step_episodes(
             distance, strength = observe(
                 states[i], three, agent, agent_env[lo + i], scene, world, wanted[i]
             )
-            sense_team(states[i], three, agent, i, agents, presence, world, wanted[i])
+            if team:
+                sense_team(states[i], three, agent, i, agents, presence, world, wanted[i])
             agents[i].score = add_step_reward(agent.score, distance, strength, world)
         # --- the controller, fused into motor commands
         control_block(
