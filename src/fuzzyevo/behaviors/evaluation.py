@@ -34,7 +34,7 @@ from fuzzyevo.world.presets import DEFAULT_PRESET, world_preset
 from fuzzyevo.world.recording import Recording
 from fuzzyevo.world.simulator import OUTCOMES, SimulationResult
 from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL
-from fuzzyevo.world.teams import TeamOutcome, check_team, team_outcomes
+from fuzzyevo.world.teams import NearMiss, TeamOutcome, check_team, near_misses, team_outcomes
 
 #: The last steps of an episode that ``why`` shows.
 WHY_STEPS = 3
@@ -100,7 +100,7 @@ class SimulationReport:
         also says which behavior was in control at its last step (``why``). A team's:
         :meth:`team_json`."""
         if self.agents > 1:
-            return self.team_json()
+            return self.team_json(why)
         environments = []
         for k, i in enumerate(self.indices):
             entry: dict[str, Any] = {
@@ -134,29 +134,53 @@ class SimulationReport:
         }
 
     def why_table(self) -> str:
-        """Per episode that collided or timed out: the behavior in control (largest
-        DOA share) at the last step, the shares there, and how much of the episode
-        each behavior was in control."""
+        """Per episode (a team's: per agent) that collided or timed out: the behavior in
+        control (largest DOA share) at the last step, the shares there, and how much
+        of the episode each behavior was in control; a team's near misses after."""
+        k = self.agents
         lines = [
             "why: the behavior in control (largest DOA share) at the last step of each "
-            "episode that did not reach the goal",
-            f"{'env':>4} {'outcome':<10} {'step':>5} {'in control':<22} shares at that step; "
-            "share of the episode's steps in control",
+            + ("agent" if k > 1 else "episode")
+            + " that did not reach the goal",
+            f"{'env':>4} {'agent ' if k > 1 else ''}{'outcome':<15} {'step':>5} "
+            f"{'in control':<22} shares at that step; share of the episode's steps in control",
         ]
-        for k, i in enumerate(self.indices):
-            if self.result.outcome[k] == GOAL:
+        for a, outcome in enumerate(self.result.outcome):
+            if outcome == GOAL:
                 continue
-            why = self._why(k)
+            why = self._why(a)
             last = why["last_steps"][-1]
             shares = ", ".join(f"{n} {v:.2f}" for n, v in last["shares"].items())
             control = ", ".join(f"{n} {v:.0%}" for n, v in why["dominant_share_of_steps"].items())
+            member = f"{a % k:>5} " if k > 1 else ""
             lines.append(
-                f"{i:>4} {OUTCOMES[self.result.outcome[k]]:<10} {last['step']:>5} "
+                f"{self.indices[a // k]:>4} {member}{OUTCOMES[outcome]:<15} {last['step']:>5} "
                 f"{last['dominant'] or '(none)':<22} {shares}; {control}"
             )
         if len(lines) == 2:
-            lines.append("(every episode reached the goal)")
+            lines.append("(every " + ("agent" if k > 1 else "episode") + " reached the goal)")
+        if k > 1:
+            misses = self.near_misses()
+            lines.append(
+                f"near misses (surfaces closer than one agent radius, {self.params.agent_radius}, "
+                f"without meeting): {len(misses)}"
+            )
+            lines += [
+                f"{self.indices[m.team]:>4} agents {m.first} and {m.second} at step {m.step}, "
+                f"surfaces {m.clearance:.2f} apart"
+                for m in misses
+            ]
         return "\n".join(lines)
+
+    def near_misses(self) -> list[NearMiss]:
+        """The team's near misses (:func:`~fuzzyevo.world.teams.near_misses`): needs
+        the positions (``record=True`` or ``why=True``)."""
+        r = self.result
+        if r.trajectories is None:
+            raise FuzzyevoError("near misses need the paths: run_simulation(..., record=True)")
+        return near_misses(
+            r.trajectories, r.steps, r.outcome, self.agents, self.params.agent_radius
+        )
 
     @property
     def agents(self) -> int:
@@ -168,22 +192,35 @@ class SimulationReport:
         r = self.result
         return team_outcomes(r.outcome, r.steps, r.fitness, self.agents)
 
-    def team_json(self) -> dict[str, Any]:
+    def team_json(self, why: bool = False) -> dict[str, Any]:
         """Per team world its outcome and its agents'; over all, the mean team fitness
-        and the shares of agents at their goals and in agent collisions."""
+        and the shares of agents at their goals and in agent collisions. ``why`` (a
+        recording needed): each agent that did not reach its goal says which behavior
+        was in control at its last step, and each team world lists its near misses."""
         k, r = self.agents, self.result
+        misses = self.near_misses() if why else []
         entries = []
         for t, (i, team) in enumerate(zip(self.indices, self.teams(), strict=True)):
-            agents = [
-                {
+            agents = []
+            for m in range(k):
+                a = t * k + m
+                entry: dict[str, Any] = {
                     "agent": m,
-                    "outcome": OUTCOMES[int(r.outcome[t * k + m])],
-                    "steps": int(r.steps[t * k + m]),
-                    "fitness": float(r.fitness[t * k + m]),
+                    "outcome": OUTCOMES[int(r.outcome[a])],
+                    "steps": int(r.steps[a]),
+                    "fitness": float(r.fitness[a]),
                 }
-                for m in range(k)
-            ]
-            entries.append({"index": i, **dataclasses.asdict(team), "agents": agents})
+                if why and r.outcome[a] != GOAL:
+                    entry["why"] = self._why(a)
+                agents.append(entry)
+            world: dict[str, Any] = {"index": i, **dataclasses.asdict(team), "agents": agents}
+            if why:
+                world["near_misses"] = [
+                    {key: value for key, value in dataclasses.asdict(n).items() if key != "team"}
+                    for n in misses
+                    if n.team == t
+                ]
+            entries.append(world)
         return {
             "task": self.task,
             "dims": self.dims,
@@ -394,10 +431,6 @@ def run_simulation(
     task = controller.task
     params = task.team_world(params)
     chosen = team_environments(task, dims, indices, params, environments)
-    if why and params.agents > 1:
-        raise FuzzyevoError(
-            "--why, --plot and --animate draw one agent per episode: not yet a team's"
-        )
     batch = EnvironmentBatch.of(chosen)
     if why:
         recording = controller.record([ruleset], batch, params, parallel=len(chosen) > 1)

@@ -31,7 +31,13 @@ def cmd_view(args: argparse.Namespace) -> int:
     written = view_report(
         args.html, report, recording.shares, recording.primitives, heading=heading
     )
-    print(f"written: {written} ({len(report.indices)} episodes)")
+    worlds = len(report.indices)
+    what = (
+        f"{worlds} team worlds of {report.agents} agents"
+        if report.agents > 1
+        else f"{worlds} episodes"
+    )
+    print(f"written: {written} ({what})")
     return 0
 
 

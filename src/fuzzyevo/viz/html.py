@@ -21,7 +21,6 @@ headless browser's DOM dump tells whether it rendered cleanly.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +28,9 @@ import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.viz.files import check_output, write_via_temporary
+from fuzzyevo.viz.scenes import ViewAgent, ViewEpisode, episodes_of
+
+__all__ = ["ViewAgent", "ViewEpisode", "build_figure", "episodes_of", "view_report", "write_view"]
 
 if TYPE_CHECKING:
     from plotly.graph_objects import Figure
@@ -39,6 +41,7 @@ OUTCOME_COLORS = {"goal": "#2ca02c", "collision": "#d62728", "timeout": "#ff7f0e
 BEHAVIOR_COLORS = ("#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 OBSTACLE_COLOR = "#7f7f7f"
 HAZARD_COLOR = "#e6b800"
+MEETING_COLOR = "#d62728"  # where a team's agents met, and their near misses
 #: At most this many slider positions (frames); long episodes are sampled evenly.
 MAX_FRAMES = 120
 HTML_SUFFIXES = (".html", ".htm")
@@ -71,38 +74,6 @@ document.body.appendChild(status);
 """
 
 
-@dataclass(frozen=True)
-class ViewEpisode:
-    """One episode to show: ``geometry`` as :func:`fuzzyevo.world.geometry.geometry`
-    gives it, ``path`` (points, 3) from the start to the last step."""
-
-    title: str
-    outcome: str
-    geometry: dict
-    path: np.ndarray
-
-
-def episodes_of(report: SimulationReport) -> list[ViewEpisode]:
-    """The episodes of a simulation run with ``record=True``."""
-    from fuzzyevo.world.geometry import geometry
-    from fuzzyevo.world.simulator import OUTCOMES
-
-    trajectories = report.result.trajectories
-    if trajectories is None:
-        raise FuzzyevoError("the simulation was not recorded (record=True)")
-    return [
-        ViewEpisode(
-            f"env {index}",
-            OUTCOMES[int(report.result.outcome[k])],
-            geometry(environment, report.params.goal_radius),
-            np.asarray(trajectories[k, : int(report.result.steps[k]) + 1], dtype=float),
-        )
-        for k, (index, environment) in enumerate(
-            zip(report.indices, report.environments, strict=True)
-        )
-    ]
-
-
 def sphere_mesh(center: Sequence[float], radius: float, rings: int = 10, segments: int = 16):
     """Vertices ``(x, y, z)`` and triangles ``(i, j, k)`` of a UV sphere."""
     theta = np.linspace(0.0, np.pi, rings + 1)[:, None]
@@ -132,10 +103,11 @@ def _check_shares(
     if doa_shares is None:
         return None
     shares = np.asarray(doa_shares, dtype=float)
-    longest = max(len(e.path) for e in episodes)
-    if shares.ndim != 3 or shares.shape[0] != len(episodes) or shares.shape[1] < longest:
+    rows = 1 + max(a.row for e in episodes for a in e.agents)
+    longest = max(len(a.path) for e in episodes for a in e.agents)
+    if shares.ndim != 3 or shares.shape[0] < rows or shares.shape[1] < longest:
         raise FuzzyevoError(
-            f"doa_shares: shape {shares.shape}, expected ({len(episodes)}, >= {longest}, behaviors)"
+            f"doa_shares: shape {shares.shape}, expected (>= {rows}, >= {longest}, behaviors)"
         )
     if behaviors is None or len(behaviors) != shares.shape[2]:
         raise FuzzyevoError(f"doa_shares: give one behavior name for each of {shares.shape[2]}")
@@ -155,8 +127,11 @@ def build_figure(
     behaviors: Sequence[str] | None = None,
 ) -> Figure:
     """The page's figure. Every trace's ``meta`` says what it is: ``{"role": "path" |
-    "marker" | "obstacle" | "hazard" | "goal" | "start" | "share" | "cursor",
-    "episode": k}``."""
+    "marker" | "obstacle" | "hazard" | "goal" | "start" | "meeting" | "near-miss" |
+    "share" | "cursor", "episode": k}``: a path, marker, goal and start per agent (a
+    team world's agents in one episode), the agents that met and the near misses per
+    team world. ``doa_shares`` is indexed by each agent's ``row``; the panel below
+    shows the first agent's of each episode."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
@@ -178,6 +153,7 @@ def build_figure(
     )
     owner: list[int] = []  # the episode of each trace
     markers: list[int] = []  # indices of the traces the frames move
+    moving: list[tuple[ViewAgent, bool]] = []  # the agent each marker shows, in a team?
     cursors: list[int] = []
 
     def add(trace: Any, k: int, role: str, row: int = 1) -> int:
@@ -206,45 +182,72 @@ def build_figure(
 
     for k, episode in enumerate(episodes):
         world = episode.geometry
+        team = len(episode.agents) > 1
         for *center, radius in world["hazards"]:
             add(body(center, radius, HAZARD_COLOR, 0.18, "hazard (sensing radius)"), k, "hazard")
         for *center, radius in world["obstacles"]:
             solid = 1.0 if three else 0.8
             add(body(center, radius, OBSTACLE_COLOR, solid, "obstacle"), k, "obstacle")
-        add(body(world["goal"], world["goal_radius"], "#2ca02c", 0.35, "goal"), k, "goal")
-        color = OUTCOME_COLORS.get(episode.outcome, "black")
-        style: dict[str, Any] = {"mode": "lines", "line": {"color": color, "width": 4}}
-        if shares is not None:
-            assert behaviors is not None
-            dominant = np.argmax(shares[k, : len(episode.path)], axis=1)
-            palette = np.array(BEHAVIOR_COLORS * (1 + len(behaviors) // len(BEHAVIOR_COLORS)))
-            style = {
-                "mode": "lines+markers",
-                "line": {"color": color, "width": 3},
-                "marker": {"color": palette[dominant].tolist(), "size": 3},
-                "text": [behaviors[d] for d in dominant],
-            }
-        add(point(episode.path, name=f"{episode.title}: {episode.outcome}", **style), k, "path")
-        add(
-            point(np.asarray([world["start"]]), mode="markers", name="start",
-                  marker={"color": "black", "size": 5}, showlegend=False),
-            k, "start",
-        )  # fmt: skip
-        markers.append(
+        for m, agent in enumerate(episode.agents):
+            own = agent.geometry
+            add(body(own["goal"], own["goal_radius"], "#2ca02c", 0.35, "goal"), k, "goal")
+            color = OUTCOME_COLORS.get(agent.outcome, "black")
+            name = (f"agent {m}: " if team else f"{episode.title}: ") + agent.outcome
+            style: dict[str, Any] = {"mode": "lines", "line": {"color": color, "width": 4}}
+            if shares is not None:
+                assert behaviors is not None
+                dominant = np.argmax(shares[agent.row, : len(agent.path)], axis=1)
+                palette = np.array(BEHAVIOR_COLORS * (1 + len(behaviors) // len(BEHAVIOR_COLORS)))
+                style = {
+                    "mode": "lines+markers",
+                    "line": {"color": color, "width": 3},
+                    "marker": {"color": palette[dominant].tolist(), "size": 3},
+                    "text": [behaviors[d] for d in dominant],
+                }
+            # a team's many agents would crowd the legend: their names show on hover
+            add(point(agent.path, name=name, showlegend=not team, **style), k, "path")
             add(
-                point(episode.path[:1], mode="markers", name="agent", showlegend=False,
-                      marker={"color": color, "size": 8, "line": {"color": "black", "width": 1}}),
-                k, "marker",
-            )
-        )  # fmt: skip
+                point(np.asarray([own["start"]]), mode="markers", name="start",
+                      marker={"color": "black", "size": 5}, showlegend=False),
+                k, "start",
+            )  # fmt: skip
+            markers.append(
+                add(
+                        point(agent.path[:1], mode="markers", name=f"agent {m}", showlegend=False,
+                          marker={"color": color, "size": 8,
+                                  "line": {"color": "black", "width": 1}}),
+                    k, "marker",
+                )
+            )  # fmt: skip
+            moving.append((agent, team))
+        met = [a.path[-1] for a in episode.agents if a.outcome == "agent-collision"]
+        if met:
+            add(
+                point(np.asarray(met), mode="markers", name="agents met",
+                      marker={"color": MEETING_COLOR, "size": 9, "symbol": "x"}),
+                k, "meeting",
+            )  # fmt: skip
+        if episode.near:
+            add(
+                point(
+                    np.asarray([n.point for n in episode.near]), mode="markers", name="near miss",
+                    marker={"color": "rgba(0,0,0,0)", "size": 11,
+                            "line": {"color": MEETING_COLOR, "width": 2}},
+                    text=[f"agents {n.first} and {n.second}, step {n.step}, surfaces "
+                          f"{n.clearance:.2f} apart" for n in episode.near],
+                ),
+                k, "near-miss",
+            )  # fmt: skip
         if shares is not None:
             assert behaviors is not None
-            steps = np.arange(len(episode.path))
+            first = episode.agents[0]
+            steps = np.arange(len(first.path))
             for b, name in enumerate(behaviors):
                 add(
                     go.Scatter(
-                        x=steps, y=shares[k, : len(steps), b], stackgroup=f"doa{k}", name=name,
-                        mode="lines", line={"color": BEHAVIOR_COLORS[b % len(BEHAVIOR_COLORS)]},
+                        x=steps, y=shares[first.row, : len(steps), b], stackgroup=f"doa{k}",
+                        name=name, mode="lines",
+                        line={"color": BEHAVIOR_COLORS[b % len(BEHAVIOR_COLORS)]},
                     ),
                     k, "share", row=2,
                 )  # fmt: skip
@@ -261,16 +264,20 @@ def build_figure(
     # once, when they are assigned, instead of three times over (as go.Scatter, in
     # go.Frame, then on assignment): the frames were about four fifths of a page's
     # build, measured with cProfile, and a page now builds in about half the time.
-    times = frame_steps(max(len(e.path) for e in episodes))
+    times = frame_steps(max(e.steps + 1 for e in episodes))
     frames = []
     marker_type = "scatter3d" if three else "scatter"
     for t in times:
         data: list[dict[str, Any]] = []
-        for episode in episodes:
-            at = episode.path[min(int(t), len(episode.path) - 1)]
-            moved = {"type": marker_type, "x": [float(at[0])], "y": [float(at[1])]}
-            if three:
-                moved["z"] = [float(at[2])]
+        for agent, team in moving:
+            moved: dict[str, Any] = {"type": marker_type}
+            if team and t >= len(agent.path) and agent.outcome == "goal":
+                moved.update(x=[], y=[], z=[]) if three else moved.update(x=[], y=[])
+            else:  # a team's agent at its goal has left; one that collided stays
+                at = agent.path[min(int(t), len(agent.path) - 1)]
+                moved.update(x=[float(at[0])], y=[float(at[1])])
+                if three:
+                    moved["z"] = [float(at[2])]
             data.append(moved)
         data.extend({"type": "scatter", "x": [int(t), int(t)], "y": [0, 1]} for _ in cursors)
         frames.append(
@@ -290,7 +297,7 @@ def build_figure(
     }
     menu = [
         {
-            "label": f"{e.title}: {e.outcome} ({len(e.path) - 1} steps)",
+            "label": f"{e.title}: {e.outcome} ({e.steps} steps)",
             "method": "restyle",
             "args": [{"visible": [owner_k == k for owner_k in owner]}],
         }
@@ -324,7 +331,8 @@ def build_figure(
     else:
         figure.update_yaxes(scaleanchor="x", scaleratio=1, row=1, col=1)
     if shares is not None:
-        figure.update_yaxes(title_text="DOA share", range=[0, 1], row=2, col=1)
+        whose = " (agent 0)" if any(len(e.agents) > 1 for e in episodes) else ""
+        figure.update_yaxes(title_text="DOA share" + whose, range=[0, 1], row=2, col=1)
         figure.update_xaxes(title_text="step", row=2, col=1)
     return figure
 

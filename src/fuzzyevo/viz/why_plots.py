@@ -19,15 +19,19 @@ import numpy as np
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.viz.files import check_output, write_via_temporary
 from fuzzyevo.viz.paths import params_caption
+from fuzzyevo.viz.scenes import Scene, scenes, team_summary
 from fuzzyevo.world.environments import Environment
 from fuzzyevo.world.geometry import geometry
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.recording import Recording
+from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL
 
 #: Colours of the primitives, in the recording's order; grey: no primitive weighs.
 #: (not the outcomes' green, orange and red)
 PALETTE = ("tab:blue", "tab:purple", "tab:olive", "tab:brown", "tab:pink", "tab:cyan", "k")
 NONE_COLOR = "0.6"
+#: Agents that met, and near misses (teams).
+MEETING_COLOR = "tab:red"
 #: Episodes with their shares and commands drawn beneath the paths (the first ones).
 DETAIL_ROWS = 3
 #: Frames of an animation at most (the steps are subsampled to fit).
@@ -64,26 +68,61 @@ def _views(three: bool) -> list[tuple[int, int, str, str]]:
     return [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
 
 
-def _draw_world(ax: Any, env: dict, a: int, b: int) -> None:
+def _draw_world(ax: Any, env: dict, a: int, b: int, scenery: bool = True) -> None:
+    """An environment's goal and start, and (``scenery``) its obstacles and hazards: a
+    team's agents share theirs, drawn once."""
     from matplotlib.patches import Circle
 
-    for *center, radius in env["hazards"]:
-        ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
-    for *center, radius in env["obstacles"]:
-        ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
+    if scenery:
+        for *center, radius in env["hazards"]:
+            ax.add_patch(Circle((center[a], center[b]), radius, color="gold", alpha=0.25))
+        for *center, radius in env["obstacles"]:
+            ax.add_patch(Circle((center[a], center[b]), radius, color="0.45"))
     goal, start = env["goal"], env["start"]
     ax.add_patch(Circle((goal[a], goal[b]), env["goal_radius"], color="tab:green", alpha=0.4))
     ax.plot(start[a], start[b], "ko", ms=3)
     ax.set_aspect("equal", adjustable="datalim")
 
 
-def _legend_handles(rec: Recording) -> list[Any]:
+def scene_title(rec: Recording, scene: Scene) -> str:
+    """The panel's title: an agent's outcome, or how a team's agents ended."""
+    from fuzzyevo.world.simulator import OUTCOMES
+
+    if len(scene.agents) == 1:
+        return f"{scene.title}: {OUTCOMES[int(rec.outcome[scene.agents[0]])]}"
+    return f"{scene.title}: " + team_summary(
+        [int(rec.outcome[a]) for a in scene.agents], len(scene.near)
+    )
+
+
+def _mark_endings(ax: Any, rec: Recording, scene: Scene, a: int, b: int) -> None:
+    """Where agents collided (an obstacle: a black x; another agent: a red X) and the
+    near misses (red rings at the midpoint of the closest approach)."""
+    for agent in scene.agents:
+        end = rec.position[agent, int(rec.steps[agent])]
+        if int(rec.outcome[agent]) == COLLISION:
+            ax.plot(end[a], end[b], "kx", ms=6)
+        elif int(rec.outcome[agent]) == AGENT_COLLISION:
+            ax.plot(end[a], end[b], "X", color=MEETING_COLOR, ms=7, mec="k", mew=0.5)
+    for miss in scene.near:
+        ax.plot(miss.point[a], miss.point[b], "o", ms=7, mfc="none", mec=MEETING_COLOR, mew=1.2)
+
+
+def _legend_handles(rec: Recording, team: bool = False) -> list[Any]:
     from matplotlib.lines import Line2D
 
-    return [
+    handles = [
         Line2D([], [], color=behavior_color(k), lw=2, label=name)
         for k, name in enumerate(rec.primitives)
     ]
+    if team:
+        handles += [
+            Line2D([], [], ls="", marker="X", color=MEETING_COLOR, mec="k", mew=0.5,
+                   label="agents met"),
+            Line2D([], [], ls="", marker="o", mfc="none", mec=MEETING_COLOR, mew=1.2,
+                   label="near miss"),
+        ]  # fmt: skip
+    return handles
 
 
 def _colored_path(ax: Any, points: np.ndarray, dominant: np.ndarray, a: int, b: int) -> None:
@@ -129,7 +168,9 @@ def plot_why(
     heading: str = "",
 ) -> None:
     """The paths (2D top view; 3D x-y and x-z), each step coloured by the dominant
-    behavior, then the DOA shares and commands over time of the first episodes."""
+    behavior, then the DOA shares and commands over time of the first agents. A team
+    world (``params.agents`` consecutive agents; ``titles`` one per team world) is one
+    panel of all its agents, with where they met and their near misses marked."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -138,9 +179,11 @@ def plot_why(
     from fuzzyevo.world.simulator import OUTCOMES
 
     geometries = [geometry(e, params.goal_radius) for e in environments]
+    panels_of = scenes(rec.position, rec.steps, rec.outcome, titles, params)
+    team = int(params.agents) > 1
     three = geometries[0]["dims"] == 3
     views = _views(three)
-    panels = len(geometries) * len(views)
+    panels = len(panels_of) * len(views)
     columns = min(4, panels)
     path_rows = math.ceil(panels / columns)
     detail = min(DETAIL_ROWS, len(geometries))
@@ -159,26 +202,29 @@ def plot_why(
         hspace=0.38,
     )
     dominant = rec.dominant()
-    for k, env in enumerate(geometries):
-        points = rec.position[k, : int(rec.steps[k]) + 1]
-        outcome = OUTCOMES[int(rec.outcome[k])]
+    for p, scene in enumerate(panels_of):
         for v, (a, b, la, lb) in enumerate(views):
-            cell = k * len(views) + v
+            cell = p * len(views) + v
             sub = grid[cell // columns].subgridspec(1, columns, wspace=0.32)
             ax = figure.add_subplot(sub[cell % columns])
-            _draw_world(ax, env, a, b)
-            _colored_path(ax, points, dominant[k], a, b)
-            if outcome == "collision":
-                ax.plot(points[-1, a], points[-1, b], "kx", ms=6)
+            for agent in scene.agents:
+                _draw_world(ax, geometries[agent], a, b, scenery=agent == scene.agents[0])
+                points = rec.position[agent, : int(rec.steps[agent]) + 1]
+                _colored_path(ax, points, dominant[agent], a, b)
+            _mark_endings(ax, rec, scene, a, b)
             ax.set_xlabel(la)
             ax.set_ylabel(lb)
-            ax.set_title(f"{titles[k]}: {outcome}" + (f" ({la}-{lb})" if three else ""), fontsize=9)
+            title = scene_title(rec, scene) + (f" ({la}-{lb})" if three else "")
+            ax.set_title(title, fontsize=9)
+    # the first agents in time: alone, the first episodes; a team, the first team's
     for r in range(detail):
+        scene = panels_of[r // len(panels_of[0].agents)]
+        name = scene.title + (f", agent {r % len(scene.agents)}" if team else "")
+        title = f"{name}: {OUTCOMES[int(rec.outcome[r])]}"
         sub = grid[path_rows + r].subgridspec(1, 2, wspace=0.18)
-        title = f"{titles[r]}: {OUTCOMES[int(rec.outcome[r])]}"
         _time_panels(figure.add_subplot(sub[0]), figure.add_subplot(sub[1]), rec, r, title)
     figure.legend(
-        handles=_legend_handles(rec),
+        handles=_legend_handles(rec, team),
         loc="upper right",
         fontsize=8,
         title="in control (largest DOA share)",
@@ -199,10 +245,11 @@ def animate(
     max_frames: int = MAX_FRAMES,
     fps: int = 20,
 ) -> int:
-    """The episodes animated (2D top view; 3D both projections), the agent drawn in
-    the colour of the behavior in control, with the first episode's DOA shares beside
-    (a cursor marks the step). A ``.gif`` (Pillow) or ``.mp4`` (FFmpeg from
-    imageio-ffmpeg). Returns the number of frames."""
+    """The episodes animated (2D top view; 3D both projections), each agent drawn in
+    the colour of the behavior in control, with the first agent's DOA shares beside
+    (a cursor marks the step). A team world is one panel: the time moves all its
+    agents, an agent at its goal leaves, one that collided stays. A ``.gif``
+    (Pillow) or ``.mp4`` (FFmpeg from imageio-ffmpeg). Returns the number of frames."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -213,10 +260,10 @@ def animate(
     if suffix not in ANIMATION_FORMATS:
         raise FuzzyevoError(f"{path}: an animation is a .gif or an .mp4")
     geometries = [geometry(e, params.goal_radius) for e in environments]
+    panels_of = scenes(rec.position, rec.steps, rec.outcome, titles, params)
     three = geometries[0]["dims"] == 3
     views = _views(three)
-    n = len(geometries)
-    panels = n * len(views)
+    panels = len(panels_of) * len(views)
     columns = min(4, panels) + 1  # the shares' column last
     rows = math.ceil(panels / (columns - 1))
     figure, axes = plt.subplots(
@@ -225,24 +272,26 @@ def animate(
     for ax in axes.flat:
         ax.set_visible(False)
     dominant = rec.dominant()
-    last = int(rec.steps[:n].max())
+    last = int(rec.steps.max())
     stride = max(1, math.ceil((last + 1) / max_frames))
     times = list(range(0, last + 1, stride))
     if times[-1] != last:
         times.append(last)
     trails: list[tuple[int, Any, Any, int, int]] = []
-    for k, env in enumerate(geometries):
+    for p, scene in enumerate(panels_of):
         for v, (a, b, la, lb) in enumerate(views):
-            cell = k * len(views) + v
+            cell = p * len(views) + v
             ax = axes[cell // (columns - 1), cell % (columns - 1)]
             ax.set_visible(True)
-            _draw_world(ax, env, a, b)
-            points = rec.position[k, : int(rec.steps[k]) + 1]
-            ax.plot(points[:, a], points[:, b], color="0.85", lw=0.8)  # the whole path, faint
-            (trail,) = ax.plot([], [], color="0.3", lw=1.2)
-            (agent,) = ax.plot([], [], "o", ms=6)
-            trails.append((k, trail, agent, a, b))
-            ax.set_title(f"{titles[k]}" + (f" ({la}-{lb})" if three else ""), fontsize=9)
+            for k in scene.agents:
+                _draw_world(ax, geometries[k], a, b, scenery=k == scene.agents[0])
+                points = rec.position[k, : int(rec.steps[k]) + 1]
+                ax.plot(points[:, a], points[:, b], color="0.85", lw=0.8)  # the path, faint
+                (trail,) = ax.plot([], [], color="0.3", lw=1.2)
+                (agent,) = ax.plot([], [], "o", ms=6 if len(scene.agents) == 1 else 5)
+                trails.append((k, trail, agent, a, b))
+            _mark_endings(ax, rec, scene, a, b)
+            ax.set_title(scene_title(rec, scene) + (f" ({la}-{lb})" if three else ""), fontsize=9)
     share_ax = axes[0, columns - 1]
     share_ax.set_visible(True)
     steps0 = int(rec.steps[0])
@@ -256,7 +305,8 @@ def animate(
     share_ax.set_ylim(0, 1)
     share_ax.set_xlim(0, max(steps0 - 1, 1))
     share_ax.set_xlabel("step")
-    share_ax.set_title(f"{titles[0]}: DOA shares", fontsize=9)
+    first = titles[0] + (", agent 0" if int(params.agents) > 1 else "")
+    share_ax.set_title(f"{first}: DOA shares", fontsize=9)
     share_ax.legend(fontsize=7, loc="lower left")
     cursor = share_ax.axvline(0, color="k", lw=1)
     caption = figure.suptitle("", fontsize=9)
@@ -268,6 +318,9 @@ def animate(
             upto = min(t, int(rec.steps[k]))
             points = rec.position[k, : upto + 1]
             trail.set_data(points[:, a], points[:, b])
+            if t > upto and int(rec.outcome[k]) == GOAL:
+                agent.set_data([], [])  # gone from the world after its goal
+                continue
             agent.set_data([points[-1, a]], [points[-1, b]])
             d = int(dominant[k, upto]) if upto < int(rec.steps[k]) else int(dominant[k, upto - 1])
             agent.set_color(behavior_color(d))

@@ -233,3 +233,76 @@ def check_team(environments: list[Environment], world: WorldParams, origin: str)
                         f"the agent of environments[{t * k + n}] (closer than two radii, "
                         f"{2.0 * world.agent_radius})"
                     )
+
+
+@dataclass(frozen=True)
+class NearMiss:
+    """Two agents of a team world that came closer than ``2 r + gap`` (centre to
+    centre, ``r`` the agent radius) without meeting: in one unbroken stretch of steps
+    neither met the other (never closer than ``2 r``). ``step`` is the closest
+    approach of the stretch, ``clearance`` the gap between their surfaces there
+    (``distance - 2 r``, in ``[0, gap)``) and ``point`` the midpoint of the two
+    centres (for drawing)."""
+
+    team: int
+    first: int  # the agents' places in the team, first < second
+    second: int
+    step: int
+    clearance: float
+    point: tuple[float, float, float]
+
+
+def near_misses(
+    position: np.ndarray,
+    steps: np.ndarray,
+    outcome: np.ndarray,
+    k: int,
+    radius: float,
+    gap: float | None = None,
+) -> list[NearMiss]:
+    """The near misses of recorded team episodes (team-major, teams of ``k``):
+    ``position`` (agents, max_steps + 1, 3) is the state after each step.
+
+    Who is in the world follows the model: after its last step an agent that reached
+    its goal is gone, one that collided stays where it stopped. A pair counts at a
+    state where both are in the world and at least one of them moved into it (``t <=
+    steps``: the state a step ends in, before anyone leaves, is where meetings are
+    decided); a stopped agent is an obstacle like any other. ``gap`` defaults to one
+    agent radius: surfaces closer than an agent's own radius."""
+    from fuzzyevo.world.step import GOAL
+
+    gap = radius if gap is None else gap
+    found: list[NearMiss] = []
+    for t in range(len(steps) // k):
+        team = slice(t * k, (t + 1) * k)
+        last = steps[team].astype(np.int64)
+        span = int(last.max()) + 1
+        times = np.arange(span)
+        # where each agent is at every state of the episode (held after its end)
+        held = np.minimum(times[None, :], last[:, None])
+        where = position[team][np.arange(k)[:, None], held]
+        moved = times[None, :] <= last[:, None]  # into this state, by its own step
+        present = moved | (outcome[team] != GOAL)[:, None]
+        for a in range(k):
+            for b in range(a + 1, k):
+                distance = np.linalg.norm(where[a] - where[b], axis=1)
+                counted = present[a] & present[b] & (moved[a] | moved[b])
+                near = counted & (distance < 2.0 * radius + gap)
+                edges = np.flatnonzero(np.diff(np.concatenate([[0], near.astype(np.int8), [0]])))
+                for start, stop in zip(edges[::2], edges[1::2], strict=True):
+                    stretch = distance[start:stop]
+                    if stretch.min() < 2.0 * radius:  # they met: a collision, not a miss
+                        continue
+                    closest = int(start + np.argmin(stretch))
+                    mid = (where[a, closest] + where[b, closest]) / 2.0
+                    found.append(
+                        NearMiss(
+                            t,
+                            a,
+                            b,
+                            closest,
+                            float(distance[closest] - 2.0 * radius),
+                            (float(mid[0]), float(mid[1]), float(mid[2])),
+                        )
+                    )
+    return found
