@@ -467,16 +467,40 @@ def _run_orca(
     environments: EnvironmentSet | None,
     why: bool,
 ) -> SimulationReport:
-    """ORCA driving every agent (:mod:`fuzzyevo.world.orca_team`): no ruleset."""
-    from fuzzyevo.world.orca_team import run_orca
+    """ORCA driving every agent (:mod:`fuzzyevo.world.orca_team`): no ruleset. Recorded
+    (``record`` or ``why``), it is one behavior, ``orca``, in control at every step."""
+    from fuzzyevo.world.features import motors
+    from fuzzyevo.world.orca_team import orca_paths, run_orca
 
     if rules is not None:
         raise FuzzyevoError("--rules: ORCA takes no ruleset (--controller orca)")
-    if record or why:
-        raise FuzzyevoError("--controller orca records nothing yet: no --why, --plot, --animate")
     task = get_task(task_name)
     params = task.team_world(params)
     chosen = team_environments(task, check_dims(dims), indices, params, environments)
-    outcome, steps, fitness = run_orca(EnvironmentBatch.of(chosen), task.scored(params))
-    result = SimulationResult(outcome, steps, fitness, None)
-    return SimulationReport(task.name, dims, "orca", indices, chosen, result, params)
+    batch = EnvironmentBatch.of(chosen)
+    paths = orca_paths(len(chosen), params) if record or why else None
+    outcome, steps, fitness = run_orca(batch, task.scored(params), record=paths)
+    if paths is None:
+        result = SimulationResult(outcome, steps, fitness, None)
+        return SimulationReport(task.name, dims, "orca", indices, chosen, result, params)
+    acted = np.arange(paths.path.shape[1])[None, :] < steps[:, None]
+    recording = Recording(
+        ("orca",),
+        motors(dims),
+        ("orca",),
+        outcome,
+        steps,
+        fitness,
+        np.ascontiguousarray(paths.path[:, :, :3]),
+        paths.path[:, :, 3].copy(),
+        paths.path[:, :, 4].copy(),
+        paths.path[:, :, 5].copy(),
+        paths.commands,
+        np.where(acted, 1.0, np.nan)[:, :, None],
+        paths.commands[:, :, None, :].copy(),
+        None,
+    )
+    report = SimulationReport(
+        task.name, dims, "orca", indices, chosen, recording.result, params, recording
+    )
+    return report

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -77,12 +78,37 @@ def commands_toward(
     return turn, faster
 
 
+class OrcaPaths(NamedTuple):
+    """What :func:`run_orca` records: ``path[a, t]`` is agent ``a``'s position (3
+    columns), yaw, pitch and speed after ``t`` steps, ``commands[a, t]`` the turn and
+    speed change it acted on from there (NaN where nothing was)."""
+
+    path: np.ndarray  # (agents, max_steps + 1, 6)
+    commands: np.ndarray  # (agents, max_steps + 1, 2)
+
+
+def orca_paths(agents: int, params: WorldParams) -> OrcaPaths:
+    """Empty (NaN) storage for :func:`run_orca` to record ``agents`` agents into."""
+    steps = int(params.max_steps) + 1
+    return OrcaPaths(np.full((agents, steps, 6), np.nan), np.full((agents, steps, 2), np.nan))
+
+
+def _keep(record: OrcaPaths, agents: np.ndarray, which: np.ndarray, first: int, steps) -> None:
+    for i in which:
+        r = agents[i]
+        record.path[first + i, steps[i]] = (r["px"], r["py"], r["pz"], r["yaw"], 0.0, r["speed"])
+
+
 def run_orca(
-    environments: EnvironmentBatch, params: WorldParams, settings: OrcaSettings | None = None
+    environments: EnvironmentBatch,
+    params: WorldParams,
+    settings: OrcaSettings | None = None,
+    record: OrcaPaths | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every team world of ``environments`` (team-major, ``params.agents`` a team)
     driven by ORCA: per agent ``(outcome, steps, fitness)``, as the step loop gives
-    them."""
+    them. ``record`` (:func:`orca_paths`): also every agent's state after each step
+    and the commands it acted on, written into it."""
     from fuzzyevo.world.sensors import user_sensors
     from fuzzyevo.world.team_agent import team_kernels
 
@@ -114,6 +140,8 @@ def run_orca(
         terminal = np.zeros(k)
         step_term = np.zeros(k)
         reset(agents, presence, ended, steps, rows, False, first, env, world, wanted, step_term)
+        if record is not None:
+            _keep(record, agents, np.arange(k), first, steps)
         count = int(environments.obstacle_count[first])
         static_centres = environments.obstacle_centers[first, :count, :2]
         static_radii = environments.obstacle_radii[first, :count] + settings.margin
@@ -140,6 +168,8 @@ def run_orca(
                 actions[i] = commands_toward(
                     new[row], float(agents["yaw"][i]), float(agents["speed"][i]), params
                 )
+            if record is not None:
+                record.commands[first + running, steps[running]] = actions[running]
             step(
                 agents,
                 presence,
@@ -155,6 +185,8 @@ def run_orca(
                 terminal,
                 step_term,
             )
+            if record is not None:
+                _keep(record, agents, running, first, steps)
         outcome[first : first + k] = ended
         steps_taken[first : first + k] = steps
         fitness[first : first + k] = agents["score"]

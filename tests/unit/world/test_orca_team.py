@@ -52,3 +52,26 @@ def test_orca_is_two_dimensional_and_takes_whole_teams():
     envs = crossing(OPEN, 2, p, np.random.default_rng(0))[:6]
     with pytest.raises(FuzzyevoError, match="not whole teams of 4"):
         run_orca(EnvironmentBatch.of(envs), p)
+
+
+def test_a_recorded_orca_run_is_the_same_run_and_its_paths_follow_the_motion():
+    from fuzzyevo.world.orca_team import orca_paths
+
+    params = WorldParams(agents=4, max_steps=300)
+    batch = EnvironmentBatch.of(crossing(OPEN, 2, params, np.random.default_rng(3))[:8])
+    plain = run_orca(batch, params)
+    paths = orca_paths(len(batch), params)
+    recorded = run_orca(batch, params, record=paths)
+    for a, b in zip(plain, recorded, strict=True):
+        assert np.array_equal(a, b)
+    steps = recorded[1]
+    t = np.arange(params.max_steps + 1)[None, :]
+    assert np.array_equal(np.isfinite(paths.path[:, :, 0]), t <= steps[:, None])
+    assert np.array_equal(np.isfinite(paths.commands[:, :, 0]), t < steps[:, None])
+    for a in range(len(batch)):
+        p = paths.path[a, : steps[a] + 1]
+        assert np.array_equal(p[0, :2], batch.start[a, :2])
+        # each step moves the agent by its new speed along its new heading
+        move = p[1:, :2] - p[:-1, :2]
+        heading = np.stack([np.cos(p[1:, 3]), np.sin(p[1:, 3])], axis=1)
+        np.testing.assert_allclose(move, heading * p[1:, 5:6], rtol=0, atol=1e-9)
