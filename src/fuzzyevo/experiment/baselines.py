@@ -43,7 +43,9 @@ simulator call, so every candidate is simulated once in all 40 standard
 environments of the (task, dims) (one simulator call for all candidates) and each
 seed's choice and scores are read from that table. Runs whose spec names an
 environment set (a file or a generator: ``RunSpec.environments``) get their
-baselines in that set, with its folds of N/10.
+baselines in that set, with its folds of N/10; runs over a hierarchy of their own
+(``RunSpec.hierarchy``: a file's, primitives swapped, or another fusion method) get
+theirs over that hierarchy, so that a state-free control fuses as the runs do.
 """
 
 from __future__ import annotations
@@ -55,8 +57,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fuzzyevo.behaviors.abstractions import LEVELS
 from fuzzyevo.behaviors.catalog import catalog
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.primitives import shipped_primitive
 from fuzzyevo.behaviors.tasks import (
     Task,
     controller_variables,
@@ -65,6 +69,8 @@ from fuzzyevo.behaviors.tasks import (
     primitive_ruleset,
     task_environments,
 )
+from fuzzyevo.behaviors.tree import Hierarchy
+from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS, seed_folds, training_folds_of
 from fuzzyevo.experiment.parameters import RunSpec
 from fuzzyevo.fuzzy.language import parse_ruleset
@@ -112,11 +118,35 @@ def composite(task: Task) -> bool:
     return "full" in task.controllers
 
 
-def baseline_kinds(task: Task) -> tuple[str, ...]:
-    """The kinds of baseline a task has, in the order of ``report.data.BASELINE_KINDS``."""
+def baseline_kinds(
+    task: Task, hierarchy: Hierarchy | None = None, dims: int | None = None
+) -> tuple[str, ...]:
+    """The kinds of baseline a task has (over ``hierarchy`` in ``dims``, the runs'
+    own, when not the task's), in the order of ``report.data.BASELINE_KINDS``: where
+    no example composite fits the hierarchy there is no ``example``."""
     if not composite(task):
         return ("goal-seek",)
-    return ("constant", "example", *task.primitives)
+    if hierarchy is not None and dims is None:
+        raise ValueError("baseline_kinds: a hierarchy's kinds depend on its dims")
+    fitting = hierarchy is None or _example(task, int(dims or 2), hierarchy) is not None
+    return ("constant", *(("example",) if fitting else ()), *task.primitives)
+
+
+def _example(task: Task, dims: int, tree: Hierarchy | None) -> tuple[Ruleset, str] | None:
+    """The example composite over ``tree`` (None: the task's hierarchy) and the name of
+    its file: the hierarchy's own, else the task's where its evolved composite reads
+    and weighs what the task's does (a run's stored hierarchy keeps no example: it is
+    not part of the run), else None."""
+    node = tree.evolved() if tree is not None else None
+    if tree is None or (node is not None and dict(node.example).get(dims) is not None):
+        return example_composite(task, dims, tree), (tree or task).name
+    try:
+        same = controller_variables(task, dims, "full", tree) == controller_variables(
+            task, dims, "full"
+        )
+    except FuzzyevoError:
+        return None
+    return (example_composite(task, dims), task.name) if same else None
 
 
 # ------------------------------------------------------------ constant composites
@@ -146,11 +176,38 @@ def constant_text(task: Task, terms: Sequence[str]) -> str:
     )
 
 
-def constant_ruleset(task: Task, dims: int, terms: Sequence[str]) -> Ruleset:
-    inputs, outputs = controller_variables(task, dims, "full")
+def constant_ruleset(
+    task: Task, dims: int, terms: Sequence[str], hierarchy: Hierarchy | None = None
+) -> Ruleset:
+    """A constant composite over the evolved composite of ``hierarchy`` (the task's
+    when None), whose DOA outputs are the task's primitives' (:func:`check_hierarchy`)."""
+    inputs, outputs = controller_variables(task, dims, "full", hierarchy)
     return parse_ruleset(
         constant_text(task, terms), "constant composite", inputs=inputs, outputs=outputs
     )
+
+
+def fits(task: Task, dims: int, hierarchy: Hierarchy) -> bool:
+    """Whether the baselines can be made over ``hierarchy`` (:func:`check_hierarchy`)."""
+    try:
+        check_hierarchy(task, dims, hierarchy)
+    except FuzzyevoError:
+        return False
+    return True
+
+
+def check_hierarchy(task: Task, dims: int, hierarchy: Hierarchy) -> None:
+    """Refuse a hierarchy the baselines cannot be made over: one whose evolved
+    composite does not weigh the task's primitives (the constant composites are
+    combinations of their DOA terms) or does not read ``goal-arrival-time``."""
+    inputs, outputs = controller_variables(task, dims, "full", hierarchy)
+    want = [f"{b}-doa" for b in task.primitives]
+    if [v.name for v in outputs] != want or CONSTANT_INPUT not in [v.name for v in inputs]:
+        raise FuzzyevoError(
+            f"{hierarchy.source}: its evolved composite weighs "
+            f"{', '.join(v.name for v in outputs)}; the baselines need {', '.join(want)} and "
+            f"the input {CONSTANT_INPUT}"
+        )
 
 
 # ------------------------------------------------------------ simulating
@@ -165,12 +222,16 @@ def simulate_table(
     world: WorldParams,
     parallel: bool = False,
     environment_set: EnvironmentSet | None = None,
+    hierarchy: Hierarchy | None = None,
 ) -> Table:
     """Every ruleset in every standard environment (or of ``environment_set``), one
-    simulator call; ``kind`` is the :class:`Controller` kind (``hierarchy`` or
-    ``single``)."""
+    simulator call; ``kind`` is the :class:`Controller` kind (``hierarchy``, over
+    ``hierarchy`` or the task's, or ``single``)."""
     environments = EnvironmentBatch.of(task_environments(task, dims, world, environment_set))
-    result = Controller(task, dims, kind).run(rulesets, environments, world, parallel=parallel)
+    tree = hierarchy if kind == "hierarchy" else None
+    result = Controller(task, dims, kind, tree).run(
+        rulesets, environments, world, parallel=parallel
+    )
     shape = (len(rulesets), len(environments))
     return Table(
         tuple(descriptions), result.fitness.reshape(shape), result.outcome.reshape(shape) == GOAL
@@ -183,12 +244,13 @@ def constant_table(
     world: WorldParams,
     parallel: bool = False,
     environment_set: EnvironmentSet | None = None,
+    hierarchy: Hierarchy | None = None,
 ) -> Table:
     candidates = constant_terms(task)
-    rulesets = [constant_ruleset(task, dims, terms) for terms in candidates]
+    rulesets = [constant_ruleset(task, dims, terms, hierarchy) for terms in candidates]
     descriptions = [", ".join(t) for t in candidates]
     return simulate_table(
-        task, dims, "hierarchy", rulesets, descriptions, world, parallel, environment_set
+        task, dims, "hierarchy", rulesets, descriptions, world, parallel, environment_set, hierarchy
     )
 
 
@@ -251,43 +313,71 @@ def baselines_for(
     parallel: bool = False,
     environment_set: EnvironmentSet | None = None,
     training_folds: int = DEFAULT_TRAINING_FOLDS,
+    hierarchy: Hierarchy | None = None,
 ) -> list[BaselineResult]:
     """Every baseline of (task, dims) in ``world`` (and ``environment_set``, if not
-    the standard one), for each seed, training on the runs' ``training_folds``."""
+    the standard one), for each seed, training on the runs' ``training_folds``, over
+    the runs' ``hierarchy`` when it is not the task's: its fusion method, its
+    primitives (each alone is the hierarchy's, swapped or not) and its example
+    composite (none if it has no example)."""
     task = get_task(task_name)
     rows: list[BaselineResult] = []
     n = training_folds
+    if hierarchy is not None:
+        check_hierarchy(task, dims, hierarchy)
+    kinds = baseline_kinds(task, hierarchy, dims)
     if composite(task):
-        constant = constant_table(task, dims, world, parallel, environment_set)
+        constant = constant_table(task, dims, world, parallel, environment_set, hierarchy)
         rows += [
             score(constant, choose(constant, s, n), task.name, dims, "constant", s, n)
             for s in seeds
         ]
+    example_of = _example(task, dims, hierarchy) if "example" in kinds else None
+    if example_of is not None:
+        ruleset, name = example_of
         example = simulate_table(
             task,
             dims,
             "hierarchy",
-            [example_composite(task, dims)],
-            [f"the shipped example hierarchy (examples/{task.name}-{dims}d.rules)"],
+            [ruleset],
+            [f"the shipped example hierarchy (examples/{name}-{dims}d.rules)"],
             world,
             parallel,
             environment_set,
+            hierarchy,
         )
         rows += [score(example, 0, task.name, dims, "example", s, n) for s in seeds]
     alone = simulate_table(
         task,
         dims,
         "single",
-        [primitive_ruleset(b, dims) for b in task.primitives],
-        [f"{b} alone (primitives/{b}-{dims}d.rules)" for b in task.primitives],
+        [_primitive(b, dims, hierarchy) for b in task.primitives],
+        [_alone(b, dims, hierarchy) for b in task.primitives],
         world,
         parallel,
         environment_set,
     )
     for k, behavior in enumerate(task.primitives):
-        if behavior in baseline_kinds(task):
+        if behavior in kinds:
             rows += [score(alone, k, task.name, dims, behavior, s, n) for s in seeds]
     return rows
+
+
+def _primitive(behavior: str, dims: int, hierarchy: Hierarchy | None) -> Ruleset:
+    """The primitive ``behavior`` as the runs' hierarchy has it (swapped or shipped)."""
+    if hierarchy is None or behavior not in [p.name for p in hierarchy.primitives()]:
+        return primitive_ruleset(behavior, dims)
+    return next(p for p in hierarchy.primitives() if p.name == behavior).ruleset(dims)
+
+
+def _alone(behavior: str, dims: int, hierarchy: Hierarchy | None) -> str:
+    shipped = f"{behavior} alone (primitives/{behavior}-{dims}d.rules)"
+    if hierarchy is None or behavior not in [p.name for p in hierarchy.primitives()]:
+        return shipped
+    own = next(p for p in hierarchy.primitives() if p.name == behavior)
+    if own.rules == shipped_primitive(behavior).rules:
+        return shipped
+    return f"{behavior} alone ({own.file(dims)})"
 
 
 # ------------------------------------------------------------ the experiment
@@ -310,25 +400,37 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
     the seeds and the world), so running it again writes nothing and duplicates
     nothing; otherwise its baselines are all made again and replace what it had. A
     (task, dims) whose runs live in more than one world, or more than one environment
-    set, or train on more than one number of folds (``ge.training_folds``), gets none
-    (and loses any it had): a baseline pairs with runs only in their world, their
-    environments and their training folds (the store keeps one baseline per seed and
-    kind, so the two readings of a seed cannot both have one).
+    set, or train on more than one number of folds (``ge.training_folds``), or whose
+    composite runs have more than one hierarchy (a ``fusions`` axis, or blocks with
+    other hierarchies), gets none (and loses any it had): a baseline pairs with runs
+    only in their world, their environments, their training folds and their
+    hierarchy, fusion method included (the store keeps one baseline per seed and kind,
+    so two readings of a seed cannot both have one). Over one hierarchy that is not
+    the task's, the baselines are made over it (:func:`baselines_for`), or none when
+    its evolved composite does not weigh the task's primitives (:func:`fits`).
     """
     written = 0
     stored = store.baseline_keys(experiment)
     for (task, dims), specs in sorted(specs_by_configuration(store, experiment).items()):
         worlds = {(spec.world, spec.environments, spec.ge.training_folds) for spec in specs}
-        if len(worlds) != 1:
+        # the composites' hierarchy (with its fusion); monolithic runs have none
+        trees = {spec.hierarchy for spec in specs if spec.controller in LEVELS}
+        if len(worlds) != 1 or len(trees) > 1:
             if any(key[:2] == (task, dims) for key in stored):
                 store.replace_baselines(experiment, task, dims, [])
             continue
+        tree = trees.pop() if trees else None
         seeds = sorted({spec.seed for spec in specs})
-        kinds = baseline_kinds(get_task(task))
+        kinds = baseline_kinds(get_task(task), tree, dims)
         if all((task, dims, kind, seed) in stored for kind in kinds for seed in seeds):
             continue
         world, environment_set, training_folds = worlds.pop()
-        rows = baselines_for(task, dims, world, seeds, parallel, environment_set, training_folds)
+        if tree is not None and not fits(get_task(task), dims, tree):
+            rows: list[BaselineResult] = []  # no constant composite fits its composite
+        else:
+            rows = baselines_for(
+                task, dims, world, seeds, parallel, environment_set, training_folds, tree
+            )
         store.replace_baselines(experiment, task, dims, rows)
         written += len(rows)
     return written

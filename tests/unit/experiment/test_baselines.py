@@ -310,3 +310,63 @@ def test_results_are_plain_records():
     row = B.baselines_for("goalseek", 2, WorldParams(max_steps=300), [0])[0]
     assert dataclasses.is_dataclass(row) and row.folds == (0, 1, 2)
     assert 0.0 <= row.test_goal_share <= 1.0
+
+
+def _unit_area(task: str):
+    from fuzzyevo.behaviors.tasks import get_task
+
+    return get_task(task).default_hierarchy().fused("unit-area", None)
+
+
+def test_baselines_fuse_as_the_runs_do():
+    """Over the runs' unit-area hierarchy the constant composites are scored under
+    unit-area fusion: the table equals a direct unit-area run of every candidate, and
+    differs from the center-of-sums table (so the hierarchy is not ignored)."""
+    from fuzzyevo.behaviors.tasks import get_task
+
+    task, world = get_task("ca-gs"), WorldParams(max_steps=300)
+    tree = _unit_area("ca-gs")
+    fused = B.constant_table(task, 2, world, hierarchy=tree)
+    plain = B.constant_table(task, 2, world)
+    assert not np.array_equal(fused.fitness, plain.fitness)
+    rulesets = [B.constant_ruleset(task, 2, t, tree) for t in B.constant_terms(task)]
+    envs = EnvironmentBatch.of(task_environments(task, 2, world))
+    direct = Controller(task, 2, "hierarchy", tree).run(rulesets, envs, world)
+    assert np.array_equal(fused.fitness, direct.fitness.reshape(fused.fitness.shape))
+    rows = B.baselines_for("ca-gs", 2, world, [0, 1], hierarchy=tree)
+    assert {r.kind for r in rows} == {"constant", "example", "collision-avoidance", "goal-seek"}
+    # the primitives alone do not fuse: the same with or without the hierarchy
+    same = {(r.kind, r.seed): r.test for r in B.baselines_for("ca-gs", 2, world, [0, 1])}
+    for r in rows:
+        if r.kind in ("collision-avoidance", "goal-seek"):
+            assert r.test == same[r.kind, r.seed]
+
+
+def test_the_store_gets_the_baselines_of_the_runs_hierarchy_or_none_of_two(tmp_path):
+    world = WorldParams(max_steps=300)
+    tree = _unit_area("ca-gs")
+    unit = [RunSpec("ca-gs", 2, "full", s, world=world, hierarchy=tree) for s in (0, 1)]
+    mono = [RunSpec("ca-gs", 2, "monolithic", s, world=world) for s in (0, 1)]
+    plain = [RunSpec("ca-gs", 2, "small", 0, world=world)]
+    with Store(tmp_path / "fusions.db") as store:
+        store.register("f", "f.toml", {}, unit + mono)  # monolithic runs have no hierarchy
+        assert B.compute_baselines(store, "f") == 8
+        stored = {
+            (kind, seed): test
+            for kind, seed, test in store.rows("SELECT kind, seed, test FROM baselines")
+        }
+        want = B.baselines_for("ca-gs", 2, world, [0, 1], hierarchy=tree)
+        assert stored == pytest.approx({(r.kind, r.seed): r.test for r in want}, abs=0)
+        store.register("f", "f.toml", {}, plain)  # composites over two hierarchies now
+        assert B.compute_baselines(store, "f") == 0
+        assert store.baseline_keys("f") == set()
+
+
+def test_a_hierarchy_the_constant_composites_cannot_weigh_gets_no_baselines():
+    from fuzzyevo.behaviors.tasks import get_task
+
+    tree = _unit_area("ca-gs-ra")  # weighs three primitives, ca-gs has two
+    assert not B.fits(get_task("ca-gs"), 2, tree)
+    assert B.fits(get_task("ca-gs"), 2, _unit_area("ca-gs"))
+    with pytest.raises(Exception, match="the baselines need collision-avoidance-doa"):
+        B.check_hierarchy(get_task("ca-gs"), 2, tree)
