@@ -163,16 +163,13 @@ def world_line(world: dict) -> str:
 def claims_section(claims: Sequence[Claim]) -> str:
     out = [
         table(
-            ("#", "the paper's claim", "verdict", "set aside as uninformative"),
-            [
-                (k, c.title, f"**{c.verdict}**", ", ".join(c.uninformative) or "-")
-                for k, c in enumerate(claims, start=1)
-            ],
+            ("#", "the paper's claim", "verdict"),
+            [(k, c.title, f"**{c.verdict}**") for k, c in enumerate(claims, start=1)],
         ),
         "",
-        "A verdict rests on the entries (task, dims, level) left after those set aside: "
-        "where no evolved composite beats the best state-free composite (claim 8), what "
-        "the claim says about abstraction cannot be told in that world.",
+        "Each verdict is decided by its own rule. Where claim 8 finds no evolved composite "
+        "better than the best state-free composite, an effective composite needs no state "
+        "in that world, so what claims 2, 4 and 5 find there says little about abstraction.",
     ]
     for k, claim in enumerate(claims, start=1):
         out += [

@@ -1,5 +1,5 @@
 """The claim rules on made-up data: for each rule, a ReportData that must make it hold
-and one that must make it fail, and the state-free check that sets claims aside."""
+and one that must make it fail, and the state-free check, which sets nothing aside."""
 
 import itertools
 from pathlib import Path
@@ -13,7 +13,6 @@ from fuzzyevo.report.claims import (
     NOT_TESTED,
     PARTLY,
     SUPPORTED,
-    UNINFORMATIVE,
     check_claims,
     composites_beat_monolithic,
     composites_immediately,
@@ -152,7 +151,7 @@ def test_immediate_success_is_decided_by_its_own_measure_whatever_the_constant_d
     composite needs the state: a state-free composite as good sets nothing aside."""
     runs = [_run("full", 2, [148] * 10, 148, k) for k in range(30)]
     same = composites_immediately(_data(runs, _constant("ca-gs", 2, 148)))
-    assert same.verdict == SUPPORTED and same.uninformative == ()
+    assert same.verdict == SUPPORTED
     assert "uninformative" not in same.measured
     late = [_run("full", 2, [0] * 8 + [148] * 2, 148, k) for k in range(30)]
     assert composites_immediately(_data(late, _constant("ca-gs", 2, 148))).verdict == NOT_SUPPORTED
@@ -164,7 +163,6 @@ def test_every_level_is_decided_beside_a_constant_baseline_as_good():
     constant_like = [_run("small", 2, [0] * 9 + [148], 100, k) for k in range(30)]
     claim = composites_immediately(_data(better + constant_like, _constant("ca-gs", 2, 100)))
     assert claim.verdict == PARTLY  # small, as slow as it is, is decided too
-    assert claim.uninformative == ()
 
 
 # ------------------------------------------------------------------ 3: against monolithic
@@ -234,7 +232,7 @@ def test_the_survey_of_all_fifty_is_shown_but_does_not_decide():
 def test_the_initial_population_rule_is_decided_beside_constants_as_good():
     runs = [_gen0("full", 3, True, k) for k in range(30)]
     claim = initial_population_3d(_data(runs, _constant("ca-gs", 3, 148)))
-    assert claim.verdict == SUPPORTED and claim.uninformative == ()
+    assert claim.verdict == SUPPORTED
     none = [_gen0("full", 3, False, k) for k in range(30)]
     assert initial_population_3d(_data(none, _constant("ca-gs", 3, 148))).verdict == NOT_SUPPORTED
 
@@ -279,12 +277,14 @@ def test_levels_that_differ_or_evolve_at_different_speeds_are_not_equivalent():
     assert "equivalence not shown in speed" in claim.measured
 
 
-def test_no_difference_is_uninformative_where_no_level_beats_the_constant_baseline():
+def test_no_difference_is_decided_whatever_the_constant_baseline_does():
+    """Claim 5 stands on its own test: a state-free composite as good sets nothing
+    aside (the gate was added after data had been seen, and claim 8 says it alone)."""
     runs = _level("full", [148.0] * 30) + _level("small", [148.0] * 30)
-    claim = no_difference_between_abstractions(_data(runs, _constant("ca-gs", 3, 148)))
-    assert claim.verdict == UNINFORMATIVE and claim.uninformative == ("ca-gs 3D",)
-    informative = _data(runs, _constant("ca-gs", 3, 0))
-    assert no_difference_between_abstractions(informative).verdict == SUPPORTED
+    for constant in (148, 0):
+        claim = no_difference_between_abstractions(_data(runs, _constant("ca-gs", 3, constant)))
+        assert claim.verdict == SUPPORTED
+        assert "uninformative" not in claim.measured + claim.rule
 
 
 # ------------------------------------------------------------------ 6: generalization
@@ -308,6 +308,26 @@ def test_2d_ca_gs_ra_generalizing_worse_is_a_significant_difference():
     three = _world("ca-gs-ra", 2, 10) + _world("ca-gs-ra", 3, 0) + _world("ca-gs", 2, 9)
     assert generalization_loss_2d_ca_gs_ra(_data(three)).verdict == PARTLY
     assert generalization_loss_2d_ca_gs_ra(_data(_world("ca-gs", 2, 9))).verdict == NOT_TESTED
+
+
+def test_runs_that_share_seeds_are_not_counted_as_independent():
+    """Four levels lose together on the same two seeds (their folds): 8 of 120 runs
+    against 0 of 120 pass a test that pools runs (Fisher exact p < 0.01), but two
+    seeds of 30 are not enough, paired by seed (Wilcoxon, normal approximation for
+    the tied differences, p 0.079)."""
+    levels = ("full", "large", "medium", "small")
+    together = [
+        _run(c, 2, [148, 148], -150 if k < 2 else 148, k, task="ca-gs-ra", validation=148)
+        for c in levels
+        for k in range(30)
+    ]
+    other = [r for c in levels for r in _world("ca-gs-ra", 3, 0, n=30, controller=c)]
+    claim = generalization_loss_2d_ca_gs_ra(_data(together + other))
+    assert claim.verdict == NOT_SUPPORTED
+    assert "8 of 120 runs" in claim.measured and "over 30 seeds p (Holm) 0.079" in claim.measured
+    from fuzzyevo.report.statistics import fisher_exact
+
+    assert fisher_exact(8, 120, 0, 120)[1] < 0.01  # what pooling the runs would have said
 
 
 def test_folds_the_example_hierarchy_fails_are_set_apart():
@@ -358,9 +378,24 @@ def test_evolution_beating_the_state_free_composite_decides_both_ways():
     assert "monolithic (for comparison)" in beaten.measured
     between = evolution_beats_constant(_data(composites, _constant("ca-gs", 3, 147.5)))
     assert between.verdict == PARTLY  # full (148) beats it, small (147) does not
+    assert "full difference" in between.measured and ": better;" in between.measured
+    assert between.measured.count(": worse") == 1
     worse = evolution_beats_constant(_data(composites, _constant("ca-gs", 3, 149)))
     assert worse.verdict == NOT_SUPPORTED
-    assert "claims 2, 4 and 5 are uninformative in this world" in worse.measured
+    assert "an effective composite needs no state" in worse.measured
+
+
+def test_the_state_free_check_is_symmetric_equivalent_or_undecided():
+    """As good as the constant within the margin is shown equivalent (the claim does not
+    hold there); differences too spread to tell either way are undecided."""
+    rng = np.random.default_rng(11)
+    near = 148.0 + rng.normal(0, 2, 30)
+    near -= near.mean() - 148.0  # no drift either way
+    same = evolution_beats_constant(_data(_level("full", near), _constant("ca-gs", 3, 148)))
+    assert same.verdict == NOT_SUPPORTED and ": equivalent" in same.measured
+    spread = [148.0 + (100.0 if k % 2 else -100.0) for k in range(30)]
+    wide = evolution_beats_constant(_data(_level("full", spread), _constant("ca-gs", 3, 148)))
+    assert wide.verdict == INCONCLUSIVE and ": undecided" in wide.measured
 
 
 def test_without_baselines_the_state_free_check_cannot_tell_and_nothing_crashes():
@@ -369,7 +404,6 @@ def test_without_baselines_the_state_free_check_cannot_tell_and_nothing_crashes(
     assert len(claims) == 8
     last = claims[-1]
     assert last.verdict == NOT_TESTED and "cannot be told" in last.measured
-    assert all(c.uninformative == () for c in claims)
     assert [c.verdict for c in check_claims(_data([]))] == [NOT_TESTED] * 8
 
 

@@ -3,9 +3,9 @@
 Each rule is written in the claim's ``rule`` field and applied mechanically, so a
 reader can disagree with the threshold but not with how it was applied. A claim
 whose configurations are not in the database is "not tested". A last entry, not a
-claim of the paper, checks what the claims about abstraction rest on: that evolution
-beat a composite that reads no state; where it did not, those claims are
-"uninformative" there.
+claim of the paper, checks what the claims about abstraction rest on: whether evolution
+beat a composite that reads no state, was equivalent to it or worse. It stands alone
+and sets no other claim aside.
 
 One module per claim family: ``monolithic`` (1, 3), ``abstraction`` (2, 4, 5),
 ``generalization`` (6, 7) and ``baseline`` (the state-free check), with the thresholds
@@ -23,7 +23,6 @@ from fuzzyevo.report.claims.abstraction import (
 )
 from fuzzyevo.report.claims.baseline import (
     against_constant,
-    beating_constant,
     evolution_beats_constant,
 )
 from fuzzyevo.report.claims.common import (
@@ -32,7 +31,6 @@ from fuzzyevo.report.claims.common import (
     NOT_TESTED,
     PARTLY,
     SUPPORTED,
-    UNINFORMATIVE,
     Claim,
 )
 from fuzzyevo.report.claims.generalization import (
@@ -53,11 +51,9 @@ __all__ = [
     "NOT_TESTED",
     "PARTLY",
     "SUPPORTED",
-    "UNINFORMATIVE",
     "Claim",
     "against_constant",
     "against_monolithic",
-    "beating_constant",
     "check_claims",
     "composites_beat_monolithic",
     "composites_immediately",

@@ -1,7 +1,8 @@
 """Claims 2, 4 and 5, about the composites at their abstraction levels: they succeed
 almost immediately, in 3D effective ones are in the initial population, and the levels
-do not differ. Each is set aside as uninformative where the evolved composites do not
-beat the best state-free composite (``claims.baseline``)."""
+do not differ. Each is decided by its own comparisons; whether the evolved composites
+beat the best state-free composite is claim 8's own question (``claims.baseline``),
+which sets nothing aside."""
 
 from __future__ import annotations
 
@@ -9,7 +10,6 @@ import itertools
 
 import numpy as np
 
-from fuzzyevo.report.claims.baseline import beating_constant, informative_note
 from fuzzyevo.report.claims.common import (
     CONSISTENTLY,
     FITNESS_MARGIN,
@@ -30,7 +30,6 @@ from fuzzyevo.report.claims.common import (
     mean_curve,
     p_text,
     paired,
-    set_aside_first,
     verdict,
 )
 from fuzzyevo.report.data import ReportData, Run, stacked, surveyed
@@ -43,8 +42,6 @@ from fuzzyevo.report.statistics import (
     mann_whitney,
     tost_paired,
 )
-
-UNINFORMATIVE_NOTE = "uninformative (does not beat the best state-free composite)"
 
 
 def _never(generation: int | None) -> str:
@@ -200,7 +197,7 @@ def _widest(tests: list[tuple[str, Equivalence]]) -> str:
 
 def no_difference_between_abstractions(data: ReportData) -> Claim:
     holds: list[bool | None] = []
-    lines, set_aside = [], []
+    lines = []
     worlds = [w for w in composite_configurations(data) if len(abstractions(data, *w)) >= 2]
     for task, dims in worlds:
         levels = abstractions(data, task, dims)
@@ -238,11 +235,6 @@ def no_difference_between_abstractions(data: ReportData) -> Claim:
             f"{_widest(fitness)}; first effective generation, {_widest(speed)}; test episodes "
             f"reaching the goal {goals}"
         )
-        beating = beating_constant(data, task, dims)
-        if beating is not None and not beating:
-            set_aside.append(f"{task} {dims}D")
-            lines.append(f"{text}: {UNINFORMATIVE_NOTE}")
-            continue
         holds.append(decided)
         lines.append(f"{text}: {status}")
     return Claim(
@@ -262,8 +254,7 @@ def no_difference_between_abstractions(data: ReportData) -> Claim:
         f"generation whose BoG is effective (>= {EFFECTIVE:g}; never: the run's length) "
         f"within +-{SPEED_MARGIN:g} generations. It does not hold where the levels differ "
         f"in either (Kruskal-Wallis over the levels, the paper's test, p < {ALPHA:g}) and is "
-        "inconclusive where neither is shown." + informative_note(data, worlds),
-        bullets(set_aside_first(lines, set_aside, len(holds))),
-        verdict(holds, len(set_aside)),
-        tuple(set_aside),
+        "inconclusive where neither is shown.",
+        bullets(lines),
+        verdict(holds),
     )

@@ -16,14 +16,11 @@ from fuzzyevo.report.data import ABSTRACTIONS, ReportData, Run, stacked
 from fuzzyevo.report.statistics import ALPHA, EFFECTIVE, GOAL_LEVEL
 
 COMPOSITE_TASKS = ("ca-gs", "ca-gs-ra")
-SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, UNINFORMATIVE, INCONCLUSIVE = (
+SUPPORTED, PARTLY, NOT_SUPPORTED, NOT_TESTED, INCONCLUSIVE = (
     "supported",
     "partly supported",
     "not supported",
     "not tested",
-    # the rule could be applied, but in this world it cannot tell abstraction levels
-    # apart: evolved composites do no better than a state-free one
-    "uninformative",
     # neither the test nor its counterpart (equivalence, or a difference) decided
     "inconclusive",
 )
@@ -88,18 +85,14 @@ class Claim:
     rule: str  # how this report decides
     measured: str  # this run's numbers (markdown)
     verdict: str
-    #: where the rule was not applied because evolution did not beat the state-free
-    #: composite there (see ``claims.baseline``): "ca-gs 2D" or "ca-gs 2D small"
-    uninformative: tuple[str, ...] = ()
 
 
-def verdict(holds: Sequence[bool | None], uninformative: int = 0) -> str:
+def verdict(holds: Sequence[bool | None]) -> str:
     """Each entry held (True), did not (False) or was not decided by its test or the
     test's counterpart (None). All held: supported; none held: not supported; none
-    decided: inconclusive; else partly. No entry: not tested, or uninformative when
-    every entry was set aside as uninformative."""
+    decided: inconclusive; else partly. No entry: not tested."""
     if not holds:
-        return UNINFORMATIVE if uninformative else NOT_TESTED
+        return NOT_TESTED
     decided = [h for h in holds if h is not None]
     if not decided:
         return INCONCLUSIVE
@@ -113,20 +106,6 @@ def verdict(holds: Sequence[bool | None], uninformative: int = 0) -> str:
 def bullets(lines: Iterable[str]) -> str:
     """Measured lines as a nested markdown list (the report prints "This run:" first)."""
     return "".join(f"\n  - {line}" for line in lines)
-
-
-def set_aside_first(lines: list[str], set_aside: Sequence[str], decided: int) -> list[str]:
-    """The measured lines, led by a plain statement of what was set aside as
-    uninformative, so the verdict is read as resting on the rest only."""
-    if not set_aside:
-        return lines
-    statement = (
-        f"**uninformative in {', '.join(set_aside)}**: there the evolved composites do no "
-        "better than the best state-free composite (claim 8), so the rule says nothing "
-        "about abstraction; "
-        + ("the verdict rests on the other entries" if decided else "nothing is left to decide")
-    )
-    return [statement, *lines]
 
 
 def mean_curve(data: ReportData, task: str, dims: int, controller: str) -> np.ndarray:

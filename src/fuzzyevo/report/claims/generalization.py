@@ -23,7 +23,7 @@ from fuzzyevo.report.claims.common import (
     verdict,
 )
 from fuzzyevo.report.data import ReportData, Run
-from fuzzyevo.report.statistics import ALPHA, EFFECTIVE, fisher_exact, holm, wilcoxon_paired
+from fuzzyevo.report.statistics import ALPHA, EFFECTIVE, holm, wilcoxon_paired
 
 TARGET = ("ca-gs-ra", 2)
 
@@ -38,19 +38,33 @@ def _gap(runs: list[Run]) -> float:
     return float(np.mean([r.bor_validation - r.bor_test for r in runs])) if runs else float("nan")
 
 
+def lost_by_seed(runs: list[Run]) -> dict[int, float]:
+    """Per seed, the share of its runs (one per abstraction level) whose BoR is
+    effective on validation but not on testing. The runs of one seed share their folds,
+    so the seed, not the run, is the independent unit."""
+    seeds: dict[int, list[Run]] = {}
+    for run in runs:
+        seeds.setdefault(run.seed, []).append(run)
+    return {seed: _lost(chosen)[0] / len(chosen) for seed, chosen in seeds.items()}
+
+
 def _against_others(
     runs: dict[tuple[str, int], list[Run]],
-) -> list[tuple[tuple[str, int], float, float]]:
-    """2D CA-GS-RA's share of runs lost against each other world's: one-sided Fisher
-    exact (2D CA-GS-RA the larger), Holm over the comparisons; (world, p, p Holm)."""
-    hits, n = _lost(runs[TARGET])
+) -> list[tuple[tuple[str, int], float, float, int]]:
+    """2D CA-GS-RA's per-seed share of runs lost against each other world's, paired by
+    seed: one-sided Wilcoxon signed-rank (2D CA-GS-RA the larger), Holm over the
+    comparisons; (world, p, p Holm, pairs)."""
+    target = lost_by_seed(runs[TARGET])
     others = [w for w in runs if w != TARGET]
-    p = [fisher_exact(hits, n, *_lost(runs[w]))[1] for w in others]
-    return [(w, q, float(h)) for w, q, h in zip(others, p, holm(p) if p else [], strict=True)]
+    tests = [wilcoxon_paired(*paired(target, lost_by_seed(runs[w])), "greater") for w in others]
+    adjusted: np.ndarray | list[float] = holm([t.p for t in tests]) if tests else []
+    return [(w, t.p, float(h), t.pairs) for w, t, h in zip(others, tests, adjusted, strict=True)]
 
 
-def _fisher_text(tests: list[tuple[tuple[str, int], float, float]]) -> str:
-    return ", ".join(f"against {t} {d}D p (Holm) {p_text(h)}" for (t, d), _, h in tests)
+def _paired_text(tests: list[tuple[tuple[str, int], float, float, int]]) -> str:
+    return ", ".join(
+        f"against {t} {d}D over {n} seeds p (Holm) {p_text(h)}" for (t, d), _, h, n in tests
+    )
 
 
 def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
@@ -86,19 +100,19 @@ def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
             NOT_TESTED,
         )
     tests = _against_others(runs)
-    holds += [h < ALPHA for _, _, h in tests]
-    lines.append("all runs: " + _fisher_text(tests))
+    holds += [h < ALPHA for _, _, h, _ in tests]
+    lines.append("all runs: " + _paired_text(tests))
     if all(examples[w] for w in worlds):
         passing = {
             w: [r for r in runs[w] if examples[w].get(r.seed, -np.inf) >= EFFECTIVE] for w in worlds
         }
         kept = _against_others(passing)
-        holds += [h < ALPHA for _, _, h in kept]
+        holds += [h < ALPHA for _, _, h, _ in kept]
         lines.append(
             "runs whose testing fold the example hierarchy passes: "
             + ", ".join(f"{t} {d}D {_lost(v)[0]} of {len(v)}" for (t, d), v in passing.items())
             + "; "
-            + _fisher_text(kept)
+            + _paired_text(kept)
         )
     else:
         lines.append(
@@ -112,9 +126,12 @@ def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
         '"Best of Run" rulesets from the other tasks".',
         f"holds for each other task and dims (3D CA-GS-RA is the paper's contrast, the CA-GS "
         f'worlds its "other tasks") when the share of 2D CA-GS-RA composite runs whose BoR '
-        f"is effective on validation (>= {EFFECTIVE:g}) but not on testing is the larger: "
-        f"one-sided Fisher exact test, Holm-corrected over the comparisons, p < {ALPHA:g}; "
-        "supported when every comparison holds. Where the database has the example "
+        f"is effective on validation (>= {EFFECTIVE:g}) but not on testing is the larger. "
+        "The runs of one seed share their folds, so the unit is the seed: per seed, the "
+        "share of its composite runs (one per abstraction level) that were lost, compared "
+        "between the two worlds paired by seed (the same seed, the same fold indices) by a "
+        f"one-sided Wilcoxon signed-rank test, Holm-corrected over the comparisons, p < "
+        f"{ALPHA:g}; supported when every comparison holds. Where the database has the example "
         "hierarchy's scores, each comparison is made again among the runs whose testing fold "
         "the example hierarchy itself passes (its mean testing "
         f"fitness >= {EFFECTIVE:g}), so that folds the primitives cannot pass do not decide "
