@@ -75,12 +75,16 @@ outside 2 to 16 (a :class:`~fuzzyevo.world.teams.TeamError`), a bad split
 (:class:`~fuzzyevo.envs.SplitError`), a bad world parameter; a bad action (another
 shape, not finite, outside its box; none for an agent in :attr:`agents`; one for an
 agent not in the team) is a ``ValueError`` naming the agent.
+
+The pieces (none imports PettingZoo): :mod:`~fuzzyevo.envs.team_worlds` (the team size,
+and the team world a reset picks), :mod:`~fuzzyevo.envs.team_spaces` (the observation
+and the action, and a step's actions made motor commands) and
+:mod:`~fuzzyevo.envs.team_state` (the team's episode in the step loop's arrays, and the
+rewards).
 """
 
 from __future__ import annotations
 
-import math
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -97,26 +101,29 @@ except ImportError as error:  # pragma: no cover - the rl extra is not installed
         "fuzzyevo.envs.team_env needs pettingzoo: pip install 'fuzzyevo[rl]'"
     ) from error
 
-from fuzzyevo.behaviors.catalog import catalog
-from fuzzyevo.behaviors.tasks import Task, TaskError, get_task, task_environments
+from fuzzyevo.behaviors.tasks import Task, get_task, task_environments
 from fuzzyevo.behaviors.tree import Hierarchy
-from fuzzyevo.envs.actions import ACTION_HIGH, ACTION_LOW, ACTIONS, doa_of_action
-from fuzzyevo.envs.splits import SplitError, split_environments
-from fuzzyevo.envs.task_env import _ranges, checked_action, doa_controller
+from fuzzyevo.envs.actions import ACTIONS
+from fuzzyevo.envs.splits import split_environments
+from fuzzyevo.envs.team_spaces import (
+    TeamActions,
+    agent_names,
+    known_agent,
+    observation_box,
+    team_observation_names,
+)
+from fuzzyevo.envs.team_state import TeamState
+from fuzzyevo.envs.team_worlds import generate_team, pick_team, team_params
 from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS
 from fuzzyevo.world import sensors
-from fuzzyevo.world.control import tree_commands
-from fuzzyevo.world.environments import Environment, EnvironmentBatch, folds_indices
+from fuzzyevo.world.environments import Environment, EnvironmentBatch
 from fuzzyevo.world.episode import env_arrays
-from fuzzyevo.world.features import features, motors
-from fuzzyevo.world.generators import environment_generator
 from fuzzyevo.world.geometry import geometry
 from fuzzyevo.world.params import WorldParameterError, WorldParams
 from fuzzyevo.world.presets import world_preset
 from fuzzyevo.world.simulator import OUTCOMES
-from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL, RUNNING, TIMEOUT, empty_agents
-from fuzzyevo.world.team_agent import team_kernels, team_observer
-from fuzzyevo.world.teams import TeamError, check_team
+from fuzzyevo.world.step import AGENT_COLLISION, COLLISION, GOAL, RUNNING, TIMEOUT
+from fuzzyevo.world.teams import check_team
 
 __all__ = ["TeamEnv", "agent_names", "parallel_env", "team_observation_names", "team_params"]
 
@@ -130,31 +137,6 @@ Step = tuple[
 ]
 #: The outcomes that terminate an agent's episode (a timeout truncates it).
 TERMINAL = (GOAL, COLLISION, AGENT_COLLISION)
-
-
-def agent_names(k: int) -> list[str]:
-    """The agents of a team of ``k``: ``agent_0`` .. ``agent_{k-1}``."""
-    return [f"agent_{i}" for i in range(k)]
-
-
-def team_observation_names(dims: int) -> tuple[str, ...]:
-    """The feature at each index of a team agent's observation: every sensed feature,
-    the team sensors' included."""
-    return sensors.observed_features(dims, team=True)
-
-
-def team_params(task: Task, params: WorldParams, agents: int | None = None) -> WorldParams:
-    """``params`` with the team size: ``agents`` if given (2 to 16), else the world's,
-    else the task's; refused for a single-agent task."""
-    if not task.multi_agent:
-        raise TaskError(
-            f"the {task.name} task is a single-agent task: a team environment needs a "
-            "multi-agent task (a single agent's is TaskEnv)"
-        )
-    try:
-        return task.team_world(params, agents)
-    except TeamError as error:
-        raise TeamError(f"agents: {error}") from None
 
 
 class TeamEnv(ParallelEnv):
@@ -215,9 +197,8 @@ class TeamEnv(ParallelEnv):
         self.candidates = split_environments(self.teams, seed, split, folds, training_folds)
         self.split = split
         self._env = env_arrays(EnvironmentBatch.of(list(self.environments)))
-        self._world = self.task.scored(self.params).kernel_record()
-        self._reset, self._step = team_kernels(sensors.user_sensors())
-        self._observe = team_observer(sensors.user_sensors())
+        # the team's state (world.team_agent): one row per agent
+        self._state = TeamState(k, self.dims, self.task.scored(self.params).kernel_record())
 
         self.possible_agents = agent_names(k)
         self.agents: list[str] = []
@@ -225,50 +206,29 @@ class TeamEnv(ParallelEnv):
         self._observed = np.array(
             [sensors.column(self.dims, n) for n in self.observation_names], np.int64
         )
-        variables = [catalog()[n] for n in self.observation_names]
-        low = np.array([v.low for v in variables])
-        high = np.array([v.high for v in variables])
-        self.motor_names = motors(self.dims)
-        self.action_names = self.motor_names
+        self._actions = TeamActions(self.task, self.dims, action, hierarchy)
+        self.motor_names = self._actions.motor_names
+        self.action_names = self._actions.names
         if action == "doa":
-            self.hierarchy, self._pack, self._tree, self.action_names = doa_controller(
-                self.task, self.dims, hierarchy
-            )
-        elif hierarchy is not None:
-            raise ValueError("a hierarchy is for action='doa' (the motor commands need none)")
+            self.hierarchy = self._actions.hierarchy
         # a space object per agent, the same at every call (PettingZoo seeds them so)
         self.observation_spaces = {
-            a: spaces.Box(low, high, dtype=np.float64) for a in self.possible_agents
+            a: observation_box(self.observation_names) for a in self.possible_agents
         }
-        self.action_spaces = {
-            a: spaces.Box(ACTION_LOW, ACTION_HIGH, (len(self.action_names),), dtype=np.float64)
-            for a in self.possible_agents
-        }
+        self.action_spaces = {a: self._actions.box() for a in self.possible_agents}
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-
-        # the team's state (world.team_agent): one row per agent
-        self._agents = empty_agents(k)
-        self._presence = np.zeros(k, np.int64)
-        self._ended = np.full(k, TIMEOUT, np.int64)  # no episode yet: step needs a reset
-        self._steps = np.zeros(k, np.int64)
-        self._rows = np.zeros((k, len(features(self.dims))))
-        self._terminal = np.zeros(k)
-        self._step_term = np.zeros(k)
-        self._pending = np.zeros(k)  # each state's step term, paid by the next step
-        self._arrays: tuple[int, Any] = (0, self._env)
         self._team = -1
         self._generated: list[Environment] = []
-        self._paths: list[list[np.ndarray]] = []
         self._np_random: np.random.Generator | None = None
         self._np_random_seed: int | None = None
 
     # ------------------------------------------------------------ the Parallel API
 
     def observation_space(self, agent: str) -> spaces.Box:
-        return self.observation_spaces[self._known(agent)]
+        return self.observation_spaces[known_agent(agent, self._index)]
 
     def action_space(self, agent: str) -> spaces.Box:
-        return self.action_spaces[self._known(agent)]
+        return self.action_spaces[known_agent(agent, self._index)]
 
     @property
     def np_random(self) -> np.random.Generator:
@@ -282,29 +242,15 @@ class TeamEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
-        self._team = self._pick(options)
-        k = self.team_size
-        first, env = self._team * k, self._env
-        if self._team < 0:  # a new team world: the only one of its arrays
-            self._generated = self._generate()
-            first, env = 0, env_arrays(EnvironmentBatch.of(self._generated))
-        self._arrays = (first, env)
-        self._reset(
-            self._agents,
-            self._presence,
-            self._ended,
-            self._steps,
-            self._rows,
-            self.dims == 3,
-            first,
-            env,
-            self._world,
-            sensors.WANT_ALL,
-            self._step_term,
+        self._team = pick_team(
+            options, self.candidates, self.teams, self.split, lambda: self.np_random
         )
-        self._pending = self._step_term.copy()
+        first, env = self._team * self.team_size, self._env
+        if self._team < 0:  # a new team world: the only one of its arrays
+            self._generated = generate_team(self.task, self.dims, self.params, self.np_random)
+            first, env = 0, env_arrays(EnvironmentBatch.of(self._generated))
+        self._state.reset(first, env)
         self.agents = list(self.possible_agents)
-        self._paths = [[self._position(i)] for i in range(k)]
         return (
             {a: self._observation(i) for i, a in enumerate(self.agents)},
             {a: self._info(i) for i, a in enumerate(self.agents)},
@@ -332,9 +278,10 @@ class TeamEnv(ParallelEnv):
 
         team = self.current_team()
         goal_radius = self.params.goal_radius
-        outcomes = self.outcomes if self._paths else ["running"] * len(team)
-        paths = [np.array(p) for p in self._paths] or [np.zeros((1, 3))] * len(team)
-        step = int(self._steps.max()) if self._paths else 0
+        state = self._state
+        outcomes = self.outcomes if state.paths else ["running"] * len(team)
+        paths = [np.array(p) for p in state.paths] or [np.zeros((1, 3))] * len(team)
+        step = int(state.steps.max()) if state.paths else 0
         title = f"{self.task.name} {self.dims}D, {len(team)} agents, step {step}"
         return render_team_frame([geometry(e, goal_radius) for e in team], paths, outcomes, title)
 
@@ -362,173 +309,51 @@ class TeamEnv(ParallelEnv):
     @property
     def fitness(self) -> np.ndarray:
         """Each agent's fitness so far (the kernel's sums, to the bit)."""
-        return self._agents["score"].copy()
+        return self._state.fitness
 
     @property
     def team_fitness(self) -> float:
         """The team fitness so far: the agents' mean, ``math.fsum`` over K (order-free,
         as :func:`~fuzzyevo.world.teams.team_outcomes`)."""
-        return math.fsum(float(f) for f in self._agents["score"]) / self.team_size
+        return self._state.team_fitness
 
     @property
     def outcomes(self) -> list[str]:
         """Each agent's outcome (``running`` while its episode goes on)."""
-        return ["running" if e == RUNNING else OUTCOMES[int(e)] for e in self._ended]
+        return self._state.outcomes
 
     # ------------------------------------------------------------ the pieces
 
-    def _known(self, agent: str) -> str:
-        if agent not in self._index:
-            raise ValueError(
-                f"no agent {agent!r} in this team (agent_0 .. agent_{self.team_size - 1})"
-            )
-        return agent
-
-    def _pick(self, options: Mapping[str, Any] | None) -> int:
-        options = dict(options or {})
-        if "environment" in options:  # TaskEnv's option: here a world is a team's
-            raise ValueError(
-                "TeamEnv draws a team world: reset(options={'team': t}), t in "
-                f"0..{self.teams - 1} (TaskEnv's environment is one agent's)"
-            )
-        unknown = set(options) - {"team", "fold", "generated"}
-        if unknown:
-            warnings.warn(
-                f"TeamEnv.reset ignores the options {sorted(unknown)} (it takes team, fold, "
-                "generated)",
-                stacklevel=3,
-            )
-        if options.get("generated"):
-            if options.get("team") is not None or options.get("fold") is not None:
-                raise ValueError("the reset option generated takes no team or fold")
-            return -1
-        candidates = list(self.candidates)
-        fold = options.get("fold")
-        if fold is not None:
-            folds = [int(f) for f in fold] if isinstance(fold, list | tuple) else int(fold)
-            chosen = set(folds_indices(folds, self.teams))
-            candidates = [t for t in candidates if t in chosen]
-            if not candidates:
-                raise SplitError(f"fold {fold} is not in the {self.split} split")
-        if options.get("team") is not None:
-            t = int(options["team"])
-            if t not in candidates:
-                raise ValueError(f"team world {t} is not among {_ranges(candidates)}")
-            return t
-        return int(candidates[int(self.np_random.integers(len(candidates)))])
-
-    def _generate(self) -> list[Environment]:
-        """A new team world: the first of a set the task's generator draws from the
-        seeded generator (with the world the standard set is made in)."""
-        name = self.task.generator
-        made = environment_generator(name)(self.task, self.dims, self.params, self.np_random)
-        team = list(made[: self.team_size])
-        if len(team) < self.team_size:
-            raise TeamError(f"generator {name}: made no team world of {self.team_size} agents")
-        check_team(team, self.params, f"generator {name}")
-        return team
-
-    def _position(self, i: int) -> np.ndarray:
-        agents = self._agents
-        return np.array([agents["px"][i], agents["py"][i], agents["pz"][i]])
-
     def _observation(self, i: int) -> np.ndarray:
-        return self._rows[i, self._observed]
+        return self._state.rows[i, self._observed]
 
     def _info(self, i: int) -> dict[str, Any]:
         return {
             "team": self._team,
-            "steps": int(self._steps[i]),
-            "fitness": float(self._agents["score"][i]),
+            "steps": int(self._state.steps[i]),
+            "fitness": float(self._state.agents["score"][i]),
         }
-
-    def _checked(self, actions: Mapping[str, Any], given_doas: bool) -> np.ndarray:
-        """Every running agent's motor commands, one row per agent (0 for the others)."""
-        if not isinstance(actions, Mapping):
-            raise ValueError(
-                f"the actions are a dict of each agent's action by its name, not {actions!r}"
-            )
-        for agent in actions:  # an ended agent's is ignored (it acts no more)
-            self._known(agent)
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(
-                f"no action for {', '.join(missing)}: step takes an action for every agent "
-                "in env.agents"
-            )
-        live = [self._index[a] for a in self.agents]
-        values = np.zeros((len(live), len(self.action_names)))
-        for row, agent in enumerate(self.agents):
-            try:
-                values[row] = checked_action(
-                    actions[agent], self.action_names, self.action, given_doas
-                )
-            except ValueError as error:
-                raise ValueError(f"{agent}: {error}") from None
-        commands = np.zeros((self.team_size, len(self.motor_names)))
-        if self.action == "motor":
-            commands[live] = values
-            return commands
-        # each running agent's primitives, fused by its DOAs in its own state
-        fused = np.zeros((len(live), len(self.motor_names)))
-        doas = values if given_doas else doa_of_action(values)
-        tree_commands(
-            self._pack, self._tree, -1, self._rows[live], doas, fused, np.zeros((len(live), 0))
-        )
-        commands[live] = fused
-        return commands
 
     def _advance(self, actions: Mapping[str, Any], given_doas: bool) -> Step:
         if not self.agents:
             raise ResetNeeded(
                 "every agent's episode has ended (or none began): call reset() before step()"
             )
-        commands = self._checked(actions, given_doas)
+        state = self._state
+        commands = self._actions.commands(actions, self.agents, self._index, state.rows, given_doas)
         live = list(self.agents)
-        first, env = self._arrays
-        self._step(
-            self._agents,
-            self._presence,
-            self._ended,
-            self._steps,
-            self._rows,
-            commands,
-            self.dims == 3,
-            first,
-            env,
-            self._world,
-            sensors.WANT_ALL,
-            self._terminal,
-            self._step_term,
-        )
         indices = [self._index[a] for a in live]
-        ended = np.zeros(self.team_size, np.bool_)
-        for i in indices:
-            ended[i] = self._ended[i] != RUNNING
-            self._paths[i].append(self._position(i))
-        if ended.any():  # their last observation (team_step senses only the running)
-            self._observe(
-                self._agents,
-                self._presence,
-                ended,
-                self._rows,
-                self.dims == 3,
-                first,
-                env,
-                self._world,
-                sensors.WANT_ALL,
-            )
+        ended, paid = state.step(commands, indices)
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         for agent, i in zip(live, indices, strict=True):
             observations[agent] = self._observation(i)
-            rewards[agent] = float(self._pending[i] + self._terminal[i])
-            outcome = int(self._ended[i])
+            rewards[agent] = float(paid[i])
+            outcome = int(state.ended[i])
             terminations[agent] = outcome in TERMINAL
             truncations[agent] = outcome == TIMEOUT
             infos[agent] = self._info(i)
             if outcome != RUNNING:
                 infos[agent]["outcome"] = OUTCOMES[outcome]
-        self._pending = self._step_term.copy()
         self.agents = [a for a, i in zip(live, indices, strict=True) if not ended[i]]
         if not self.agents:
             team_fitness = self.team_fitness
