@@ -138,8 +138,11 @@ def _simulation_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--rules",
+        action="append",
+        metavar="FILE",
         help="ruleset file (default: the hierarchy's example composite, or the task's "
-        "primitive for --controller primitive)",
+        "primitive for --controller primitive); repeated, one per role of a heterogeneous "
+        "team: team member m runs the (m mod R)-th of R files (R at most --agents)",
     )
     _hierarchy_arguments(p)
     _fusion_arguments(p)

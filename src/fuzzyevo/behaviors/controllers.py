@@ -5,6 +5,11 @@ a fuzzy behavior hierarchy is a composite root over the task's primitives; a
 monolithic or primitive controller is a single ruleset that gives the motor
 commands. Every ruleset is compiled over the task's joint schema, the shipped
 primitives first and the evaluated rulesets after them.
+
+A team (``params.agents = K`` agents, K consecutive environments of a batch: one team
+world, :mod:`fuzzyevo.world.teams`) is homogeneous under :meth:`Controller.run` (every
+agent runs the same ruleset) and heterogeneous under :meth:`Controller.run_roles`
+(one ruleset per role: team member ``m`` runs ``roles[m % R]``).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from fuzzyevo.world.fusion import UNIT_AREA
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.recording import Recording, record_episodes
 from fuzzyevo.world.simulator import SimulationResult, simulate
+from fuzzyevo.world.teams import check_roles
 
 
 @dataclass(frozen=True)
@@ -161,16 +167,56 @@ class Controller:
             parallel=parallel,
         )
 
+    def run_roles(
+        self,
+        roles: Sequence[Ruleset],
+        environments: EnvironmentBatch,
+        params: WorldParams,
+        record: bool = False,
+        parallel: bool = False,
+    ) -> SimulationResult:
+        """A heterogeneous team in every team world of ``environments``: one ruleset
+        per role, ``R = len(roles)`` of them for teams of ``K = params.agents`` agents,
+        ``1 <= R <= K``. Team member ``m`` (``0 <= m < K``) runs ``roles[m % R]``: agent
+        ``a`` is in environment ``a`` and runs ``roles[(a % K) % R]`` (so with ``R``
+        dividing ``K`` each role has ``K / R`` members; else the first ``K % R`` roles
+        one more). One agent per environment, as :meth:`run` of one ruleset, which is
+        what one role (or ``R`` equal ones) gives, to the bit. More roles than team
+        members, or none, is refused (:class:`~fuzzyevo.world.teams.TeamError`)."""
+        job = self._job(roles, environments, params, as_roles=True)
+        return simulate(
+            job.pack,
+            job.tree,
+            environments,
+            job.params,
+            job.agent_env,
+            job.agent_ruleset,
+            record=record,
+            parallel=parallel,
+        )
+
     def _job(
-        self, rulesets: Sequence[Ruleset], environments: EnvironmentBatch, params: WorldParams
+        self,
+        rulesets: Sequence[Ruleset],
+        environments: EnvironmentBatch,
+        params: WorldParams,
+        as_roles: bool = False,
     ) -> _Job:
-        """What the kernel needs to run ``rulesets`` in ``environments`` (run and record)."""
+        """What the kernel needs to run ``rulesets`` in ``environments`` (run and
+        record), or with ``as_roles`` a team's roles (run_roles and record_roles)."""
         if environments.dims != self.dims:
             raise FuzzyevoError(
                 f"the environments are {environments.dims}D, the controller {self.dims}D"
             )
+        if as_roles:
+            check_roles(len(rulesets), int(params.agents))
         pack, tree, first = self.compiled(rulesets)
         n_env = len(environments)
+        if as_roles:  # member m of a team (agent a, a % K = m) runs role m % R
+            agents = np.arange(n_env)
+            member = agents % int(params.agents)
+            chosen = member % len(rulesets) + first
+            return _Job(pack, tree, self.task.scored(params), agents, chosen)
         return _Job(
             pack,
             tree,
@@ -207,6 +253,24 @@ class Controller:
         single ruleset is one primitive, ``monolithic`` or the task's primitive), the
         commands, and on request the rules' firing strengths."""
         job = self._job(rulesets, environments, params)
+        return self._record(job, environments, rule_strengths, parallel)
+
+    def record_roles(
+        self,
+        roles: Sequence[Ruleset],
+        environments: EnvironmentBatch,
+        params: WorldParams,
+        rule_strengths: bool = False,
+        parallel: bool = False,
+    ) -> Recording:
+        """:meth:`run_roles` recording why, as :meth:`record` records :meth:`run`: the
+        same agents (agent ``a`` in environment ``a``, running ``roles[(a % K) % R]``)."""
+        job = self._job(roles, environments, params, as_roles=True)
+        return self._record(job, environments, rule_strengths, parallel)
+
+    def _record(
+        self, job: _Job, environments: EnvironmentBatch, rule_strengths: bool, parallel: bool
+    ) -> Recording:
         if self.kind == "single":
             name = "monolithic" if self.task.has_hierarchy else self.task.evolved_primitive().name
             nodes: tuple[str, ...] = (name,)

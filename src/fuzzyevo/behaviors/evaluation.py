@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -94,6 +95,9 @@ class SimulationReport:
     result: SimulationResult
     params: WorldParams
     recording: Recording | None = None  # with why=True
+    #: a heterogeneous team's rulesets, one per role (member m runs role m mod R);
+    #: empty for a homogeneous team or one agent
+    roles: tuple[str, ...] = ()
 
     def as_json(self, why: bool = False) -> dict:
         """With ``why`` (a recording needed), each episode that did not reach the goal
@@ -209,6 +213,7 @@ class SimulationReport:
                     "outcome": OUTCOMES[int(r.outcome[a])],
                     "steps": int(r.steps[a]),
                     "fitness": float(r.fitness[a]),
+                    **({"role": m % len(self.roles)} if self.roles else {}),
                 }
                 if why and r.outcome[a] != GOAL:
                     entry["why"] = self._why(a)
@@ -226,6 +231,7 @@ class SimulationReport:
             "dims": self.dims,
             "controller": self.controller,
             "agents": k,
+            **({"roles": list(self.roles)} if self.roles else {}),
             "teams": entries,
             "mean_team_fitness": float(np.mean([t.fitness for t in self.teams()])),
             "agents_at_goal": float(np.mean(r.outcome == GOAL)),
@@ -235,8 +241,10 @@ class SimulationReport:
 
     def team_table(self) -> str:
         k = self.agents
+        roles = ", ".join(f"{m}: {name}" for m, name in enumerate(self.roles))
         lines = [
-            f"{self.task} {self.dims}D, {self.controller} controller, teams of {k} agents",
+            f"{self.task} {self.dims}D, {self.controller} controller, teams of {k} agents"
+            + (f"; member m runs role m mod {len(self.roles)} ({roles})" if roles else ""),
             f"{'env':>4} {'goal':>5} {'coll':>5} {'agent':>6} {'time':>5} "
             f"{'makespan':>9} {'team fitness':>13}",
         ]
@@ -374,6 +382,52 @@ def simulation_controller(
 ) -> tuple[Controller, Ruleset]:
     """The controller :func:`run_simulation` runs and the ruleset it gives each agent
     (also what a reference episode of the same controller needs)."""
+    controller, roles = simulation_roles(task_name, dims, kind, [rules], hierarchy, primitives)
+    return controller, roles[0]
+
+
+def rule_files(rules: str | Path | Sequence[str | Path] | None) -> list[str | Path | None]:
+    """``rules`` of :func:`run_simulation` as one file per role: ``[None]`` for the
+    default ruleset, one file, or each role's (``--rules`` given several times)."""
+    if rules is None:
+        return [None]
+    if isinstance(rules, str | Path):
+        return [rules]
+    files: list[str | Path | None] = list(rules)
+    if not files:
+        raise FuzzyevoError("--rules: no ruleset (give one file, or one per role of a team)")
+    return files
+
+
+def check_rule_roles(task: Task, roles: int, params: WorldParams) -> None:
+    """Refuse ``roles`` rulesets (``--rules`` given that often) where no team takes
+    them: several for a single-agent task, more than the team has agents."""
+    if roles == 1:
+        return
+    if not task.multi_agent:
+        raise FuzzyevoError(
+            f"--rules: the {task.name} task is a single-agent task: one ruleset "
+            f"(several --rules are the roles of a team's agents), not {roles}"
+        )
+    k = task.team_world(params).agents
+    if roles > k:
+        raise FuzzyevoError(
+            f"--rules: {roles} rulesets for teams of {k} agents: one per role, at most one "
+            "per agent (team member m runs the (m mod R)-th of R)"
+        )
+
+
+def simulation_roles(
+    task_name: str,
+    dims: int,
+    kind: str,
+    rules: Sequence[str | Path | None],
+    hierarchy: Hierarchy | str | Path | None = None,
+    primitives: list[str] | None = None,
+) -> tuple[Controller, tuple[Ruleset, ...]]:
+    """The controller :func:`run_simulation` runs and each role's ruleset, one per file
+    of ``rules`` (None: the default ruleset): one role is a homogeneous team (or one
+    agent), several a heterogeneous team (:meth:`Controller.run_roles`)."""
     task = get_task(task_name)
     check_dims(dims)
     if kind not in SIMULATE_CONTROLLERS:
@@ -396,22 +450,23 @@ def simulation_controller(
         raise FuzzyevoError("--hierarchy and --primitive need --controller hierarchy")
     controller = Controller(task, dims, "hierarchy" if kind == "hierarchy" else "single", tree)
     if tree is not None and tree.evolved() is None:
-        if rules is not None:
+        if any(r is not None for r in rules):
             raise FuzzyevoError(
                 f"--rules: every composite of {tree.source} has its rules; nothing takes a file"
             )
         # No node reads an agent's own ruleset; the kernel still wants one per agent.
-        ruleset = controller.fixed_rulesets(False)[0]
-    else:
-        ruleset = load_controller_ruleset(None if rules is None else str(rules), controller, kind)
-    return controller, ruleset
+        return controller, (controller.fixed_rulesets(False)[0],)
+    roles = tuple(
+        load_controller_ruleset(None if r is None else str(r), controller, kind) for r in rules
+    )
+    return controller, roles
 
 
 def run_simulation(
     task_name: str,
     dims: int,
     kind: str,
-    rules: str | Path | None,
+    rules: str | Path | Sequence[str | Path] | None,
     indices: list[int],
     params: WorldParams,
     record: bool = False,
@@ -424,20 +479,28 @@ def run_simulation(
     of ``environments``. For ``hierarchy``, the task's hierarchy (or ``hierarchy``: a
     shipped name, a file, or one already read) with ``primitives`` swapped
     (:func:`swap_primitives`). ``why``: record why too (the report's ``recording``;
-    its trajectories then are recorded as well)."""
+    its trajectories then are recorded as well). ``rules``: a ruleset file (None: the
+    default), or a list of them, one per role of a heterogeneous team: team member
+    ``m`` runs the ``(m mod R)``-th of ``R`` (:meth:`Controller.run_roles`; one file in a
+    list is that file's homogeneous run)."""
     if kind == "orca":
         return _run_orca(task_name, dims, rules, indices, params, record, environments, why)
-    controller, ruleset = simulation_controller(task_name, dims, kind, rules, hierarchy, primitives)
+    files = rule_files(rules)
+    check_rule_roles(get_task(task_name), len(files), params)
+    controller, roles = simulation_roles(task_name, dims, kind, files, hierarchy, primitives)
     task = controller.task
     params = task.team_world(params)
     chosen = team_environments(task, dims, indices, params, environments)
     batch = EnvironmentBatch.of(chosen)
+    named = tuple(str(f) for f in files) if len(files) > 1 else ()
     if why:
-        recording = controller.record([ruleset], batch, params, parallel=len(chosen) > 1)
+        recording = controller.record_roles(roles, batch, params, parallel=len(chosen) > 1)
         result = recording.result
-        return SimulationReport(task.name, dims, kind, indices, chosen, result, params, recording)
-    result = controller.run([ruleset], batch, params, record=record, parallel=len(chosen) > 1)
-    return SimulationReport(task.name, dims, kind, indices, chosen, result, params)
+        return SimulationReport(
+            task.name, dims, kind, indices, chosen, result, params, recording, named
+        )
+    result = controller.run_roles(roles, batch, params, record=record, parallel=len(chosen) > 1)
+    return SimulationReport(task.name, dims, kind, indices, chosen, result, params, roles=named)
 
 
 def team_environments(
@@ -460,7 +523,7 @@ def team_environments(
 def _run_orca(
     task_name: str,
     dims: int,
-    rules: str | Path | None,
+    rules: str | Path | Sequence[str | Path] | None,
     indices: list[int],
     params: WorldParams,
     record: bool,

@@ -9,7 +9,8 @@ tasks with a behavior hierarchy the action-abstracted variant
 ``fuzzyevo/CaGs2D-DOA-v0`` (the action, in [-1, 1], is the DOAs of the hand-made
 primitives as ``(a + 1) / 2``: :mod:`fuzzyevo.envs.actions`). What the observations,
 actions and rewards are: :mod:`fuzzyevo.envs.task_env`; many agents per call: :class:`TaskVectorEnv`
-(:mod:`fuzzyevo.envs.vector`); a fuzzy controller as a policy: :class:`FuzzyPolicy`.
+(:mod:`fuzzyevo.envs.vector`); a fuzzy controller as a policy: :class:`FuzzyPolicy` (a
+heterogeneous team's, one per agent: :func:`team_policies`).
 
 A multi-agent task's team worlds are a PettingZoo Parallel environment,
 :class:`~fuzzyevo.envs.team_env.TeamEnv` (``fuzzyevo.envs.TeamEnv``, or PettingZoo's
@@ -27,7 +28,7 @@ except ImportError as error:  # pragma: no cover - the rl extra is not installed
 
 from fuzzyevo.behaviors.tasks import get_task
 from fuzzyevo.envs.actions import ACTIONS, action_of_doa, doa_of_action
-from fuzzyevo.envs.policy import FuzzyPolicy
+from fuzzyevo.envs.policy import FuzzyPolicy, team_policies
 from fuzzyevo.envs.splits import SPLITS, SplitError
 from fuzzyevo.envs.task_env import TaskEnv, observation_names
 from fuzzyevo.envs.vector import TaskVectorEnv
@@ -44,6 +45,7 @@ __all__ = [
     "doa_of_action",
     "env_id",
     "observation_names",
+    "team_policies",
 ]
 
 #: What the team environment's module gives, imported (with PettingZoo) on first use

@@ -28,11 +28,15 @@ agent's (:class:`~fuzzyevo.envs.TaskEnv`: the team sensors then read as
 controller reading them reads), told apart by its width
 (:func:`~fuzzyevo.world.sensors.observed_features` with ``team=False`` or ``True``); a
 batch of observations is all of one kind. Driving every agent of a team with it gives
-the batch kernel's team episode, per agent, to the bit.
+the batch kernel's team episode, per agent, to the bit; driving each with its own
+(:func:`team_policies`: ``agent_m`` runs ``roles[m % R]``) is the kernel's
+heterogeneous team (:meth:`~fuzzyevo.behaviors.controllers.Controller.run_roles`),
+to the bit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -42,13 +46,15 @@ from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import Task, get_task
 from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
 from fuzzyevo.envs.actions import action_of_doa
+from fuzzyevo.envs.team_spaces import agent_names
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.fuzzy.serialization import load_ruleset
 from fuzzyevo.world import sensors
 from fuzzyevo.world.control import tree_commands
 from fuzzyevo.world.features import features, motors
+from fuzzyevo.world.teams import check_roles
 
-__all__ = ["FuzzyPolicy"]
+__all__ = ["FuzzyPolicy", "team_policies"]
 
 
 class FuzzyPolicy:
@@ -140,3 +146,21 @@ class FuzzyPolicy:
         """stable-baselines3's policy interface (``model.predict``), for its evaluation
         helpers: the action, no recurrent state."""
         return self(observation), None
+
+
+def team_policies(
+    task: str | Task,
+    dims: int,
+    roles: Sequence[Ruleset | str | Path],
+    agents: int,
+    **options: Any,
+) -> dict[str, FuzzyPolicy]:
+    """A heterogeneous team's policies by agent (``agent_0`` .. ``agent_{K-1}``, a
+    :class:`~fuzzyevo.envs.team_env.TeamEnv`'s names, ``K = agents``): ``agent_m`` runs
+    ``roles[m % R]`` (``R = len(roles)``, 1 to K), the ruleset
+    :meth:`~fuzzyevo.behaviors.controllers.Controller.run_roles` gives team member
+    ``m``; the agents of one role share its policy. ``options`` are
+    :class:`FuzzyPolicy`'s (``kind``, ``hierarchy``, ``output``)."""
+    check_roles(len(roles), int(agents))
+    policies = [FuzzyPolicy(task, dims, ruleset, **options) for ruleset in roles]
+    return {name: policies[m % len(roles)] for m, name in enumerate(agent_names(int(agents)))}

@@ -201,6 +201,19 @@ def team_outcomes(
     return teams
 
 
+def check_roles(roles: int, k: int) -> None:
+    """Refuse ``roles`` rulesets for a heterogeneous team of ``k`` agents (member ``m``
+    runs role ``m % roles``): none, or more than ``k`` (a role no member would run)."""
+    if roles < 1:
+        raise TeamError("roles: a team needs at least one ruleset (one per role)")
+    if roles > k:
+        agents = "one agent" if k == 1 else f"teams of {k} agents"
+        raise TeamError(
+            f"roles: {roles} rulesets for {agents}: at most one role per team member "
+            "(member m runs role m mod R)"
+        )
+
+
 def check_team(environments: list[Environment], world: WorldParams, origin: str) -> None:
     """Refuse a set the world's teams cannot run: not whole teams, team members whose
     obstacles or hazards differ, or starts closer than two agent radii."""

@@ -1,13 +1,15 @@
-"""The multi-agent tasks from the command line (issue 23): a team table, ORCA, and bad
-input that gets one line and exit 2 (a team size out of range, a multi-agent task
-with --agents 1, --agents for a single-agent task, an environment file whose agent
-starts overlap)."""
+"""The multi-agent tasks from the command line (issue 23): a team table, ORCA, a
+heterogeneous team (--rules once per role), and bad input that gets one line and exit
+2 (a team size out of range, a multi-agent task with --agents 1, --agents for a
+single-agent task, an environment file whose agent starts overlap; several --rules
+for one agent, more than the team's agents, or for ORCA)."""
 
 from __future__ import annotations
 
 import json
 
 import pytest
+from repo import REPO
 
 from fuzzyevo.cli import main
 
@@ -84,3 +86,68 @@ def test_a_file_of_team_worlds_keeps_its_team_size(capsys, tmp_path):
     assert line.endswith(f"--agents 4: {made} holds teams of 3 agents")
     assert main(["simulate", "crossing", "--environments", str(made), "--envs", "0"]) == 0
     assert "teams of 3 agents" in capsys.readouterr().out  # the file's size, not the task's
+
+
+# ------------------------------------------------------------ heterogeneous teams
+
+#: GS-AA composites for the crossing task: the example (it reads the agent sensors)
+#: and one that only seeks the goal.
+AWARE = REPO / "src" / "fuzzyevo" / "behaviors" / "data" / "examples" / "gs-aa-2d.rules"
+BLIND = (
+    "IF goal-arrival-time IS NOT NOW THEN goal-seek-doa IS FULL AND agent-avoidance-doa IS ZERO\n"
+)
+
+
+def simulate_json(capsys, args: list[str]) -> dict:
+    assert main(["simulate", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def agents_fitness(report: dict) -> list[float]:
+    return [a["fitness"] for team in report["teams"] for a in team["agents"]]
+
+
+def test_a_heterogeneous_team_from_the_command_line(capsys, tmp_path):
+    """--rules once per role: member m runs the (m mod R)-th, named in the JSON and the
+    table; one --rules is the homogeneous run it was (no roles in its JSON), and R
+    equal files are that run to the bit."""
+    blind = tmp_path / "blind.rules"
+    blind.write_text(BLIND)
+    common = ["crossing", "--agents", "3", "--envs", "0-3"]
+    one = simulate_json(capsys, [*common, "--rules", str(AWARE)])
+    assert "roles" not in one and all("role" not in a for a in one["teams"][0]["agents"])
+    twice = simulate_json(capsys, [*common, "--rules", str(AWARE), "--rules", str(AWARE)])
+    assert agents_fitness(twice) == agents_fitness(one)  # the bits: JSON floats round-trip
+    mixed = simulate_json(capsys, [*common, "--rules", str(AWARE), "--rules", str(blind)])
+    assert mixed["roles"] == [str(AWARE), str(blind)]
+    assert [a["role"] for a in mixed["teams"][0]["agents"]] == [0, 1, 0]
+    assert agents_fitness(mixed) != agents_fitness(one)
+    assert main(["simulate", *common, "--rules", str(AWARE), "--rules", str(blind)]) == 0
+    table = capsys.readouterr().out
+    assert f"member m runs role m mod 2 (0: {AWARE}, 1: {blind})" in table.splitlines()[0]
+    # recorded (why), the same team: Controller.record_roles
+    why = simulate_json(capsys, [*common, "--rules", str(AWARE), "--rules", str(blind), "--why"])
+    assert agents_fitness(why) == agents_fitness(mixed) and why["roles"] == mixed["roles"]
+    assert all("near_misses" in team for team in why["teams"])
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["ca-gs", "--rules", "{ca}", "--rules", "{ca}"], "the ca-gs task is a single-agent task"),
+        (
+            ["crossing", "--agents", "2", *["--rules", "{aware}"] * 3],
+            "--rules: 3 rulesets for teams of 2 agents",
+        ),
+        (
+            ["crossing", "--controller", "orca", "--rules", "{aware}", "--rules", "{aware}"],
+            "--rules: ORCA takes no ruleset",
+        ),
+    ],
+)
+def test_bad_roles_are_one_line_and_write_nothing(capsys, tmp_path, args, says):
+    ca = REPO / "src" / "fuzzyevo" / "behaviors" / "data" / "examples" / "ca-gs-2d.rules"
+    args = [a.format(ca=ca, aware=AWARE) for a in args]
+    plot = tmp_path / "why.png"
+    assert says in one_error_line(capsys, ["simulate", *args, "--json", "--plot", str(plot)])
+    assert list(tmp_path.iterdir()) == []

@@ -27,7 +27,7 @@ from repo import REPO  # noqa: E402
 
 from fuzzyevo.behaviors.controllers import Controller  # noqa: E402
 from fuzzyevo.behaviors.tasks import REGISTRY, Task, TaskError, example_composite  # noqa: E402
-from fuzzyevo.envs import FuzzyPolicy, SplitError  # noqa: E402
+from fuzzyevo.envs import FuzzyPolicy, SplitError, team_policies  # noqa: E402
 from fuzzyevo.envs.team_env import TeamEnv, parallel_env  # noqa: E402
 from fuzzyevo.fuzzy.language import parse_ruleset  # noqa: E402
 from fuzzyevo.world import sensors  # noqa: E402
@@ -73,11 +73,13 @@ def episode(env, policy, team, step=None):
     sum (info["fitness"]), the return, the steps and the outcome, and the team
     fitness of the last infos."""
     step = step or env.step
+    # one policy for every agent, or each agent's own (a heterogeneous team)
+    policies = policy if isinstance(policy, dict) else dict.fromkeys(env.possible_agents, policy)
     observations, _ = env.reset(options={"team": team})
     returns = dict.fromkeys(env.possible_agents, 0.0)
     last: dict = {}
     while env.agents:
-        actions = {a: policy(observations[a]) for a in env.agents}
+        actions = {a: policies[a](observations[a]) for a in env.agents}
         observations, rewards, terminations, truncations, infos = step(actions)
         assert all(("team_fitness" in i) == (not env.agents) for i in infos.values())
         for agent, reward in rewards.items():
@@ -99,12 +101,15 @@ def episode(env, policy, team, step=None):
     )
 
 
-def kernel(env, kind, ruleset, teams):
-    """The batch kernel's episodes of ``teams`` (whole team worlds, team-major)."""
+def kernel(env, kind, ruleset, teams, roles=None):
+    """The batch kernel's episodes of ``teams`` (whole team worlds, team-major); with
+    ``roles``, a heterogeneous team's (Controller.run_roles)."""
     k = env.team_size
-    chosen = [env.environments[t * k + m] for t in teams for m in range(k)]
+    chosen = EnvironmentBatch.of([env.environments[t * k + m] for t in teams for m in range(k)])
     controller = Controller(TASK, env.dims, kind)
-    return controller.run([ruleset], EnvironmentBatch.of(chosen), env.params)
+    if roles is not None:
+        return controller.run_roles(roles, chosen, env.params)
+    return controller.run([ruleset], chosen, env.params)
 
 
 def held_to_the_kernel(env, policy, result, teams, step=None, exact=True):
@@ -183,6 +188,60 @@ def test_a_fuzzy_policy_driving_every_agent_is_the_kernels_team_episode(dims, te
     held_to_the_kernel(doa, doas.doas, result, teams, step=doa.step_doas)
     # as actions through the [-1, 1] map: within the map's rounding of small DOAs
     held_to_the_kernel(doa, doas, result, teams[:2], exact=False)
+
+
+#: A CA-GS composite that leaves COLLISIONAVOIDANCE out until a collision is NOW: a
+#: bolder role than the example composite's.
+BOLD = """IF time-till-collision IS NOW THEN collision-avoidance-doa IS FULL AND \
+goal-seek-doa IS ZERO
+IF time-till-collision IS NOT NOW THEN collision-avoidance-doa IS ZERO AND goal-seek-doa IS FULL
+"""
+
+
+@pytest.mark.parametrize(
+    ("dims", "k", "teams"), [(2, 4, [1, 4, 15, 22]), (2, 3, [2, 9, 30]), (3, 4, [7, 30])]
+)
+def test_a_fuzzy_policy_per_agent_is_the_kernels_heterogeneous_team(dims, k, teams):
+    """Two roles, the example composite and a bolder one, as each agent's FuzzyPolicy
+    (team_policies: agent_m runs roles[m % 2]; with K = 3, two agents the first):
+    each agent's fitness, steps and outcome, and the team fitness, are
+    Controller.run_roles's to the bit, in the motor environment and (the DOAs
+    themselves) in the DOA one; and the team is neither role's homogeneous one."""
+    roles = [example_composite(TASK, dims), parse_ruleset(BOLD, "bold.rules")]
+    motor = TeamEnv("team-test", dims, agents=k, world="compact")
+    result = kernel(motor, "hierarchy", None, teams, roles=roles)
+    policies = team_policies(TASK, dims, roles, k)
+    assert [policies[a].ruleset for a in motor.possible_agents] == [roles[m % 2] for m in range(k)]
+    held_to_the_kernel(motor, policies, result, teams)
+    for ruleset in roles:
+        assert not np.array_equal(
+            kernel(motor, "hierarchy", ruleset, teams).fitness, result.fitness
+        )
+    doa = TeamEnv("team-test", dims, agents=k, world="compact", action="doa")
+    doas = team_policies(TASK, dims, roles, k, output="doa")
+    held_to_the_kernel(doa, {a: p.doas for a, p in doas.items()}, result, teams, step=doa.step_doas)
+
+
+def test_a_heterogeneous_team_of_single_rulesets_is_the_kernels():
+    """Roles of single rulesets (the agent-aware one and goal seeking blind to the
+    agents, K = 4 and R = 3: agent_3 runs the first again), as FuzzyPolicies."""
+    aware = parse_ruleset(AGENT_AWARE, "agent-aware.rules")
+    blind = parse_ruleset(
+        "\n".join(x for x in AGENT_AWARE.splitlines() if "agent" not in x), "blind.rules"
+    )
+    roles = [aware, blind, blind]
+    env = TeamEnv("team-test", 2, world="compact")
+    teams = [0, 2, 5]
+    result = kernel(env, "single", None, teams, roles=roles)
+    held_to_the_kernel(env, team_policies(TASK, 2, roles, 4, kind="single"), result, teams)
+
+
+def test_team_policies_refuse_more_roles_than_agents():
+    composite = example_composite(TASK, 2)
+    with pytest.raises(TeamError, match=r"^roles: 3 rulesets for teams of 2 agents: at most"):
+        team_policies(TASK, 2, [composite] * 3, 2)
+    with pytest.raises(TeamError, match="at least one ruleset"):
+        team_policies(TASK, 2, [], 4)
 
 
 def test_a_policy_reads_the_team_sensors_of_a_team_observation():

@@ -1,0 +1,148 @@
+"""Heterogeneous teams (issue 23 item 2): Controller.run_roles gives team member m the
+ruleset roles[m % R]. One role, or R equal ones, is the homogeneous team to the bit;
+each agent runs its role's ruleset (the batch kernel given each agent's ruleset by
+hand, to the bit, and the plain-Python team reference given each agent's tree);
+swapping the roles and the members they fall to permutes the results to the bit; the
+recording records the same run; and bad roles are refused with one line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_reference_team import AWARE
+from test_team_kernel import BLIND, assert_same, kernel, scenes, world
+
+from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
+from fuzzyevo.fuzzy.language import parse_ruleset
+from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.params import WorldParams
+from fuzzyevo.world.reference import Node
+from fuzzyevo.world.reference_team import run_team_episode
+from fuzzyevo.world.simulator import OUTCOMES
+from fuzzyevo.world.teams import TeamError
+
+TASK = get_task("ca-gs")
+
+
+def roles_of(dims: int) -> list:
+    """Three single rulesets: reading the agent sensors, blind to them, and reading
+    them but never slowing near an agent."""
+    lines = AWARE[dims].splitlines()
+    return [
+        parse_ruleset(AWARE[dims], "aware.rules"),
+        parse_ruleset(BLIND[dims], "blind.rules"),
+        parse_ruleset("\n".join(x for x in lines if "NEAR" not in x), "bold.rules"),
+    ]
+
+
+def same(a, b) -> None:
+    """Two SimulationResults, to the bit (the paths too, NaN after each end)."""
+    assert np.array_equal(a.outcome, b.outcome)
+    assert np.array_equal(a.steps, b.steps)
+    assert np.array_equal(a.fitness, b.fitness)
+    assert np.array_equal(a.trajectories, b.trajectories, equal_nan=True)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_one_role_or_equal_roles_are_the_homogeneous_team_to_the_bit(dims):
+    controller = Controller(TASK, dims, "hierarchy")
+    composite = example_composite(TASK, dims)
+    params = world(4, 300)
+    batch = EnvironmentBatch.of([e for team in scenes(4, dims) for e in team])
+    homogeneous = controller.run([composite], batch, params, record=True)
+    assert "agent-collision" in {OUTCOMES[o] for o in homogeneous.outcome}  # they meet
+    for roles in ([composite], [composite] * 2, [composite] * 3, [composite] * 4):
+        same(controller.run_roles(roles, batch, params, record=True), homogeneous)
+
+
+def test_one_role_of_a_single_agent_is_its_run_to_the_bit():
+    controller = Controller(TASK, 2, "hierarchy")
+    composite = example_composite(TASK, 2)
+    params = WorldParams(max_steps=200)
+    batch = EnvironmentBatch.of(task_environments(TASK, 2, params)[:6])
+    same(
+        controller.run_roles([composite], batch, params, record=True),
+        controller.run([composite], batch, params, record=True),
+    )
+
+
+@pytest.mark.parametrize(("dims", "r"), [(2, 2), (2, 3), (3, 2), (3, 3)])
+def test_each_member_runs_its_roles_ruleset(dims, r):
+    """Member m of every team of 4 runs roles[m % R]: the kernel given each agent's
+    ruleset by hand (agent a of the batch the (a mod 4 mod R)-th: with R = 3 not
+    a mod R) to the bit, and the reference team with each agent its role's tree."""
+    k = 4
+    controller = Controller(TASK, dims, "single")
+    roles = roles_of(dims)[:r]
+    params = world(k, 250)
+    teams = scenes(k, dims, jitter=0.05)
+    batch = EnvironmentBatch.of([e for team in teams for e in team])
+    result = controller.run_roles(roles, batch, params, record=True)
+    which = [(a % k) % r for a in range(k * len(teams))]
+    by_hand = kernel(controller, roles, teams, params, which)
+    for got, expected in zip((result.outcome, result.steps, result.fitness), by_hand[:3]):
+        assert np.array_equal(got, expected)
+    assert np.array_equal(result.trajectories, by_hand[3][:, :, :3], equal_nan=True)
+    if r == 3:  # the batch's second team: agent 4 is member 0, role 0, not role 4 % 3
+        assert which[4:8] == [0, 1, 2, 0]
+    reference = run_team_episode([Node(roles[m % r]) for m in range(k)], teams[1], params)
+    assert_same(by_hand, 1, reference)
+    for role in roles:  # every role matters: the team is none of them alone
+        alone = controller.run([role], batch, params)
+        assert not np.array_equal(alone.fitness, result.fitness)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_swapping_the_roles_and_their_members_permutes_the_results(dims):
+    """Roles (A, B) in teams of 4 give members 0 and 2 A. With the roles (B, A) and
+    each team's environments in the order 1 0 3 2, every environment's agent runs
+    the ruleset it ran before: the results are the first run's, permuted, to the
+    bit. So are the results of (A, B) with the members turned by two (2 3 0 1)."""
+    k = 4
+    controller = Controller(TASK, dims, "single")
+    a, b = roles_of(dims)[:2]
+    params = world(k, 300)
+    teams = scenes(k, dims, jitter=0.05)
+    batch = EnvironmentBatch.of([e for team in teams for e in team])
+    first = controller.run_roles([a, b], batch, params, record=True)
+    for roles, order in (([b, a], [1, 0, 3, 2]), ([a, b], [2, 3, 0, 1])):
+        permuted = [t * k + m for t in range(len(teams)) for m in order]
+        envs = [e for team in teams for e in (team[m] for m in order)]
+        again = controller.run_roles(roles, EnvironmentBatch.of(envs), params, record=True)
+        assert np.array_equal(again.outcome, first.outcome[permuted])
+        assert np.array_equal(again.steps, first.steps[permuted])
+        assert np.array_equal(again.fitness, first.fitness[permuted])
+        assert np.array_equal(again.trajectories, first.trajectories[permuted], equal_nan=True)
+    assert not np.array_equal(first.fitness[0::2], first.fitness[1::2])  # the roles differ
+
+
+def test_a_recording_of_roles_records_the_run():
+    controller = Controller(TASK, 2, "single")
+    roles = roles_of(2)[:2]
+    params = world(4, 200)
+    batch = EnvironmentBatch.of([e for team in scenes(4, 2, jitter=0.05) for e in team])
+    recording = controller.record_roles(roles, batch, params)
+    same(recording.result, controller.run_roles(roles, batch, params, record=True))
+    assert recording.primitives == ("monolithic",)
+
+
+@pytest.mark.parametrize(
+    ("count", "agents", "says"),
+    [
+        (0, 4, "roles: a team needs at least one ruleset (one per role)"),
+        (5, 4, "roles: 5 rulesets for teams of 4 agents: at most one role per team member"),
+        (2, 1, "roles: 2 rulesets for one agent: at most one role per team member"),
+    ],
+)
+def test_bad_roles_are_refused_with_one_line(count, agents, says):
+    controller = Controller(TASK, 2, "single")
+    ruleset = roles_of(2)[0]
+    params = WorldParams(agents=agents)
+    envs = [e for team in scenes(4, 2) for e in team][:4]
+    batch = EnvironmentBatch.of(envs)
+    with pytest.raises(TeamError) as error:
+        controller.run_roles([ruleset] * count, batch, params)
+    assert str(error.value).startswith(says) and "\n" not in str(error.value)
+    with pytest.raises(TeamError):
+        controller.record_roles([ruleset] * count, batch, params)
