@@ -412,3 +412,21 @@ def test_other_baselines_alone_do_not_make_the_state_free_check(kind):
     runs = _level("full", [148.0] * 30)
     data = _data(runs, [_baseline("ca-gs", 3, kind, k, 0.0) for k in range(30)])
     assert evolution_beats_constant(data).verdict == NOT_TESTED
+
+
+def test_the_rule_the_report_applies_is_the_rule_the_protocol_freezes():
+    """The protocol writes each rule from an empty database; with data the report must
+    apply that same text, or a changed rule could hide behind a not-tested branch (claim
+    6's did: its protocol held only what it needs)."""
+    from fuzzyevo.report.protocol import claim_rules
+
+    runs = (
+        _world("ca-gs-ra", 2, 5) + _world("ca-gs-ra", 3, 0) + _level("full", [148.0] * 30)
+        + _level("small", [140.0] * 30) + _level("monolithic", [0.0] * 30)
+        + _goalseek(139.0, 145.0)
+    )  # fmt: skip
+    data = _data(runs, _constant("ca-gs", 3, 100))
+    claims = check_claims(data)
+    assert [c.verdict for c in claims].count(NOT_TESTED) <= 1  # the rules are applied here
+    for frozen, claim in zip(claim_rules(), claims, strict=True):
+        assert claim.rule == frozen["rule"], frozen["claim"]

@@ -27,6 +27,30 @@ from fuzzyevo.report.statistics import ALPHA, EFFECTIVE, holm, wilcoxon_paired
 
 TARGET = ("ca-gs-ra", 2)
 
+TITLE_6 = "2D CA-GS-RA composites generalize worse"
+PAPER_6 = (
+    "Composite behavior rulesets had difficulty generalizing in the two-dimensional "
+    'CA-GS-RA task, but not in the three-dimensional case; the loss is "as compared to '
+    '"Best of Run" rulesets from the other tasks".'
+)
+#: Claim 6's rule, as the protocol freezes it and the report applies it (with data or
+#: without: the protocol writes the rules from an empty database).
+RULE_6 = (
+    f"holds for each other task and dims (3D CA-GS-RA is the paper's contrast, the CA-GS "
+    f'worlds its "other tasks") when the share of 2D CA-GS-RA composite runs whose BoR '
+    f"is effective on validation (>= {EFFECTIVE:g}) but not on testing is the larger. "
+    "The runs of one seed share their folds, so the unit is the seed: per seed, the "
+    "share of its composite runs (one per abstraction level) that were lost, compared "
+    "between the two worlds paired by seed (the same seed, the same fold indices) by a "
+    f"one-sided Wilcoxon signed-rank test, Holm-corrected over the comparisons, p < "
+    f"{ALPHA:g}; supported when every comparison holds. Where the database has the example "
+    "hierarchy's scores, each comparison is made again among the runs whose testing fold "
+    "the example hierarchy itself passes (its mean testing "
+    f"fitness >= {EFFECTIVE:g}), so that folds the primitives cannot pass do not decide "
+    "it. The validation - testing gap is shown per task and dims, the folds the example "
+    "fails apart."
+)
+
 
 def _lost(runs: list[Run]) -> tuple[int, int]:
     """Runs whose BoR is effective on validation but not on testing, and all runs."""
@@ -91,14 +115,8 @@ def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
                 text += f"{_gap(apart):+.1f}"
         lines.append(text)
     if TARGET not in runs or len(runs) < 2:
-        return Claim(
-            "2D CA-GS-RA composites generalize worse",
-            "Composite behavior rulesets had difficulty generalizing in the two-dimensional "
-            "CA-GS-RA task, but not in the three-dimensional case.",
-            "needs 2D CA-GS-RA composites and at least one other task or dimension.",
-            bullets(lines),
-            NOT_TESTED,
-        )
+        lines.append("needs 2D CA-GS-RA composites and at least one other task or dimension")
+        return Claim(TITLE_6, PAPER_6, RULE_6, bullets(lines), NOT_TESTED)
     tests = _against_others(runs)
     holds += [h < ALPHA for _, _, h, _ in tests]
     lines.append("all runs: " + _paired_text(tests))
@@ -119,27 +137,7 @@ def generalization_loss_2d_ca_gs_ra(data: ReportData) -> Claim:
             'no "example" baseline for every task and dims in this database: whether the '
             "loss is in folds no hierarchy of these primitives passes cannot be told"
         )
-    return Claim(
-        "2D CA-GS-RA composites generalize worse",
-        "Composite behavior rulesets had difficulty generalizing in the two-dimensional "
-        'CA-GS-RA task, but not in the three-dimensional case; the loss is "as compared to '
-        '"Best of Run" rulesets from the other tasks".',
-        f"holds for each other task and dims (3D CA-GS-RA is the paper's contrast, the CA-GS "
-        f'worlds its "other tasks") when the share of 2D CA-GS-RA composite runs whose BoR '
-        f"is effective on validation (>= {EFFECTIVE:g}) but not on testing is the larger. "
-        "The runs of one seed share their folds, so the unit is the seed: per seed, the "
-        "share of its composite runs (one per abstraction level) that were lost, compared "
-        "between the two worlds paired by seed (the same seed, the same fold indices) by a "
-        f"one-sided Wilcoxon signed-rank test, Holm-corrected over the comparisons, p < "
-        f"{ALPHA:g}; supported when every comparison holds. Where the database has the example "
-        "hierarchy's scores, each comparison is made again among the runs whose testing fold "
-        "the example hierarchy itself passes (its mean testing "
-        f"fitness >= {EFFECTIVE:g}), so that folds the primitives cannot pass do not decide "
-        "it. The validation - testing gap is shown per task and dims, the folds the example "
-        "fails apart.",
-        bullets(lines),
-        verdict(holds),
-    )
+    return Claim(TITLE_6, PAPER_6, RULE_6, bullets(lines), verdict(holds))
 
 
 def evolved_goalseek(data: ReportData) -> Claim:
