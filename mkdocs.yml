@@ -71,4 +71,5 @@ nav:
       - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
       - Multi-agent tasks (findings): multi-agent/findings.md
       - Multi-agent tasks (criteria measured): multi-agent/criteria-output.md
+      - Multi-agent tasks (widening 1, stated): multi-agent/widening.md
   - API reference: api.md
