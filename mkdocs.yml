@@ -72,4 +72,5 @@ nav:
       - Multi-agent tasks (findings): multi-agent/findings.md
       - Multi-agent tasks (criteria measured): multi-agent/criteria-output.md
       - Multi-agent tasks (widening 1, stated): multi-agent/widening.md
+      - Multi-agent tasks (widening 1 measured): multi-agent/widening-output.md
   - API reference: api.md

@@ -41,9 +41,9 @@ from fuzzyevo.behaviors.tasks import (
     controller_variables,
     example_composite,
     get_task,
-    primitive_ruleset,
     task_environments,
 )
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.experiment.baselines import constant_ruleset, constant_terms
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
@@ -86,10 +86,13 @@ def run(
     batch: EnvironmentBatch,
     world: WorldParams,
     hierarchy_task: Task | None = None,
+    hierarchy: Hierarchy | None = None,
 ) -> list[Measure]:
-    """Each ruleset in every team world (one simulator call)."""
+    """Each ruleset in every team world (one simulator call); ``hierarchy``: the
+    composites' hierarchy, if not the task's (widening.py's variants)."""
     owner = hierarchy_task or task
-    result = Controller(owner, dims, kind).run(rulesets, batch, world, parallel=True)
+    tree = hierarchy if kind == "hierarchy" else None
+    result = Controller(owner, dims, kind, tree).run(rulesets, batch, world, parallel=True)
     n = len(batch)
     return [
         measure(
@@ -103,7 +106,13 @@ def single_agent_task(task: Task) -> Task:
     return get_task("ca-gs-ra" if task.hazards else "ca-gs")
 
 
-def evaluate(task: Task, dims: int, k: int) -> dict[str, object]:
+def evaluate(
+    task: Task, dims: int, k: int, hierarchy: Hierarchy | None = None
+) -> dict[str, object]:
+    """Every criterion in the task's team worlds; ``hierarchy``: the one its primitives,
+    hand-made composite (its example) and constant composites run over, if not the
+    task's (criteria 1 and 2 do not use it)."""
+    tree = hierarchy or task.default_hierarchy()
     world = task.team_world(replace(WorldParams(), agents=k))
     batch = EnvironmentBatch.of(task_environments(task, dims, world))
     inputs, outputs = controller_variables(task, dims, "monolithic")
@@ -112,13 +121,22 @@ def evaluate(task: Task, dims: int, k: int) -> dict[str, object]:
     solo = single_agent_task(task)
     single = run(task, dims, "hierarchy", [example_composite(solo, dims)], batch, world, solo)[0]
     alone = {
-        p: run(task, dims, "single", [primitive_ruleset(p, dims)], batch, world)[0]
-        for p in task.primitives
+        p.name: run(task, dims, "single", [p.ruleset(dims)], batch, world)[0]
+        for p in tree.primitives()
     }
-    handmade = run(task, dims, "hierarchy", [example_composite(task, dims)], batch, world)[0]
+    example = example_composite(task, dims, tree)
+    handmade = run(task, dims, "hierarchy", [example], batch, world, hierarchy=tree)[0]
+    # a variant's composite variables are the task's (its primitives keep their names),
+    # so the constant composites are the task's own rulesets
     terms = constant_terms(task)
     constants = run(
-        task, dims, "hierarchy", [constant_ruleset(task, dims, t) for t in terms], batch, world
+        task,
+        dims,
+        "hierarchy",
+        [constant_ruleset(task, dims, t) for t in terms],
+        batch,
+        world,
+        hierarchy=tree,
     )
     best = max(range(len(terms)), key=lambda i: (constants[i].team_fitness, -i))
     equal = constants[terms.index(("FULL",) * len(task.primitives))]
