@@ -71,6 +71,6 @@ nav:
       - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
       - Multi-agent tasks (findings): multi-agent/findings.md
       - Multi-agent tasks (criteria measured): multi-agent/criteria-output.md
-      - Multi-agent tasks (widening 1, stated): multi-agent/widening.md
+      - Multi-agent tasks (widening 1): multi-agent/widening.md
       - Multi-agent tasks (widening 1 measured): multi-agent/widening-output.md
   - API reference: api.md
