@@ -12,7 +12,9 @@ from fuzzyevo.commands.tools import check_writable, write_atomically
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 
-def simulation_report(args: argparse.Namespace, record: bool, why: bool = False):
+def simulation_report(
+    args: argparse.Namespace, record: bool, why: bool = False, prog: str = "simulate"
+):
     """Run what simulate's arguments (task, --dims, --controller, --rules, --hierarchy,
     --primitive, --environments, --envs, --world-preset, --world) describe: the
     :class:`~fuzzyevo.behaviors.evaluation.SimulationReport` (``why``: with its
@@ -42,7 +44,7 @@ def simulation_report(args: argparse.Namespace, record: bool, why: bool = False)
         )
         primitives = None  # swapped in the hierarchy already
     environments = environment_file(args.environments)
-    params = team_arguments(args, parse_world_overrides(args.world, args.world_preset))
+    params = team_arguments(args, parse_world_overrides(args.world, args.world_preset), prog)
     count = environments.count // params.agents if environments else STANDARD_COUNT
     indices = parse_env_range(args.envs, count) if args.envs else list(range(count))
     report = run_simulation(

@@ -24,7 +24,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     check_output(args.html, "--html", HTML_SUFFIXES)  # before the simulation runs
     _plotly()
-    report, _ = simulation_report(args, record=True, why=True)
+    report, _ = simulation_report(args, record=True, why=True, prog="view")
     heading = f"{args.task} {args.dims}D, {args.controller}"
     recording = report.recording
     assert recording is not None  # why=True records it

@@ -34,6 +34,11 @@ def one_error_line(capsys, args: list[str]) -> str:
         ),
         (["environments", "ca-gs", "--agents", "2"], "single-agent task"),
         (["simulate", "crossing", "--controller", "orca", "--dims", "3"], "ORCA is 2D"),
+        # view runs what simulate runs, and says it is view
+        (
+            ["view", "crossing", "--agents", "17", "--html", "v.html"],
+            "fuzzyevo view: error: --agents",
+        ),
     ],
 )
 def test_bad_team_arguments_are_one_line(capsys, args, says):
