@@ -13,6 +13,7 @@ each controller's best Best-of-Run ruleset in its test fold.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -152,6 +153,12 @@ def box_figure(data: ReportData, task: str, directory: Path, stem: str) -> str:
     return _save(figure, directory, stem)
 
 
+def team_size(run: Run) -> int:
+    """The agents of a team world in the run's world (1: one agent per episode)."""
+    agents = (run.spec or {}).get("world", {}).get("agents", 1)
+    return int(agents)
+
+
 def trajectory_figure(data: ReportData, run: Run, directory: Path, stem: str) -> str | None:
     replays = data.replays.get(run.id)
     if not replays:
@@ -162,13 +169,23 @@ def trajectory_figure(data: ReportData, run: Run, directory: Path, stem: str) ->
         f"ruleset (run {run.id}, seed {run.seed}), test fold {run.folds[2]}, "
         f"test fitness {run.bor_test:.1f}"
     )
+    k = team_size(run)
+    if k == 1:
+        titles = [f"env {r.environment} ({r.fitness:.0f})" for r in replays]
+    else:  # a team world per panel: its number and the team fitness (the agents' mean)
+        titles = [
+            f"env {replays[t].environment // k} "
+            f"({math.fsum(r.fitness for r in replays[t : t + k]) / k:.0f})"
+            for t in range(0, len(replays), k)
+        ]
     plot_paths(
         [directory / f"{stem}.png", directory / f"{stem}.pdf"],
         [r.geometry for r in replays],
         [r.path for r in replays],
         [r.outcome for r in replays],
-        [f"env {r.environment} ({r.fitness:.0f})" for r in replays],
+        titles,
         caption,
+        k,
     )
     return f"{stem}.png"
 

@@ -12,6 +12,7 @@ run was tested with, since a run is a pure function of its specification.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from fuzzyevo.behaviors.evaluation import SimulationReport
@@ -51,16 +52,22 @@ def why_figures(run: Run, directory: Path, stem: str) -> tuple[str | None, str |
     first = ctx.controller.record(
         [ruleset], EnvironmentBatch.of([everything[i] for i in indices]), ctx.world
     )
-    # failing episodes first: they are what a reader needs to understand
+    # failing episodes first: they are what a reader needs to understand. A team
+    # world's agents stay together, in their order (a team is K consecutive agents):
+    # whole team worlds are ordered, those where any agent failed first
+    k = int(ctx.world.agents)
+    teams = [range(t * k, (t + 1) * k) for t in range(len(indices) // k)]
     order = sorted(
-        range(len(indices)), key=lambda k: (OUTCOMES[int(first.outcome[k])] == "goal", k)
+        range(len(teams)),
+        key=lambda t: (all(OUTCOMES[int(first.outcome[a])] == "goal" for a in teams[t]), t),
     )
-    indices = [indices[k] for k in order]
+    indices = [indices[a] for t in order for a in teams[t]]
     chosen = [everything[i] for i in indices]
     recording = ctx.controller.record([ruleset], EnvironmentBatch.of(chosen), ctx.world)
-    titles = [
-        f"env {i} ({recording.fitness[k]:.0f})"  # plot_why adds the outcome
-        for k, i in enumerate(indices)
+    worlds = [indices[t * k] // k for t in range(len(teams))]  # the team worlds' numbers
+    titles = [  # plot_why adds the outcome
+        f"env {w} ({math.fsum(float(f) for f in recording.fitness[t * k : (t + 1) * k]) / k:.0f})"
+        for t, w in enumerate(worlds)
     ]
     heading = f"{spec.label}: best Best-of-Run ruleset, test fold {spec.folds[2]}"
     directory.mkdir(parents=True, exist_ok=True)
@@ -83,7 +90,7 @@ def why_figures(run: Run, directory: Path, stem: str) -> tuple[str | None, str |
         spec.task,
         spec.dims,
         spec.controller,
-        indices,
+        worlds,
         chosen,
         recording.result,
         ctx.world,

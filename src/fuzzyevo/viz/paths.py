@@ -107,7 +107,7 @@ def render_team_frame(
         ax = figure.add_subplot(1, len(views), v + 1)
         for m, (env, path, outcome) in enumerate(zip(envs, paths, outcomes, strict=True)):
             # the shared obstacles and hazards once (translucent hazards would darken)
-            agent = env if m == 0 else {**env, "obstacles": [], "hazards": []}
+            agent = env if m == 0 else _own(env)
             draw_panel(ax, agent, path, outcome, view)
     figure.suptitle(title, fontsize=9)
     figure.tight_layout()
@@ -123,9 +123,12 @@ def plot_paths(
     outcomes: Sequence[str],
     titles: Sequence[str],
     caption: str,
+    agents: int = 1,
 ) -> None:
-    """One panel per environment (two in 3D); ``paths[k]`` is (points, 3). ``path``
-    may be several files (e.g. a PNG and a PDF)."""
+    """One panel per environment (two in 3D); ``paths[k]`` is (points, 3). A team
+    world (``agents`` consecutive environments, team-major) is one panel of all its
+    agents, and ``titles`` holds one per team world. ``path`` may be several files
+    (e.g. a PNG and a PDF)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -133,7 +136,8 @@ def plot_paths(
 
     three = geometries[0]["dims"] == 3
     views = [(0, 1, "x", "y"), (0, 2, "x", "z")] if three else [(0, 1, "x", "y")]
-    panels = len(geometries) * len(views)
+    worlds = len(geometries) // agents
+    panels = worlds * len(views)
     columns = min(4, panels)
     rows = math.ceil(panels / columns)
     figure, axes = plt.subplots(
@@ -141,19 +145,32 @@ def plot_paths(
     )
     for ax in axes.flat:
         ax.set_visible(False)
-    for k, env in enumerate(geometries):
+    for t in range(worlds):
+        members = range(t * agents, (t + 1) * agents)
+        ended = outcomes[t] if agents == 1 else _ended(outcomes, members)
         for v, (a, b, la, lb) in enumerate(views):
-            ax = axes.flat[k * len(views) + v]
+            ax = axes.flat[t * len(views) + v]
             ax.set_visible(True)
-            draw_panel(ax, env, paths[k], outcomes[k], (a, b, la, lb))
-            ax.set_title(
-                f"{titles[k]}: {outcomes[k]}" + (f" ({la}-{lb})" if three else ""), fontsize=9
-            )
+            for m in members:
+                # the team's shared obstacles and hazards once (translucent ones darken)
+                env = geometries[m] if m == t * agents else _own(geometries[m])
+                draw_panel(ax, env, paths[m], outcomes[m], (a, b, la, lb))
+            ax.set_title(f"{titles[t]}: {ended}" + (f" ({la}-{lb})" if three else ""), fontsize=9)
     figure.suptitle(caption, fontsize=9)
     fixed_layout(figure, top=0.45 + 0.16 * (caption.count("\n") + 1))
     for target in [path] if isinstance(path, str | Path) else path:
         figure.savefig(target)
     plt.close(figure)
+
+
+def _own(env: dict) -> dict:
+    """An agent's start and goal without the world it shares with its team."""
+    return {**env, "obstacles": [], "hazards": []}
+
+
+def _ended(outcomes: Sequence[str], members: range) -> str:
+    goals = sum(outcomes[m] == "goal" for m in members)
+    return f"{goals}/{len(members)} at goal"
 
 
 def plot_trajectories(

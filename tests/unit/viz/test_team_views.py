@@ -97,3 +97,23 @@ def test_simulate_plots_and_animates_a_team(tmp_path, capsys, dims):
     assert png.read_bytes()[:4] == b"\x89PNG" and gif.read_bytes()[:4] == b"GIF8"
     assert "teams of 8 agents" in capsys.readouterr().out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["team.gif", "team.png"]
+
+
+@pytest.mark.slow  # a tiny team grid, its replays and its report: about 30 s
+def test_a_team_experiment_is_reported_with_its_team_worlds_drawn(tmp_path, capsys):
+    """The report replays a team run's best ruleset in whole team worlds (failing ones
+    first, a team never split), one panel per team world."""
+    experiment = tmp_path / "team.toml"
+    experiment.write_text(
+        'name = "team-tiny"\n[ge]\npopulation = 6\ngenerations = 2\n'
+        '[[block]]\ntasks = ["crossing"]\ndims = [2]\ncontrollers = ["full"]\nseeds = 1\n'
+    )
+    db = tmp_path / "t.db"
+    assert main(["run", str(experiment), "--db", str(db), "--quiet"]) == 0
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out), "--replay"]) == 0
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    assert "why_01.png" in figures
+    assert any(n.startswith("trajectories_") and n.endswith(".png") for n in figures)
+    text = (out / "report.md").read_text()
+    assert "crossing" in text
