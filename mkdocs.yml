@@ -73,4 +73,5 @@ nav:
       - Multi-agent tasks (criteria measured): multi-agent/criteria-output.md
       - Multi-agent tasks (widening 1): multi-agent/widening.md
       - Multi-agent tasks (widening 1 measured): multi-agent/widening-output.md
+      - Multi-agent tasks (widening 2, bottlenecks): multi-agent/widening-2.md
   - API reference: api.md
