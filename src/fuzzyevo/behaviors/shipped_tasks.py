@@ -121,6 +121,25 @@ def team_tasks() -> list[Task]:
             fitness=("distance", "runaway", "collision", "goal"),
             **common,  # type: ignore[arg-type]
         ),
+        # the second widening step (docs/multi-agent/widening-2.md): the same tasks
+        # over the bottleneck generator, two groups swapping sides through one gap
+        Task(
+            "ca-gs-ma-gap",
+            obstacles=True,
+            hazards=False,
+            hierarchy="ca-gs-aa",
+            description="two groups swap sides through one gap in a wall (as ca-gs-ma)",
+            **{**common, "generator": "bottleneck"},  # type: ignore[arg-type]
+        ),
+        Task(
+            "ca-gs-ra-ma-gap",
+            obstacles=True,
+            hazards=True,
+            hierarchy="ca-gs-ra-aa",
+            description="two groups swap sides through one gap, past hazards (as ca-gs-ra-ma)",
+            fitness=("distance", "runaway", "collision", "goal"),
+            **{**common, "generator": "bottleneck"},  # type: ignore[arg-type]
+        ),
     ]
 
 

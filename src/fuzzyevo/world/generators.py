@@ -20,7 +20,8 @@ for (``generator = { name = "resampled", count = 120 }``, ``--count 120``), so a
 generator without it serves every request without one, and a request without one
 makes what it always made.
 
-Shipped: ``crossing`` (team worlds, :mod:`fuzzyevo.world.teams`), ``standard`` (the
+Shipped: ``crossing`` (team worlds, :mod:`fuzzyevo.world.teams`), ``bottleneck`` (team
+worlds with a wall and one gap, :mod:`fuzzyevo.world.bottleneck`), ``standard`` (the
 task's standard environments: the paper's generator from
 the task's fixed seed; ``rng`` is not used; no count: they are 40) and ``resampled``
 (``count`` new environments, 40 by default, from the same generator and world
@@ -49,6 +50,7 @@ import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.registry import Registry
+from fuzzyevo.world.bottleneck import bottleneck
 from fuzzyevo.world.environment_files import EnvironmentSet, TaskLike, environment_set
 from fuzzyevo.world.environments import FOLDS, STANDARD_COUNT, Environment, generate
 from fuzzyevo.world.params import WorldParams
@@ -201,6 +203,11 @@ REGISTRY: Registry[Generator] = Registry(
     "environment generator",
     GROUP,
     check=_checked,
-    builtin={"standard": standard, "resampled": resampled, "crossing": crossing},
+    builtin={
+        "standard": standard,
+        "resampled": resampled,
+        "crossing": crossing,
+        "bottleneck": bottleneck,
+    },
     error=GeneratorError,
 )

@@ -85,7 +85,13 @@ def test_a_name_is_registered_once(registry):
     registry.register_environment_generator("ring", ring)  # after removal: allowed
     with pytest.raises(FuzzyevoError, match="cannot be removed"):
         registry.unregister_environment_generator("standard")
-    assert registry.generator_names() == ["crossing", "resampled", "ring", "standard"]
+    assert registry.generator_names() == [
+        "bottleneck",
+        "crossing",
+        "resampled",
+        "ring",
+        "standard",
+    ]
 
 
 def test_entry_points_are_read_once_and_loaded_on_first_use(registry, monkeypatch, tmp_path):
