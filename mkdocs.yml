@@ -74,4 +74,5 @@ nav:
       - Multi-agent tasks (widening 1): multi-agent/widening.md
       - Multi-agent tasks (widening 1 measured): multi-agent/widening-output.md
       - Multi-agent tasks (widening 2, bottlenecks): multi-agent/widening-2.md
+      - Multi-agent tasks (widening 2 measured): multi-agent/widening-2-output.md
   - API reference: api.md
