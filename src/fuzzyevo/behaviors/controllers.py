@@ -156,16 +156,7 @@ class Controller:
         """Every ruleset in every environment: agent ``i * E + j`` is ruleset ``i`` in
         environment ``j``."""
         job = self._job(rulesets, environments, params)
-        return simulate(
-            job.pack,
-            job.tree,
-            environments,
-            job.params,
-            job.agent_env,
-            job.agent_ruleset,
-            record=record,
-            parallel=parallel,
-        )
+        return self._simulate(job, environments, record, parallel)
 
     def run_roles(
         self,
@@ -184,6 +175,11 @@ class Controller:
         what one role (or ``R`` equal ones) gives, to the bit. More roles than team
         members, or none, is refused (:class:`~fuzzyevo.world.teams.TeamError`)."""
         job = self._job(roles, environments, params, as_roles=True)
+        return self._simulate(job, environments, record, parallel)
+
+    def _simulate(
+        self, job: _Job, environments: EnvironmentBatch, record: bool, parallel: bool
+    ) -> SimulationResult:
         return simulate(
             job.pack,
             job.tree,

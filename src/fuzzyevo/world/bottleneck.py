@@ -27,7 +27,7 @@ import numpy as np
 
 from fuzzyevo.world.environments import STANDARD_COUNT, Environment, norm
 from fuzzyevo.world.params import WorldParams
-from fuzzyevo.world.teams import CENTRAL_SHARE, _inside, team_size
+from fuzzyevo.world.teams import CENTRAL_SHARE, _inside, team_size, team_world
 
 #: The radius of the wall's obstacles.
 WALL_RADIUS = 4.0
@@ -117,16 +117,7 @@ def bottleneck_world(
         for _ in range(int(rng.integers(world.hazards_min, world.hazards_max + 1))):
             hazard_centers.append(_inside(rng, dims, CENTRAL_SHARE * 0.5 * distance))
             hazard_radii.append(rng.uniform(world.hazard_radius_min, world.hazard_radius_max))
-    shared = (
-        centers,
-        radii,
-        np.array(hazard_centers, float).reshape(-1, 3),
-        np.array(hazard_radii, float),
-    )
-    return [
-        Environment(dims, start, yaw, pitch, goal, *(a.copy() for a in shared))
-        for start, goal, (yaw, pitch) in zip(starts, goals, headings, strict=True)
-    ]
+    return team_world(dims, starts, goals, headings, centers, radii, hazard_centers, hazard_radii)
 
 
 def bottleneck(

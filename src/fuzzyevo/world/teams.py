@@ -19,7 +19,9 @@ paths cross.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -133,6 +135,21 @@ def crossing_world(
         for _ in range(int(rng.integers(world.hazards_min, world.hazards_max + 1))):
             hazard_centers.append(_inside(rng, dims, CENTRAL_SHARE * radius))
             hazard_radii.append(rng.uniform(world.hazard_radius_min, world.hazard_radius_max))
+    return team_world(dims, starts, goals, headings, centers, radii, hazard_centers, hazard_radii)
+
+
+def team_world(
+    dims: int,
+    starts: Sequence[np.ndarray],
+    goals: Sequence[np.ndarray],
+    headings: Sequence[tuple[float, float]],
+    centers: Any,
+    radii: Any,
+    hazard_centers: Any,
+    hazard_radii: Any,
+) -> list[Environment]:
+    """One team world as its agents' environments: each its own start, heading and
+    goal, all the same obstacles and hazards (each agent a copy of them)."""
     shared = (
         np.array(centers, float).reshape(-1, 3),
         np.array(radii, float),
