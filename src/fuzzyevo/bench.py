@@ -32,6 +32,7 @@ from fuzzyevo.fuzzy.expressions import Atom, conjoin
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Consequent, Rule, Ruleset
 from fuzzyevo.world.environments import EnvironmentBatch
+from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.presets import world_preset
 
 #: The world of every figure (see the module's docstring).
@@ -105,23 +106,39 @@ def _thirty_rules(dims: int) -> Ruleset:
     return Ruleset(inputs, outputs, tuple(rules))
 
 
-def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) -> dict[str, float]:
-    """Agent-steps per second: hierarchical CA-GS-RA (the shipped example composite) in
-    2D and 3D, and a 30-rule monolithic ruleset in 2D, in the standard environments."""
-    batches = SIMULATOR_BATCHES if batches is None else batches
+#: The simulator figures' cases: hierarchical CA-GS-RA (the shipped example
+#: composite) in 2D and 3D, and a 30-rule monolithic ruleset in 2D.
+SIMULATOR_CASES = ("hierarchy_ca_gs_ra_2d", "hierarchy_ca_gs_ra_3d", "monolithic_30_rules_2d")
+
+
+def bench_case(
+    name: str, batch: int
+) -> tuple[Controller, list[Ruleset], EnvironmentBatch, WorldParams]:
+    """One simulator case of :data:`SIMULATOR_CASES` at ``batch`` agents: the
+    controller, its rulesets (copies of one, spread over the standard environments:
+    agent ``i * E + j`` runs copy ``i`` in environment ``j``), the environments and
+    the world."""
     params = world_preset(BENCH_WORLD)
     task = get_task("ca-gs-ra")
+    if name not in SIMULATOR_CASES:
+        raise ValueError(f"no bench case {name!r}; the cases are {', '.join(SIMULATOR_CASES)}")
+    if name.startswith("hierarchy"):
+        dims = 3 if name.endswith("3d") else 2
+        controller, ruleset = Controller(task, dims, "hierarchy"), example_composite(task, dims)
+    else:
+        controller, ruleset = Controller(task, 2, "single"), _thirty_rules(2)
+    envs = EnvironmentBatch.of(task_environments(task, controller.dims, params))
+    return controller, [ruleset] * max(1, batch // len(envs)), envs, params
+
+
+def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) -> dict[str, float]:
+    """Agent-steps per second of each case of :data:`SIMULATOR_CASES`, in the standard
+    environments, at each of ``batches`` agents."""
+    batches = SIMULATOR_BATCHES if batches is None else batches
     figures: dict[str, float] = {}
-    cases = [
-        ("hierarchy_ca_gs_ra_2d", Controller(task, 2, "hierarchy"), example_composite(task, 2)),
-        ("hierarchy_ca_gs_ra_3d", Controller(task, 3, "hierarchy"), example_composite(task, 3)),
-        ("monolithic_30_rules_2d", Controller(task, 2, "single"), _thirty_rules(2)),
-    ]
-    for name, controller, ruleset in cases:
-        envs = EnvironmentBatch.of(task_environments(task, controller.dims, params))
+    for name in SIMULATOR_CASES:
         for batch in batches:
-            # `batch` agents: copies of the ruleset spread over the 40 environments
-            rulesets = [ruleset] * max(1, batch // len(envs))
+            controller, rulesets, envs, params = bench_case(name, batch)
             for parallel, cores in ((False, "one_core"), (True, "all_cores")):
                 if parallel and nb.config.NUMBA_NUM_THREADS < 2:
                     continue

@@ -411,12 +411,26 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also time whole evolution runs with the paper's parameters (about a minute)",
     )
+    p.add_argument(
+        "--breakdown",
+        nargs="+",
+        choices=BENCH_CASES,
+        metavar="CASE",
+        help="instead, where a kernel step's time goes, per piece (sensing, inference, ...), "
+        f"for each CASE of {', '.join(BENCH_CASES)} (compiles 7 copies of the loop a "
+        "case: a few minutes)",
+    )
     p.set_defaults(handler=cmd_bench)
 
     p = commands.add_parser("demo", help="a short demonstration of the GE and fuzzy engines")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(handler=cmd_demo)
     return parser
+
+
+#: bench.SIMULATOR_CASES, spelled here so that the parser imports no kernel (a test
+#: holds the two equal).
+BENCH_CASES = ("hierarchy_ca_gs_ra_2d", "hierarchy_ca_gs_ra_3d", "monolithic_30_rules_2d")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

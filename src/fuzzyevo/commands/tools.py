@@ -114,8 +114,22 @@ def cmd_grammar(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from fuzzyevo.bench import format_report, run_benchmarks
+    from fuzzyevo.bench import REFERENCE, format_report, reference_figures, run_benchmarks
 
+    if args.breakdown:
+        from fuzzyevo.bench_breakdown import PIECES, breakdown, format_breakdown
+
+        for case in args.breakdown:
+            print(
+                f"compiling {len(PIECES) + 1} copies of the step loop for {case} "
+                "(a few minutes) ...",
+                file=sys.stderr,
+                flush=True,
+            )
+            figures = breakdown(case, repeats=args.repeats)
+            reference = reference_figures(args.repeats)[REFERENCE]
+            print(format_breakdown(case, figures, reference), flush=True)
+        return 0
     figures = run_benchmarks(repeats=args.repeats, evolution=args.evolution)
     print(json.dumps(figures, indent=2) if args.json else format_report(figures))
     return 0

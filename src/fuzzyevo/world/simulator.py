@@ -202,11 +202,14 @@ def run_kernel(
     why: bool = False,
     rule_strengths: bool = False,
     obstacle_velocity: np.ndarray | None = None,
+    kernel: Any = None,
 ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], Trace]:
     """``((outcome, steps, fitness), trace)``; ``columns``: 0 (no path recorded), 3
     (positions) or 6 (positions, yaw, pitch and speed) per agent and step; ``why``:
     the commands, the primitives' shares and commands too, and ``rule_strengths``
-    every evaluated rule's firing strength (:class:`~fuzzyevo.world.control.Trace`)."""
+    every evaluated rule's firing strength (:class:`~fuzzyevo.world.control.Trace`).
+    ``kernel``: another compiled copy of the step loop to run (``bench --breakdown``'s;
+    default: the loop with the registered sensors)."""
     inputs = kernel_inputs(
         pack, tree, environments, params, agent_env, agent_ruleset, obstacle_velocity
     )
@@ -235,7 +238,7 @@ def run_kernel(
         nans((n, width, n_nodes, most), rule_strengths),
     )
     args = (*inputs, trace, outcome, steps, fitness)
-    run_range = user_kernels(user_sensors())
+    run_range = user_kernels(user_sensors()) if kernel is None else kernel
     threads = nb.get_num_threads() if parallel else 1
     if threads > 1 and n > params.agents:
         run_threaded(run_range, args, n, threads, params.agents)
