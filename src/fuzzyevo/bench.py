@@ -71,6 +71,39 @@ def median_rate(work: Callable[[], Any], items: int, repeats: int) -> float:
     return items / float(np.median(times))
 
 
+#: The key suffix of an agent-step figure's share of the reference loop, paired.
+SHARE = "_share_of_reference"
+
+
+def paired_rate(work: Callable[[], Any], items: int, repeats: int) -> tuple[float, float]:
+    """``(rate, share)``: items per second of ``work`` (the median of ``repeats`` timed
+    calls, after an untimed one), and its share of the reference loop's rate: the
+    median, over the repeats, of the ratio of the two rates, each timed call of
+    ``work`` right after a timed call of the reference loop. Paired so: the speed of
+    these shared machines drifts within a minute (by a third, measured), and a share
+    against a reference measured once at the start would carry the drift."""
+    reference, reference_items = reference_work()
+    work()
+    reference()
+    rates, shares = [], []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        reference()
+        middle = time.perf_counter()
+        work()
+        stopped = time.perf_counter()
+        rate = items / (stopped - middle)
+        rates.append(rate)
+        shares.append(rate / (reference_items / (middle - started)))
+    return float(np.median(rates)), float(np.median(shares))
+
+
+def _paired(
+    figures: dict[str, float], key: str, work: Callable[[], Any], items: int, repeats: int
+) -> None:
+    figures[key], figures[key + SHARE] = paired_rate(work, items, repeats)
+
+
 def inference_figures(n_states: int | None = None, repeats: int = 5) -> dict[str, float]:
     n_states = INFERENCE_STATES if n_states is None else n_states
     ruleset = parse_ruleset(TEN_RULES, "bench", known=catalog())
@@ -143,7 +176,9 @@ def simulator_figures(repeats: int = 5, batches: tuple[int, ...] | None = None) 
                 if parallel and nb.config.NUMBA_NUM_THREADS < 2:
                     continue
                 steps = int(controller.run(rulesets, envs, params, parallel=parallel).steps.sum())
-                figures[f"{name}_batch_{batch}_{cores}_agent_steps_per_s"] = median_rate(
+                _paired(
+                    figures,
+                    f"{name}_batch_{batch}_{cores}_agent_steps_per_s",
                     functools.partial(controller.run, rulesets, envs, params, parallel=parallel),
                     steps,
                     repeats,
@@ -170,8 +205,12 @@ def team_figures(repeats: int = 5) -> dict[str, float]:
         params = replace(world_preset(BENCH_WORLD), agents=k)
         envs = EnvironmentBatch.of(task_environments(task, 2, task.team_world(params)))
         steps = int(controller.run([ruleset], envs, params).steps.sum())
-        figures[f"team_crossing_2d_k{k}_one_core_agent_steps_per_s"] = median_rate(
-            functools.partial(controller.run, [ruleset], envs, params), steps, repeats
+        _paired(
+            figures,
+            f"team_crossing_2d_k{k}_one_core_agent_steps_per_s",
+            functools.partial(controller.run, [ruleset], envs, params),
+            steps,
+            repeats,
         )
     return figures
 
@@ -198,8 +237,12 @@ def _generation_figures(repeats: int) -> dict[str, float]:
         task = get_task("ca-gs-ra")
         envs = EnvironmentBatch.of(task_environments(task, dims, params)[:4])
         steps = int(controller.run(rulesets, envs, params).steps.sum())
-        figures[f"generation_ca_gs_ra_{dims}d_50_random_full_x4_one_core_agent_steps_per_s"] = (
-            median_rate(functools.partial(controller.run, rulesets, envs, params), steps, repeats)
+        _paired(
+            figures,
+            f"generation_ca_gs_ra_{dims}d_50_random_full_x4_one_core_agent_steps_per_s",
+            functools.partial(controller.run, rulesets, envs, params),
+            steps,
+            repeats,
         )
     return figures
 
@@ -234,16 +277,21 @@ SKETCH_AGENTS = 200
 SKETCH_STEPS = 1000
 
 
-def reference_figures(repeats: int = 5) -> dict[str, float]:
-    """The fixed plain loop of :mod:`fuzzyevo.bench_sketch`: this machine's speed now."""
+@functools.cache
+def reference_work() -> tuple[Callable[[], Any], int]:
+    """One timed call of the reference loop, and its agent-steps."""
     from fuzzyevo.bench_sketch import sketch_steps, sketch_tables
 
-    tables = sketch_tables()
+    work = functools.partial(sketch_steps, SKETCH_AGENTS, SKETCH_STEPS, *sketch_tables())
+    return work, SKETCH_AGENTS * SKETCH_STEPS
+
+
+def reference_figures(repeats: int = 5) -> dict[str, float]:
+    """The fixed plain loop of :mod:`fuzzyevo.bench_sketch`: this machine's speed now."""
+    work, items = reference_work()
     return {
         "reference_sketch_hierarchy_2d_one_core_agent_steps_per_s": median_rate(
-            functools.partial(sketch_steps, SKETCH_AGENTS, SKETCH_STEPS, *tables),
-            SKETCH_AGENTS * SKETCH_STEPS,
-            repeats,
+            work, items, repeats
         )
     }
 
@@ -305,16 +353,22 @@ REFERENCE = "reference_sketch_hierarchy_2d_one_core_agent_steps_per_s"
 
 
 def format_report(figures: dict[str, Any]) -> str:
-    """One line per figure; agent-step rates also as a share of the reference sketch
-    measured in the same run (what carries over from one machine to another)."""
+    """One line per figure; agent-step rates also as a share of the reference loop:
+    the paired share (:func:`paired_rate`) where it was measured, else the rate over
+    the reference figure of the same run."""
     lines = [f"machine: {figures['machine']}"]
     reference = figures.get(REFERENCE)
     for key, value in figures.items():
+        if key == "machine" or key.endswith(SHARE):
+            continue
         if key.endswith("_seconds"):
             lines.append(f"{key:<72} {value:8.2f} s")
-        elif key != "machine":
-            share = ""
-            if reference and key.endswith("agent_steps_per_s") and key != REFERENCE:
+            continue
+        share = ""
+        if key.endswith("agent_steps_per_s") and key != REFERENCE:
+            if key + SHARE in figures:
+                share = f"   ({figures[key + SHARE]:.2f} of the reference, paired)"
+            elif reference:
                 share = f"   ({value / reference:.2f} of the reference)"
-            lines.append(f"{key:<72} {value / 1e6:8.2f} M{share}")
+        lines.append(f"{key:<72} {value / 1e6:8.2f} M{share}")
     return "\n".join(lines)

@@ -117,11 +117,14 @@ def _median_seconds(work: Callable[[], Any], repeats: int) -> float:
     return float(np.median(times))
 
 
-def breakdown(case: str = "hierarchy_ca_gs_ra_2d", repeats: int = 5) -> dict[str, float]:
+def breakdown(
+    case: str = "hierarchy_ca_gs_ra_2d", repeats: int = 5
+) -> tuple[dict[str, float], float]:
     """Nanoseconds per agent-step of the bench's ``case`` at batch 200, one core:
     ``whole`` (the loop), each piece of :data:`PIECES`, ``control bookkeeping`` and
-    ``unnamed``. Raises if a doubled copy ran other episodes than the loop."""
-    from fuzzyevo.bench import bench_case
+    ``unnamed``; and the reference loop's agent-steps per second, timed among them.
+    Raises if a doubled copy ran other episodes than the loop."""
+    from fuzzyevo.bench import bench_case, reference_work
     from fuzzyevo.world.simulator import run_kernel
 
     controller, rulesets, envs, params = bench_case(case, 200)
@@ -151,13 +154,17 @@ def breakdown(case: str = "hierarchy_ca_gs_ra_2d", repeats: int = 5) -> dict[str
         if not np.array_equal(fitness, base_fitness):
             raise AssertionError(f"doing {piece} twice changed the episodes")
         works[piece] = work
-    # alternate the copies, repeat by repeat, so that a slower minute of a shared
-    # machine falls on all of them
+    reference, reference_steps = reference_work()
+    works["reference"] = reference
+    # alternate the copies and the reference loop, repeat by repeat, so that a slower
+    # minute of a shared machine falls on all of them
     samples: dict[str, list[float]] = {name: [] for name in works}
     for _ in range(repeats):
         for name, work in works.items():
             samples[name].append(_median_seconds(work, 1))
-    return derive({name: float(np.median(s)) * 1e9 / agent_steps for name, s in samples.items()})
+    reference_rate = reference_steps / float(np.median(samples.pop("reference")))
+    ns = {name: float(np.median(s)) * 1e9 / agent_steps for name, s in samples.items()}
+    return derive(ns), reference_rate
 
 
 def derive(ns: dict[str, float]) -> dict[str, float]:

@@ -114,7 +114,7 @@ def cmd_grammar(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from fuzzyevo.bench import REFERENCE, format_report, reference_figures, run_benchmarks
+    from fuzzyevo.bench import format_report, run_benchmarks
 
     if args.breakdown:
         from fuzzyevo.bench_breakdown import PIECES, breakdown, format_breakdown
@@ -126,8 +126,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
                 file=sys.stderr,
                 flush=True,
             )
-            figures = breakdown(case, repeats=args.repeats)
-            reference = reference_figures(args.repeats)[REFERENCE]
+            figures, reference = breakdown(case, repeats=args.repeats)
             print(format_breakdown(case, figures, reference), flush=True)
         return 0
     figures = run_benchmarks(repeats=args.repeats, evolution=args.evolution)

@@ -25,6 +25,32 @@ def test_the_rate_is_items_over_the_median_of_the_timed_calls(monkeypatch):
     assert len(calls) == 4  # a warm-up call, untimed, then the three
 
 
+def test_a_paired_share_is_the_median_of_each_repeats_ratio_to_the_reference_beside_it(
+    monkeypatch,
+):
+    calls = []
+    monkeypatch.setattr(bench, "reference_work", lambda: (lambda: calls.append("ref"), 1000))
+    # per repeat: the reference, then the work. Reference 1 s, 2 s, 1 s (1000, 500,
+    # 1000 a second); work 2 s, 1 s, 4 s (50, 100, 25 a second): shares .05, .2, .025
+    monkeypatch.setattr(bench, "time", FakeClock(0, 1, 3, 3, 5, 6, 6, 7, 11))
+    rate, share = bench.paired_rate(lambda: calls.append("work"), items=100, repeats=3)
+    assert rate == 50 and share == 0.05
+    # untimed warm-ups of both, then each timed pair: the reference first
+    assert calls == ["work", "ref", *["ref", "work"] * 3]
+
+
+def test_a_paired_share_is_printed_instead_of_the_share_of_the_runs_reference():
+    figures = {
+        "machine": {},
+        bench.REFERENCE: 2_000_000.0,
+        "x_agent_steps_per_s": 1_000_000.0,
+        "x_agent_steps_per_s" + bench.SHARE: 0.8,
+    }
+    lines = bench.format_report(figures).splitlines()
+    assert len(lines) == 3  # the share is no line of its own
+    assert lines[2].endswith("1.00 M   (0.80 of the reference, paired)")
+
+
 def test_agent_step_rates_are_reported_as_shares_of_the_reference():
     figures = {
         "machine": {"cores": 2},
