@@ -62,6 +62,14 @@ commands and the Center of Sums fuses them, as when the composite's rules give t
 DOAs (:mod:`fuzzyevo.world.control`). An untrained zero-mean policy's first actions
 (all 0) are DOA 0.5 for every primitive: the equal-DOA composite.
 
+Action repeat: with ``action_repeat=k`` (default 1) a step holds its action for ``k``
+simulation steps, or until the episode ends: the motor commands as given, or a DOA
+action's DOAs, whose primitives act on each step's own state (the composite decides
+every ``k`` steps, the primitives every step). The reward is the sum of the ``k``
+steps' rewards (so the return is still the fitness), the observation is the last
+step's, and ``info["steps"]`` counts simulation steps, not decisions. A learner's
+discount then applies per decision: ``gamma ** (steps / k)`` reaches the goal.
+
 Splits: ``TaskEnv(..., seed=S, split="train" | "validation" | "test")`` (as
 ``gym.make(ID, seed=S, split=...)``) draws only from the environments a GE run with
 seed ``S`` trains, validates or tests on (:mod:`fuzzyevo.envs.splits`; with
@@ -162,6 +170,16 @@ def doa_controller(
     return hierarchy, pack.arrays, tree, names
 
 
+def checked_repeat(action_repeat: Any) -> int:
+    """``action_repeat``, the simulation steps an action holds for: a whole number, at
+    least 1."""
+    if isinstance(action_repeat, bool) or not isinstance(action_repeat, int | np.integer):
+        raise ValueError(f"action_repeat is a whole number of steps, not {action_repeat!r}")
+    if action_repeat < 1:
+        raise ValueError(f"action_repeat is at least 1, not {action_repeat}")
+    return int(action_repeat)
+
+
 def checked_action(
     action: Any, names: Sequence[str], kind: str, given_doas: bool = False
 ) -> np.ndarray:
@@ -208,7 +226,9 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
         split: str | None = None,
         folds: Sequence[int] | None = None,
         training_folds: int = DEFAULT_TRAINING_FOLDS,
+        action_repeat: int = 1,
     ) -> None:
+        self.action_repeat = checked_repeat(action_repeat)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode is 'rgb_array' or None, not {render_mode!r}")
         if action not in ACTIONS:
@@ -373,8 +393,9 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             geometry(self.current_environment(), self.params.goal_radius), path, outcome, title
         )
 
-    def _checked(self, action: Any, given_doas: bool = False) -> np.ndarray:
-        values = checked_action(action, self.action_names, self.action, given_doas)
+    def _motor(self, values: np.ndarray, given_doas: bool = False) -> np.ndarray:
+        """The motor commands of the checked action ``values`` in the current state
+        (of a DOA action: the primitives' fused commands there)."""
         if self.action == "doa":
             tree_commands(
                 self._pack,
@@ -411,23 +432,30 @@ class TaskEnv(gym.Env[np.ndarray, np.ndarray]):
             raise gym.error.ResetNeeded(
                 "the episode has ended (or never began): call reset() before step()"
             )
-        values = self._checked(action, given_doas)
+        values = checked_action(action, self.action_names, self.action, given_doas)
         e, env = self._arrays
-        ended, terminal, step_term = self._step(
-            self._agents,
-            self._agent_steps,
-            0,
-            self._row,
-            values,
-            self.dims == 3,
-            e,
-            env,
-            self._world,
-            sensors.WANT_ALL,
-        )
-        self._path.append(self._position())
-        reward = self._pending + terminal
-        self._pending = step_term
+        # the action holds for action_repeat steps (fewer if the episode ends): a DOA
+        # action's primitives act on each step's state, motor commands stay as given
+        reward = 0.0
+        for repeat in range(self.action_repeat):
+            ended, terminal, step_term = self._step(
+                self._agents,
+                self._agent_steps,
+                0,
+                self._row,
+                self._motor(values, given_doas),
+                self.dims == 3,
+                e,
+                env,
+                self._world,
+                sensors.WANT_ALL,
+            )
+            self._path.append(self._position())
+            earned = self._pending + terminal
+            reward = earned if repeat == 0 else reward + earned
+            self._pending = step_term
+            if ended != RUNNING:
+                break
         self._ended = int(ended)
         info = self._info()
         if self._ended != RUNNING:

@@ -72,6 +72,10 @@ class TaskVectorEnv(VectorEnv):
         self._terminal = np.zeros(n)
         self._step_term = np.zeros(n)
         self._commands = np.zeros((n, len(one.motor_names)))
+        self._stepping = np.ones(n, np.bool_)
+        #: simulation steps taken by all agents so far (with ``action_repeat`` > 1,
+        #: more than the decisions: what an agent-steps budget counts)
+        self.simulated_steps = 0
         self._candidates = list(one.candidates)
         self._started = False
 
@@ -122,7 +126,7 @@ class TaskVectorEnv(VectorEnv):
         self._started = True
         return self._observations(), self._infos()
 
-    def _motor(self, actions: Any) -> np.ndarray:
+    def _checked(self, actions: Any) -> np.ndarray:
         one = self.one
         values = np.asarray(actions, dtype=np.float64)
         if values.shape != self.action_space.shape:
@@ -134,6 +138,11 @@ class TaskVectorEnv(VectorEnv):
             raise ValueError("an action is not finite")
         if np.any(values < ACTION_LOW) or np.any(values > ACTION_HIGH):
             raise ValueError("the actions are in [-1, 1]")
+        return values
+
+    def _motor(self, values: np.ndarray) -> np.ndarray:
+        """The motor commands of the checked actions in the current states."""
+        one = self.one
         if one.action == "doa":
             tree_commands(
                 one._pack,
@@ -153,23 +162,39 @@ class TaskVectorEnv(VectorEnv):
         if not self._started:
             raise gym.error.ResetNeeded("call reset() before step()")
         one = self.one
-        motor = self._motor(actions)
-        one._steps(
-            self._agents,
-            self._agent_steps,
-            self._rows,
-            motor,
-            one.dims == 3,
-            self._es,
-            one._env,
-            one._world,
-            sensors.WANT_ALL,
-            self._ended,
-            self._terminal,
-            self._step_term,
-        )
-        rewards = self._pending + self._terminal
-        self._pending[:] = self._step_term
+        values = self._checked(actions)
+        stepping = self._stepping
+        stepping[:] = True
+        rewards = np.zeros(self.num_envs)
+        # each action holds for action_repeat steps, an agent's fewer if its episode
+        # ends (TaskEnv says what holds); agents that ended are not stepped again
+        for repeat in range(one.action_repeat):
+            one._steps(
+                self._agents,
+                self._agent_steps,
+                self._rows,
+                self._motor(values),
+                one.dims == 3,
+                self._es,
+                one._env,
+                one._world,
+                sensors.WANT_ALL,
+                self._ended,
+                self._terminal,
+                self._step_term,
+                stepping,
+            )
+            self.simulated_steps += int(stepping.sum())
+            earned = self._pending + self._terminal
+            if repeat == 0:
+                rewards = earned
+                self._pending[:] = self._step_term
+            else:
+                rewards[stepping] += earned[stepping]
+                self._pending[stepping] = self._step_term[stepping]
+            stepping &= self._ended == RUNNING
+            if not stepping.any():
+                break
         terminated = (self._ended == GOAL) | (self._ended == COLLISION)
         truncated = ~terminated & (self._ended != RUNNING)
         infos = self._infos()

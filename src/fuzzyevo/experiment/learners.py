@@ -112,6 +112,9 @@ class RLParams:
         training_folds: the folds the agents train on, as ``GEParams.training_folds``
             (1: the seed's fold; 8: all but validation and testing); left out of
             :meth:`as_dict` at 1, so the keys of stored runs stay as they were.
+        action_repeat: simulation steps each action holds for (the environments'
+            ``action_repeat``); the budget and ``eval_every`` count simulation steps,
+            not decisions. Left out of :meth:`as_dict` at 1, as ``training_folds``.
     """
 
     budget: int = 100_000
@@ -119,10 +122,11 @@ class RLParams:
     n_envs: int = 16
     hyperparameters: tuple[tuple[str, float | int], ...] = ()
     training_folds: int = DEFAULT_TRAINING_FOLDS
+    action_repeat: int = 1
 
     def __post_init__(self) -> None:
         check_training_folds(self.training_folds, LearnerError)
-        for name in ("budget", "eval_every", "n_envs"):
+        for name in ("budget", "eval_every", "n_envs", "action_repeat"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise LearnerError(f"{name} must be a whole number >= 1, not {value!r}")
@@ -154,6 +158,8 @@ class RLParams:
         }
         if self.training_folds != DEFAULT_TRAINING_FOLDS:
             data["training_folds"] = self.training_folds
+        if self.action_repeat != 1:
+            data["action_repeat"] = self.action_repeat
         return data
 
 

@@ -11,6 +11,8 @@
     budget = 200000                    # training agent-steps per run
     eval_every = 20000                 # validation (and a checkpoint) every so many
     n_envs = 16                        # agents per vector-environment call
+    action_repeat = 4                  # optional: each action holds 4 simulation
+                                       # steps (default 1); budgets count those steps
     training_folds = 8                 # optional: train on 8 folds (default: the file's
                                        # top-level [ge] training_folds, else 1)
     [block.rl.ppo]                     # hyperparameters over the learner's defaults
@@ -41,7 +43,7 @@ Fail = Callable[[str, str], Exception]
 RL_KEYS = frozenset({"actions", "rl"})
 #: Block keys that only GE blocks take.
 GE_ONLY = ("ge", "skip", "hierarchy", "primitives", "fusions", "fusion_cut")
-SCHEDULE = ("budget", "eval_every", "n_envs")
+SCHEDULE = ("budget", "eval_every", "n_envs", "action_repeat")
 #: The protocol's key: which folds the agents train on (``RLParams.training_folds``).
 TRAINING = "training_folds"
 

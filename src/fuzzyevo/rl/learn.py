@@ -133,7 +133,12 @@ def evaluate(
     episodes stepped together, one batched forward pass per step."""
     envs = [
         TaskEnv(
-            spec.task, spec.dims, world=spec.world, environments=environments, action=spec.action
+            spec.task,
+            spec.dims,
+            world=spec.world,
+            environments=environments,
+            action=spec.action,
+            action_repeat=spec.rl.action_repeat,
         )
         for _ in indices
     ]
@@ -165,6 +170,7 @@ def advance(
         world=spec.world,
         environments=environments,
         action=spec.action,
+        action_repeat=spec.rl.action_repeat,
     )
     records: list[RLRecord] = []
     if state is None:
@@ -185,8 +191,16 @@ def advance(
     trained_from = time.perf_counter()
     steps = min(spec.rl.eval_every, spec.rl.budget - done)
     env.returns.clear()
-    model.learn(steps, reset_num_timesteps=False, progress_bar=False)
-    agent_steps = int(model.num_timesteps)
+    repeat = spec.rl.action_repeat
+    if repeat == 1:  # a decision is a simulation step: sb3 counts them
+        model.learn(steps, reset_num_timesteps=False, progress_bar=False)
+        agent_steps = int(model.num_timesteps)
+    else:
+        # sb3 counts decisions; an interval takes as many as would simulate `steps`
+        # steps if no episode ended within an action, and the budget counts the
+        # simulation steps taken (fewer: the next interval takes the rest)
+        model.learn(-(-steps // repeat), reset_num_timesteps=False, progress_bar=False)
+        agent_steps = done + env.vector.simulated_steps
     per_env = evaluate(model, spec, environments, validation_fold)
     mean = float(np.mean(per_env))
     returns = list(env.returns)

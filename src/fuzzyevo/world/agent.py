@@ -126,11 +126,15 @@ def agents_step(
     ended: np.ndarray,
     terminal: np.ndarray,
     step_term: np.ndarray,
+    stepping: np.ndarray,
 ) -> None:
-    """:func:`agent_step` for each agent ``i`` (``rows[i]``, ``actions[i]``, in
-    environment ``es[i]``), into ``ended[i]``, ``terminal[i]`` and ``step_term[i]``:
-    many agents in one call (a vectorized environment)."""
+    """:func:`agent_step` for each agent ``i`` with ``stepping[i]`` (``rows[i]``,
+    ``actions[i]``, in environment ``es[i]``), into ``ended[i]``, ``terminal[i]`` and
+    ``step_term[i]``: many agents in one call (a vectorized environment). The others
+    are left as they are (an agent whose episode ended within a repeated action)."""
     for i in range(es.shape[0]):
+        if not stepping[i]:
+            continue
         ended[i], terminal[i], step_term[i] = agent_step(
             agents, steps, i, rows[i], actions[i], three, es[i], env, world, wanted
         )

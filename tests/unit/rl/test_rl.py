@@ -276,6 +276,49 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
     assert "rl_curves" in results_digest(whole)
 
 
+@pytest.mark.slow
+def test_a_run_with_action_repeat_counts_simulation_steps_and_resumes_to_the_bit(
+    tmp_path, monkeypatch
+):
+    """Each action holds 4 simulation steps; the curve's agent-steps count simulation
+    steps (so about 4 times sb3's decisions), the spec's key changes, and a killed run
+    resumes to the run never killed."""
+    from fuzzyevo.experiment.learners import RLParams, RLSpec
+    from fuzzyevo.rl import learn
+
+    small = (("batch_size", 64), ("n_epochs", 1), ("n_steps", 32))
+    spec = RLSpec("ca-gs-ra", 2, "ppo", "doa", 3, RLParams(1024, 512, 4, small, action_repeat=4))
+    assert spec.key() != RLSpec("ca-gs-ra", 2, "ppo", "doa", 3, RLParams(1024, 512, 4, small)).key()
+    first = learn.advance(0, spec, None)
+    trained = first.records[-1]
+    # 512 steps are 128 decisions, one rollout of 4 agents x 32: at most 512 steps
+    # (fewer where an episode ended within an action), far more than 128
+    assert 128 < trained.agent_steps <= 512
+    assert trained.agent_steps == first.state.agent_steps
+    experiment = parse_experiment(
+        TINY.replace('actions = ["motor", "doa"]', 'actions = ["doa"]')
+        .replace("n_envs = 8", "n_envs = 8\naction_repeat = 4")
+        .replace("n_steps = 64", "n_steps = 16")  # rollouts of 128 decisions: 2 intervals
+    )
+    whole = tmp_path / "whole.db"
+    run_experiment(experiment, str(whole), workers=1)
+    original = Store.save_progress
+    calls = []
+
+    def killed(self, *args, **kwargs):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Store, "save_progress", killed)
+    parts = tmp_path / "parts.db"
+    assert run_experiment(experiment, str(parts), workers=1).interrupted
+    monkeypatch.setattr(Store, "save_progress", original)
+    assert run_experiment(experiment, str(parts), workers=1).finished_now == 1
+    assert results_digest(parts) == results_digest(whole)
+
+
 @pytest.mark.parametrize(
     ("change", "where", "says"),
     [
@@ -289,6 +332,8 @@ def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
         (("budget = 1024", "budget = 0"), "block[0].rl.budget", ">= 1"),
         (("budget = 1024", "budget = -5"), "block[0].rl.budget", ">= 1"),
         (("eval_every = 512", "eval_every = 1.5"), "block[0].rl.eval_every", "whole"),
+        (("n_envs = 8", "n_envs = 8\naction_repeat = 0"), "block[0].rl.action_repeat", ">= 1"),
+        (("n_envs = 8", "n_envs = 8\naction_repet = 4"), "block[0].rl", "'action_repet'"),
         (("n_steps = 64", "n_step = 64"), "block[0].rl.ppo", "'n_step'"),
         (
             ("n_epochs = 1", 'setting = "sb3-default"'),
