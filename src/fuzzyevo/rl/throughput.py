@@ -8,7 +8,9 @@ steps and replay included; no evaluation, no checkpoint), and the obvious path a
 user takes, ``PPO("MlpPolicy", gym.make(ID))`` with sb3's defaults (sb3 wraps the one
 environment in its ``DummyVecEnv``: one agent per call). Each is timed for about
 ``--seconds`` after a short warm-up (numba's compilation and sb3's set-up are not
-counted). On a shared machine the numbers move with the load.
+counted). With ``--action-repeat K`` each action holds K simulation steps, and the
+rates count simulation steps, as a learner's budget does (the obvious path has no
+repeat: it is sb3's defaults). On a shared machine the numbers move with the load.
 """
 
 from __future__ import annotations
@@ -35,17 +37,17 @@ def environment_rate(spec: RLSpec, seconds: float) -> float:
         world=spec.world,
         environments=_environments(spec),
         action=spec.action,
+        action_repeat=spec.rl.action_repeat,
     )
     rng = np.random.default_rng(0)
     low = env.vector.one.action_low
     env.reset()
     shape = (env.num_envs, len(env.vector.one.action_names))
     env.step(rng.uniform(low, 1.0, shape))  # warm-up
-    steps, started = 0, time.perf_counter()
+    before, started = env.vector.simulated_steps, time.perf_counter()
     while time.perf_counter() - started < seconds:
         env.step(rng.uniform(low, 1.0, shape))
-        steps += env.num_envs
-    return steps / (time.perf_counter() - started)
+    return (env.vector.simulated_steps - before) / (time.perf_counter() - started)
 
 
 def learning_rate(spec: RLSpec, seconds: float) -> float:
@@ -64,6 +66,7 @@ def learning_rate(spec: RLSpec, seconds: float) -> float:
         world=spec.world,
         environments=_environments(spec),
         action=spec.action,
+        action_repeat=spec.rl.action_repeat,
     )
     model = _new_model(spec, env, 0)
     chunk = 2048 if spec.algorithm == "ppo" else 512
@@ -72,14 +75,18 @@ def learning_rate(spec: RLSpec, seconds: float) -> float:
 
 
 def _learning_rate(model: Any, chunk: int, seconds: float) -> float:
-    """Agent-steps per second of ``model.learn`` in chunks of ``chunk`` for about
-    ``seconds`` (after the caller's warm-up)."""
-    steps, started = 0, time.perf_counter()
+    """Agent-steps per second of ``model.learn`` in chunks of ``chunk`` decisions for
+    about ``seconds`` (after the caller's warm-up): simulation steps where the
+    environment counts them (:class:`TaskVecEnv`), else sb3's timesteps."""
+    vector = getattr(model.get_env(), "vector", None)
+
+    def done() -> int:
+        return int(vector.simulated_steps) if vector is not None else int(model.num_timesteps)
+
+    before, started = done(), time.perf_counter()
     while time.perf_counter() - started < seconds:
-        before = model.num_timesteps
         model.learn(chunk, reset_num_timesteps=False)
-        steps += model.num_timesteps - before
-    return steps / (time.perf_counter() - started)
+    return (done() - before) / (time.perf_counter() - started)
 
 
 def gym_make_rate(spec: RLSpec, seconds: float) -> float:
@@ -104,11 +111,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dims", type=int, default=2)
     parser.add_argument("--n-envs", type=int, default=16)
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--action-repeat", type=int, default=1)
     args = parser.parse_args(argv)
-    if args.seconds <= 0 or args.n_envs < 1:
-        parser.error("--seconds must be above 0 and --n-envs at least 1")
-    params = RLParams(budget=10**9, eval_every=10**9, n_envs=args.n_envs)
-    print(f"{args.task} {args.dims}D, {args.n_envs} agents per call, one torch thread")
+    if args.seconds <= 0 or args.n_envs < 1 or args.action_repeat < 1:
+        parser.error("--seconds must be above 0, --n-envs and --action-repeat at least 1")
+    params = RLParams(
+        budget=10**9, eval_every=10**9, n_envs=args.n_envs, action_repeat=args.action_repeat
+    )
+    print(
+        f"{args.task} {args.dims}D, {args.n_envs} agents per call, action repeat "
+        f"{args.action_repeat}, one torch thread"
+    )
     print("what                    action  agent-steps/s")
     for action in ("motor", "doa"):
         spec = RLSpec(args.task, args.dims, "ppo", action, 0, params)

@@ -35,9 +35,19 @@ def test_the_environment_rate_counts_agent_steps_per_second(monkeypatch):
     assert stepped == [(4, 2)] * 3  # the warm-up call, then the two timed ones
 
 
-@pytest.mark.parametrize("args", [["--seconds", "0"], ["--n-envs", "0"]])
+def test_with_action_repeat_the_rate_counts_simulation_steps(monkeypatch):
+    monkeypatch.setattr(throughput, "time", FakeClock())
+    spec = RLSpec("ca-gs", 2, "ppo", "motor", 0, RLParams(n_envs=4, action_repeat=3))
+    # the same two timed calls of 4 agents, each action held 3 steps: 24 simulation
+    # steps over 4 seconds (none of 4 fresh episodes ends within 9 steps)
+    assert throughput.environment_rate(spec, 2.5) == 2 * 4 * 3 / 4
+
+
+@pytest.mark.parametrize("args", [["--seconds", "0"], ["--n-envs", "0"], ["--action-repeat", "0"]])
 def test_bad_arguments_are_refused(args, capsys):
     with pytest.raises(SystemExit) as exit_:
         throughput.main(args)
     assert exit_.value.code == 2
-    assert "--seconds must be above 0 and --n-envs at least 1" in capsys.readouterr().err
+    assert "--seconds must be above 0, --n-envs and --action-repeat at least 1" in (
+        capsys.readouterr().err
+    )
