@@ -64,6 +64,7 @@ nav:
       - World presets: robustness/presets.md
       - The 2D CA-GS-RA generalization loss: robustness/generalization.md
       - Against reinforcement learning: rl-comparison/README.md
+      - Against reinforcement learning (the tuning protocol): rl-comparison/tuning.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
       - Multi-agent worlds (the model): multi-agent/model.md

@@ -1,0 +1,52 @@
+"""The tuning protocol's grid (docs/rl-comparison/tuning.md) is what
+experiments/rl-tuning.toml runs: the settings, the seeds no study uses, one budget."""
+
+from collections import Counter
+from pathlib import Path
+
+from fuzzyevo.experiment.grid import parse_experiment
+from fuzzyevo.rl import LEARNER_SETTINGS
+from fuzzyevo.world.presets import world_preset
+
+REPO = Path(__file__).resolve().parents[3]
+FILE = REPO / "experiments" / "rl-tuning.toml"
+PAGE = REPO / "docs" / "rl-comparison" / "tuning.md"
+GAMMAS = (0.99, 0.995, 0.999)
+
+
+def _setting(spec):
+    """(which hyperparameters, gamma, action repeat) of a learner run."""
+    chosen = dict(spec.rl.hyperparameters)
+    if chosen == LEARNER_SETTINGS[spec.algorithm]["sb3-defaults"]:
+        return ("sb3-defaults", chosen["gamma"], spec.rl.action_repeat)
+    assert set(chosen) == {"gamma"}, chosen  # the committed ones, but the discount
+    return ("committed", chosen["gamma"], spec.rl.action_repeat)
+
+
+def test_the_tuning_file_runs_the_pages_grid():
+    experiment = parse_experiment(FILE.read_text(), str(FILE))
+    runs = experiment.learner_runs
+    assert not experiment.specs or all(s.seed >= 100 for s in experiment.specs)
+    settings = {alg: Counter() for alg in ("ppo", "sac")}
+    for spec in runs:
+        assert (spec.task, spec.dims) == ("ca-gs-ra", 2)
+        assert spec.world == world_preset("paper")
+        assert (spec.rl.budget, spec.rl.eval_every, spec.rl.n_envs) == (1_966_080, 196_608, 16)
+        assert spec.seed in (100, 101)  # the study's are 0 to 9
+        settings[spec.algorithm][(*_setting(spec), spec.action, spec.seed)] += 1
+    ppo = {("committed", g, r) for g in GAMMAS for r in (1, 4)} | {("sb3-defaults", 0.99, 1)}
+    sac = {("committed", 0.99, 1), ("sb3-defaults", 0.99, 1)}
+    sac |= {("committed", g, 4) for g in GAMMAS}
+    for algorithm, expected in (("ppo", ppo), ("sac", sac)):
+        runs_of = settings[algorithm]
+        assert {key[:3] for key in runs_of} == expected
+        # every setting once per action and tuning seed
+        assert set(runs_of.values()) == {1} and len(runs_of) == 4 * len(expected)
+    assert len(runs) == 4 * (len(ppo) + len(sac)) == 48
+
+
+def test_the_page_states_the_files_numbers():
+    page = PAGE.read_text()
+    for said in ("**PPO**, 7 settings", "**SAC**, 5 settings", "1,966,080", "every 196,608"):
+        assert said in page
+    assert "The 48 runs" in page
