@@ -75,4 +75,5 @@ nav:
       - Multi-agent tasks (widening 1 measured): multi-agent/widening-output.md
       - Multi-agent tasks (widening 2, bottlenecks): multi-agent/widening-2.md
       - Multi-agent tasks (widening 2 measured): multi-agent/widening-2-output.md
+      - Multi-agent tasks (widening 3, corridors): multi-agent/widening-3.md
   - API reference: api.md
