@@ -140,6 +140,25 @@ def team_tasks() -> list[Task]:
             fitness=("distance", "runaway", "collision", "goal"),
             **{**common, "generator": "bottleneck"},  # type: ignore[arg-type]
         ),
+        # the third widening step (docs/multi-agent/widening-3.md): the same tasks over
+        # the corridor generator, two groups swapping sides through a corridor
+        Task(
+            "ca-gs-ma-corridor",
+            obstacles=True,
+            hazards=False,
+            hierarchy="ca-gs-aa",
+            description="two groups swap sides through a corridor (as ca-gs-ma)",
+            **{**common, "generator": "corridor"},  # type: ignore[arg-type]
+        ),
+        Task(
+            "ca-gs-ra-ma-corridor",
+            obstacles=True,
+            hazards=True,
+            hierarchy="ca-gs-ra-aa",
+            description="two groups swap sides through a corridor, past hazards (as ca-gs-ra-ma)",
+            fitness=("distance", "runaway", "collision", "goal"),
+            **{**common, "generator": "corridor"},  # type: ignore[arg-type]
+        ),
     ]
 
 

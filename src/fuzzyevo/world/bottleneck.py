@@ -21,6 +21,7 @@ Team-major like :func:`~fuzzyevo.world.teams.crossing`, and deterministic from t
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -87,11 +88,23 @@ def _group(rng: np.random.Generator, dims: int, m: int) -> list[np.ndarray]:
     return out
 
 
-def bottleneck_world(
-    rng: np.random.Generator, dims: int, world: WorldParams, k: int, hazards: bool
+#: The walls of a swap world for its dims and start-goal distance: centres, radii.
+Walls = Callable[[int, float], tuple[np.ndarray, np.ndarray]]
+
+
+def swap_world(
+    rng: np.random.Generator,
+    dims: int,
+    world: WorldParams,
+    k: int,
+    hazards: bool,
+    walls: Walls,
 ) -> list[Environment]:
-    """One team world of ``k`` agents (see the module): ``ceil(k / 2)`` agents on the
-    side ``x < 0``, the rest on ``x > 0``, goals the reflections of the starts."""
+    """One team world of ``k`` agents swapping sides across the plane ``x = 0``:
+    ``ceil(k / 2)`` agents on the side ``x < 0``, the rest on ``x > 0``, goals the
+    reflections of the starts, the obstacles ``walls(dims, D)``. Shared by the
+    bottleneck and the corridor (docs/multi-agent/widening-3.md), which differ only
+    in their walls, so that both draw their random numbers alike."""
     distance = rng.uniform(world.goal_distance_min, world.goal_distance_max)
     first = (k + 1) // 2
     starts = []
@@ -110,7 +123,7 @@ def bottleneck_world(
             pitch += rng.uniform(-1, 1) * world.heading_spread / 3
             pitch = max(-0.5 * math.pi, min(0.5 * math.pi, pitch))
         headings.append((yaw, pitch))
-    centers, radii = wall(dims, distance)
+    centers, radii = walls(dims, distance)
     hazard_centers: list[np.ndarray] = []
     hazard_radii: list[float] = []
     if hazards:
@@ -120,17 +133,33 @@ def bottleneck_world(
     return team_world(dims, starts, goals, headings, centers, radii, hazard_centers, hazard_radii)
 
 
-def bottleneck(
-    task: object, dims: int, world: WorldParams, rng: np.random.Generator
+def bottleneck_world(
+    rng: np.random.Generator, dims: int, world: WorldParams, k: int, hazards: bool
 ) -> list[Environment]:
-    """The ``bottleneck`` generator: 40 team worlds of ``world.agents`` agents, flat
-    (team-major); hazards if the task senses them. The wall is obstacles, so the
-    task must sense obstacles."""
+    """One team world of ``k`` agents (see the module): ``ceil(k / 2)`` agents on the
+    side ``x < 0``, the rest on ``x > 0``, goals the reflections of the starts."""
+    return swap_world(rng, dims, world, k, hazards, wall)
+
+
+def swap_generator(
+    task: object, dims: int, world: WorldParams, rng: np.random.Generator, walls: Walls
+) -> list[Environment]:
+    """40 swap worlds of ``world.agents`` agents, flat (team-major), with the task's
+    generator settings; hazards if the task senses them."""
     k = team_size(world)
     settings = dict(getattr(task, "generator_settings", ()))
     if settings:
         world = replace(world, **settings)
     hazards = bool(getattr(task, "hazards", False))
     return [
-        e for _ in range(STANDARD_COUNT) for e in bottleneck_world(rng, dims, world, k, hazards)
+        e for _ in range(STANDARD_COUNT) for e in swap_world(rng, dims, world, k, hazards, walls)
     ]
+
+
+def bottleneck(
+    task: object, dims: int, world: WorldParams, rng: np.random.Generator
+) -> list[Environment]:
+    """The ``bottleneck`` generator: 40 team worlds of ``world.agents`` agents, flat
+    (team-major); hazards if the task senses them. The wall is obstacles, so the
+    task must sense obstacles."""
+    return swap_generator(task, dims, world, rng, wall)

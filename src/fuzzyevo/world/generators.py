@@ -21,7 +21,8 @@ generator without it serves every request without one, and a request without one
 makes what it always made.
 
 Shipped: ``crossing`` (team worlds, :mod:`fuzzyevo.world.teams`), ``bottleneck`` (team
-worlds with a wall and one gap, :mod:`fuzzyevo.world.bottleneck`), ``standard`` (the
+worlds with a wall and one gap, :mod:`fuzzyevo.world.bottleneck`), ``corridor`` (team
+worlds with a corridor through a plate, :mod:`fuzzyevo.world.corridor`), ``standard`` (the
 task's standard environments: the paper's generator from
 the task's fixed seed; ``rng`` is not used; no count: they are 40) and ``resampled``
 (``count`` new environments, 40 by default, from the same generator and world
@@ -51,6 +52,7 @@ import numpy as np
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.registry import Registry
 from fuzzyevo.world.bottleneck import bottleneck
+from fuzzyevo.world.corridor import corridor
 from fuzzyevo.world.environment_files import EnvironmentSet, TaskLike, environment_set
 from fuzzyevo.world.environments import FOLDS, STANDARD_COUNT, Environment, generate
 from fuzzyevo.world.params import WorldParams
@@ -208,6 +210,7 @@ REGISTRY: Registry[Generator] = Registry(
         "resampled": resampled,
         "crossing": crossing,
         "bottleneck": bottleneck,
+        "corridor": corridor,
     },
     error=GeneratorError,
 )

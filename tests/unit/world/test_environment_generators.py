@@ -87,6 +87,7 @@ def test_a_name_is_registered_once(registry):
         registry.unregister_environment_generator("standard")
     assert registry.generator_names() == [
         "bottleneck",
+        "corridor",
         "crossing",
         "resampled",
         "ring",
