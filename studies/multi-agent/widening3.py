@@ -1,0 +1,108 @@
+"""The third widening step of the multi-agent search, conflicting swaps through a
+corridor, measured against the acceptance criteria: docs/multi-agent/widening-3.md
+(committed before the worlds were built) states the step, and
+docs/multi-agent/criteria.md the criteria, unchanged. No evolution.
+
+    export NUMBA_NUM_THREADS=1
+    python studies/multi-agent/widening3.py > docs/multi-agent/widening-3-output.md
+
+Per task (``ca-gs-ma-corridor``, ``ca-gs-ra-ma-corridor``: the corridor generator's 40
+standard team worlds), dims (2, 3) and K (4 first, then 8), fusion center-of-sums,
+the shipped primitives: criteria.py's five measures (its ``evaluate``), over the
+hierarchies of studies/multi-agent/corridor/ (the shipped hierarchies with the
+hand-made composites written for the corridor as their examples).
+
+``python studies/multi-agent/widening3.py 4`` measures K = 4 only (and ``8`` K = 8
+only), for when the whole would not fit the time: the decision needs both.
+
+The decision rule (widening-3.md): a task qualifies in a dims if it meets every
+criterion for K = 4 and K = 8; the step qualifies if some task qualifies in 2D and
+some task in 3D.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from criteria import TEAM_SIZES, evaluate  # noqa: E402
+from widening import table, verdicts  # noqa: E402
+
+from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
+from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
+
+STUDY = HERE / "corridor"
+#: the corridor task -> its hierarchy (with the hand-made composite as example)
+HIERARCHIES = {
+    "ca-gs-ma-corridor": "ca-gs-aa-corridor",
+    "ca-gs-ra-ma-corridor": "ca-gs-ra-aa-corridor",
+}
+#: what comes next if the step does not qualify (widening-3.md's decision rule)
+NEXT = (
+    " (the next step is candidate 4, a sensor that tells a passage from a wall, "
+    "stated before it runs)."
+)
+
+
+def decide(results: dict[tuple[str, int, int], dict[str, object]]) -> list[str]:
+    """The summary table and the decision rule's verdict, as Markdown lines."""
+    lines = ["## Summary\n", "| task | dims | K | every criterion | missed |"]
+    lines.append("|---|---|---|---|---|")
+    for (name, dims, k), r in results.items():
+        missed = [c for c, v in verdicts(r).items() if not v]
+        every = "no" if missed else "yes"
+        lines.append(f"| {name} | {dims} | {k} | {every} | {'; '.join(missed) or '-'} |")
+    measured = {k for _, _, k in results}
+    lines.append("\n## The decision rule\n")
+    if measured != set(TEAM_SIZES):
+        lines.append(
+            f"Measured here: K = {', '.join(map(str, sorted(measured)))} only; the rule "
+            f"needs K = {' and '.join(map(str, TEAM_SIZES))}."
+        )
+        return lines
+    passing = [
+        (name, dims)
+        for name in HIERARCHIES
+        for dims in (2, 3)
+        if all(all(verdicts(results[name, dims, k]).values()) for k in TEAM_SIZES)
+    ]
+    ok = any(d == 2 for _, d in passing) and any(d == 3 for _, d in passing)
+    where = ", ".join(f"{n} {d}D" for n, d in passing) or "none"
+    lines.append(
+        f"Qualifying tasks: {where}; the step {'qualifies' if ok else 'does not qualify'}"
+        + ("." if ok else NEXT)
+    )
+    return lines
+
+
+def main(sizes: tuple[int, ...]) -> None:
+    started = time.perf_counter()
+    print("# The third widening step (corridors) against the acceptance criteria\n")
+    print("Made by `python studies/multi-agent/widening3.py` with `NUMBA_NUM_THREADS=1`")
+    print("(its docstring says what is measured); the step: docs/multi-agent/widening-3.md;")
+    print("criteria: docs/multi-agent/criteria.md, unchanged. No evolution.\n", flush=True)
+    results = {}
+    for k in sizes:
+        for name, file in HIERARCHIES.items():
+            task = get_task(name)
+            tree = resolve_hierarchy(STUDY / f"{file}.toml")
+            for dims in (2, 3):
+                begun = time.perf_counter()
+                r = evaluate(task, dims, k, tree)
+                results[name, dims, k] = r
+                print(f"## {name} {dims}D, K = {k} (`{tree.name}`)\n")
+                print("\n".join(table(r)))
+                print(f"({time.perf_counter() - begun:.0f} s)\n", flush=True)
+    print("\n".join(decide(results)))
+    print(f"\nCompute: {time.perf_counter() - started:.0f} s on this machine, one thread.")
+
+
+if __name__ == "__main__":
+    chosen = tuple(int(a) for a in sys.argv[1:]) or TEAM_SIZES
+    if not set(chosen) <= set(TEAM_SIZES):
+        sys.exit(f"widening3.py: K must be among {TEAM_SIZES}, not {chosen}")
+    main(chosen)
