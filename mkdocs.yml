@@ -76,4 +76,5 @@ nav:
       - Multi-agent tasks (widening 2, bottlenecks): multi-agent/widening-2.md
       - Multi-agent tasks (widening 2 measured): multi-agent/widening-2-output.md
       - Multi-agent tasks (widening 3, corridors): multi-agent/widening-3.md
+      - Multi-agent tasks (widening 3 measured): multi-agent/widening-3-output.md
   - API reference: api.md
