@@ -54,8 +54,18 @@ nav:
   - Quickstart: quickstart.md
   - Concepts: concepts.md
   - Tutorial: tutorial.md
-  - Commands: commands.md
+  - Reference:
+      - The command line at a glance: cli.md
+      - Commands: commands.md
+      - File formats: formats.md
+      - Worlds, tasks and behaviors: worlds.md
+      - Extending fuzzyevo: extending.md
+      - Experiments: experiments.md
+      - Grammars and the mapping: grammars.md
+      - Gymnasium environments: gymnasium.md
+      - Performance: performance.md
   - Architecture: architecture.md
+  - Development: development.md
   - Studies:
       - The paper reproduced: reference-run/README.md
       - The paper reproduced (compact world): reference-run-compact/README.md

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 import pytest
-from repo import REPO
+from repo import README_PAGES, REPO
 
 DOCS = REPO / "docs"
 HOOK = DOCS / "site_hooks" / "commands.py"
@@ -62,7 +62,8 @@ def test_the_commands_page_is_generated_not_written():
     assert "## `fuzzyevo" not in page, "the reference is generated at build time"
 
 
-# Shell lines of the site that no README test runs, and the test here that runs them.
+# Shell lines of the site that no test of README_PAGES (tests/e2e/test_readme.py) runs,
+# and the test here that runs them.
 RUN_HERE = {
     '.venv/bin/python -m pytest -m "not slow" -n 2': "test_the_fast_tier_selects_no_slow_test",
     '.venv/bin/pip install -e ".[docs]" && .venv/bin/mkdocs build --strict': (
@@ -71,27 +72,37 @@ RUN_HERE = {
 }
 
 
-# The site's reference pages. The tutorial's lines are run by tests/e2e/test_tutorial.py;
-# the study pages' lines are the studies' own commands (minutes to hours each): they
-# are run outside CI, and what they made is committed with its digest beside them.
+# The site's reference pages (the README's reference moved to those of README_PAGES,
+# whose lines tests/e2e/test_readme.py runs). The tutorial's lines are run by
+# tests/e2e/test_tutorial.py; the study pages' lines are the studies' own commands (minutes
+# to hours each): they are run outside CI, and what they made is committed with its
+# digest beside them.
 REFERENCE_PAGES = (
     "index.md",
     "quickstart.md",
     "concepts.md",
+    "cli.md",
     "commands.md",
+    "formats.md",
+    "worlds.md",
+    "extending.md",
+    "experiments.md",
+    "grammars.md",
+    "gymnasium.md",
+    "performance.md",
     "architecture.md",
+    "development.md",
     "api.md",
 )
 
 
 def test_every_shell_line_of_the_site_is_run_by_a_test():
-    readme = (REPO / "README.md").read_text()
-    readme_lines = set(_shell_lines(readme))
+    tested = {line for name in README_PAGES for line in _shell_lines((REPO / name).read_text())}
     seen = 0
     for name in REFERENCE_PAGES:
         for line in _shell_lines((DOCS / name).read_text()):
             seen += 1
-            assert line in readme_lines or line in RUN_HERE, (
+            assert line in tested or line in RUN_HERE, (
                 f"docs/{name}: {line!r} is run by no test"
             )
     assert seen >= len(RUN_HERE)
@@ -103,6 +114,9 @@ def test_every_page_of_the_site_is_in_its_menu_or_reached_from_one():
     config = (REPO / "mkdocs.yml").read_text()
     for name in REFERENCE_PAGES:
         assert f": {name}" in config, name
+    # the pages the README's reference moved to are pages of the menu too
+    moved = {name.removeprefix("docs/") for name in README_PAGES if name.startswith("docs/")}
+    assert moved <= set(REFERENCE_PAGES), moved - set(REFERENCE_PAGES)
 
 
 @pytest.mark.slow

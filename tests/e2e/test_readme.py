@@ -1,5 +1,7 @@
-"""Every command and example a user can copy from the README runs, and does what the
-README says.
+"""Every command and example a user can copy from the README, or from the site's pages
+its reference moved to (:data:`repo.README_PAGES`), runs and does what the page says.
+The pages are read as one text: a command moved from one page to another stays
+tested, and a command on any of them that no test runs fails a test here.
 
 * Fenced blocks carry a language: ``sh`` lines run as shell commands (through
   :data:`SHELL`, which must name each one), ``python`` blocks run, ``toml`` blocks are
@@ -31,7 +33,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from repo import REPO
+from repo import README_PAGES, REPO
 
 from fuzzyevo.behaviors import tasks
 from fuzzyevo.behaviors.catalog import catalog, output_names
@@ -41,7 +43,11 @@ from fuzzyevo.fuzzy.language import parse_phenotype, parse_ruleset
 from fuzzyevo.ge.grammar import parse_grammar
 from fuzzyevo.world import generators, sensors
 
-README = (REPO / "README.md").read_text(encoding="utf-8")
+#: each page's text, by its path in the repository
+PAGES = {name: (REPO / name).read_text(encoding="utf-8") for name in README_PAGES}
+README = PAGES["README.md"]
+#: the pages as one text (a command or table row is found wherever it moved)
+TEXT = "\n".join(PAGES.values())
 BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.MULTILINE | re.DOTALL)
 LANGUAGES = {"sh", "python", "toml", "rules", "bnf", "phenotype", "text"}
 DATA = REPO / "src" / "fuzzyevo" / "behaviors" / "data"
@@ -55,8 +61,18 @@ TEST_JOB = (
 )
 
 
+def page_blocks(language: str) -> list[tuple[str, str]]:
+    """(page, body) of every fenced block in ``language``, page by page."""
+    return [
+        (name, body)
+        for name, text in PAGES.items()
+        for lang, body in BLOCK.findall(text)
+        if lang == language
+    ]
+
+
 def blocks(language: str) -> list[str]:
-    return [body for lang, body in BLOCK.findall(README) if lang == language]
+    return [body for _, body in page_blocks(language)]
 
 
 def shell_lines() -> list[str]:
@@ -70,21 +86,29 @@ def shell_lines() -> list[str]:
 
 
 def test_every_fenced_block_says_what_it_is():
-    found = BLOCK.findall(README)
+    found = [block for text in PAGES.values() for block in BLOCK.findall(text)]
     assert len(found) >= 10
     assert {lang for lang, _ in found} <= LANGUAGES, {lang for lang, _ in found}
 
 
+def test_the_readme_is_a_newcomers_page():
+    """Issue 25: the README is what a newcomer reads first and links the site's pages
+    for the rest; it does not grow back into the reference."""
+    assert README.count("\n") < 300
+    for name in README_PAGES[1:]:
+        assert f"]({name})" in README, f"the README does not link {name}"
+
+
 def test_rules_blocks_parse():
     assert len(blocks("rules")) >= 2
-    for body in blocks("rules"):
-        assert parse_ruleset(body, "README").rules
+    for page, body in page_blocks("rules"):
+        assert parse_ruleset(body, page).rules
 
 
 def test_bnf_blocks_parse():
     assert len(blocks("bnf")) >= 2
-    for body in blocks("bnf"):
-        assert parse_grammar(body, "README").productions
+    for page, body in page_blocks("bnf"):
+        assert parse_grammar(body, page).productions
 
 
 def test_phenotype_blocks_parse():
@@ -109,15 +133,15 @@ def test_toml_blocks_are_experiment_files(tmp_path):
 def test_python_blocks_run(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert blocks("python")
-    for body in blocks("python"):
+    for page, body in page_blocks("python"):
         output = io.StringIO()
         # the examples register tasks, sensors and generators: undone after each, so
         # that no later test in this process meets them
         with contextlib.ExitStack() as undo, contextlib.redirect_stdout(output):
             for registry in REGISTRIES:
                 undo.enter_context(registry.restoring())
-            exec(compile(body, "README.md", "exec"), {"__name__": "readme"})
-        assert output.getvalue().strip(), "each example prints what it shows"
+            exec(compile(body, page, "exec"), {"__name__": "readme"})
+        assert output.getvalue().strip(), f"{page}: each example prints what it shows"
 
 
 # ---------------------------------------------------------------- shell blocks
@@ -273,8 +297,8 @@ SHELL = {
 
 @pytest.mark.slow
 def test_the_throughput_command_runs(capsys):
-    """The README's throughput command (timed for 0.2 s a rate, not 10), and the
-    README's table names every rate it prints, with a number."""
+    """The throughput command (timed for 0.2 s a rate, not 10), and the table beside it
+    (docs/gymnasium.md) names every rate it prints, with a number."""
     pytest.importorskip("stable_baselines3")
     from fuzzyevo.rl import throughput
 
@@ -285,11 +309,11 @@ def test_the_throughput_command_runs(capsys):
     assert len(rows) == 8
     for row in rows:
         what, action = row[:24].strip(), row[24:32].strip()
-        quoted = re.search(rf"^\| {re.escape(what)} \| {action} \| [\d,]+ \|$", README, re.M)
-        assert quoted, f"the README's throughput table has no row {what!r} {action!r}"
+        quoted = re.search(rf"^\| {re.escape(what)} \| {action} \| [\d,]+ \|$", TEXT, re.M)
+        assert quoted, f"the throughput table has no row {what!r} {action!r}"
 
 
-def test_every_shell_line_of_the_readme_is_run_here():
+def test_every_shell_line_of_the_readme_and_its_pages_is_run_here():
     assert set(shell_lines()) == set(SHELL), set(shell_lines()) ^ set(SHELL)
     names = {name for name in globals() if name.startswith("test_")}
     assert set(SHELL.values()) <= names
@@ -306,7 +330,7 @@ TABLE_ROW = re.compile(r"^\| `(fuzzyevo [^`]*)` \|", re.MULTILINE)
 
 
 def table_rows() -> list[str]:
-    return TABLE_ROW.findall(README)
+    return TABLE_ROW.findall(TEXT)
 
 
 def _options(text: str) -> set[str]:
@@ -874,7 +898,7 @@ def test_reproduce_options(line, tmp_path, capsys, monkeypatch, request):
 
 INLINE_COMMAND = re.compile(r"`((?:fuzzyevo|python -m) [^`]+)`")
 
-#: Every command quoted inline in the README's prose, and the test here that runs it.
+#: Every command quoted inline in the pages' prose, and the test here that runs it.
 INLINE = {
     (
         "fuzzyevo simulate ca-gs-ra --dims 2 --rules docs/media/ca-gs-ra-2d-full-evolved.rules "
@@ -918,7 +942,7 @@ def test_the_opening_animation_command(tmp_path, capsys):
 
 
 def test_every_inline_command_is_run_here():
-    quoted = {c for c in INLINE_COMMAND.findall(README) if not c.startswith("fuzzyevo.")}
+    quoted = {c for c in INLINE_COMMAND.findall(TEXT) if not c.startswith("fuzzyevo.")}
     table = {row for row in table_rows()}
     assert quoted - table == set(INLINE), (quoted - table) ^ set(INLINE)
     names = {name for name in globals() if name.startswith("test_")}

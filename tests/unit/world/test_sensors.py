@@ -434,7 +434,7 @@ def test_bad_sensors_are_one_clear_error(registered):
     assert [s.name for s in sensors.user_sensors()] == ["obstacle-proximity"]
 
 
-def test_readme_documents_the_users_sensor():
-    readme = (REPO / "README.md").read_text()
-    assert "## Your own sensors" in readme
-    assert "register_sensor" in readme
+def test_the_docs_document_the_users_sensor():
+    page = (REPO / "docs" / "extending.md").read_text()  # moved from the README (issue 25)
+    assert "## Your own sensors" in page
+    assert "register_sensor" in page
