@@ -4,11 +4,14 @@ The page ``commands.md`` holds the line ``<!-- fuzzyevo-commands -->``; at build
 it is replaced by one section per subcommand (its help, usage and every argument with
 its help, choices and default), read from :func:`fuzzyevo.cli.build_parser`. So the
 reference cannot drift from the command line: a new option appears on the next build.
+Also, inline code drops the backslash of a table's escaped pipe (``\\|``), which
+Python-Markdown keeps.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 from typing import Any
 
 MARKER = "<!-- fuzzyevo-commands -->"
@@ -59,3 +62,13 @@ def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
     if MARKER in markdown:
         return markdown.replace(MARKER, command_reference())
     return markdown
+
+
+#: an inline code span (fenced blocks' code elements carry a class attribute)
+_CODE_SPAN = re.compile(r"<code>([^<]*)</code>")
+
+
+def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
+    """A table cell's code writes a pipe as ``\\|`` (GitHub's tables need it, even in
+    code); Python-Markdown keeps the backslash inside code, so the site drops it."""
+    return _CODE_SPAN.sub(lambda m: "<code>" + m.group(1).replace("\\|", "|") + "</code>", html)

@@ -102,9 +102,7 @@ def test_every_shell_line_of_the_site_is_run_by_a_test():
     for name in REFERENCE_PAGES:
         for line in _shell_lines((DOCS / name).read_text()):
             seen += 1
-            assert line in tested or line in RUN_HERE, (
-                f"docs/{name}: {line!r} is run by no test"
-            )
+            assert line in tested or line in RUN_HERE, f"docs/{name}: {line!r} is run by no test"
     assert seen >= len(RUN_HERE)
     ci = (REPO / ".ci" / "run").read_text()
     assert '.venv/bin/pip install -e ".[docs]"' in ci and "mkdocs build --strict" in ci
@@ -159,3 +157,6 @@ def test_the_site_builds_strictly(tmp_path):
     assert "fuzzyevo simulate" in commands and "--world-preset" in commands
     api = (tmp_path / "api" / "index.html").read_text()
     assert "Controller" in api
+    # the command table's escaped pipes (GitHub needs them in code) read as pipes
+    cli = (tmp_path / "cli" / "index.html").read_text()
+    assert "--notation auto|paper|ponyge2" in cli and "\\|" not in cli
