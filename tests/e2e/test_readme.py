@@ -14,7 +14,8 @@ tested, and a command on any of them that no test runs fails a test here.
 
 The README's main job runs literally, in a copy of the repository with a new virtual
 environment and an empty numba cache (what a new user does), and its results must
-equal the committed digest of the quick grid to the last bit.
+equal the committed digest of the quick grid to the last bit; what it prints at the end
+is what the README shows (the times aside).
 """
 
 from __future__ import annotations
@@ -188,6 +189,11 @@ def main_job(tmp_path_factory):
     return root, result, time.time() - started
 
 
+def _untimed(text: str) -> str:
+    """Output with its times (every decimal number) blanked: runs and paths stay."""
+    return re.sub(r"\d+\.\d+", "T", text)
+
+
 @pytest.mark.slow
 def test_the_main_job_runs_in_a_clean_copy_from_a_cold_cache(main_job):
     root, result, seconds = main_job
@@ -199,6 +205,10 @@ def test_the_main_job_runs_in_a_clean_copy_from_a_cold_cache(main_job):
     assert statuses == {"done": 57}
     report = (root / "results" / "quick" / "report.md").read_text()
     assert "## The paper's claims against this run" in report
+    # what the README shows it prints at the end (after pip's output), the times aside
+    shown = re.search(r"### What it prints\n.*?```text\n(.*?)```", README, re.S)
+    assert shown, "the README shows what the main job prints"
+    assert _untimed(result.stdout).endswith(_untimed(shown.group(1))), result.stdout[-2000:]
     print(f"main job from a clean copy and a cold cache: {seconds:.0f} s")
 
 
