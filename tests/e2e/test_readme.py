@@ -929,7 +929,52 @@ INLINE = {
     "fuzzyevo bench --evolution": "test_table_examples",
     "fuzzyevo environments TASK --dims 2 --out walls.json": "test_table_examples",
     "fuzzyevo simulate ca-gs --dims 3 --why": "test_table_examples",
+    "fuzzyevo bench --breakdown hierarchy_ca_gs_ra_2d hierarchy_ca_gs_ra_3d": (
+        "test_the_breakdown_command"
+    ),
+    "python -m fuzzyevo.rl.throughput --seconds 5 --action-repeat 4": (
+        "test_the_throughput_command_with_action_repeat"
+    ),
 }
+
+
+@pytest.mark.slow
+def test_the_breakdown_command(monkeypatch, capsys):
+    """The breakdown prints, per case, the whole step as a share of the reference loop
+    and a line per piece. Its doubled copies of the loop take minutes to compile
+    (tests/unit/cli/test_bench_breakdown.py holds one to the loop, to the bit); here
+    every copy is the loop itself."""
+    import fuzzyevo.bench_breakdown as breakdown
+    from fuzzyevo.world import sensors
+    from fuzzyevo.world.episode import user_kernels
+
+    monkeypatch.setattr(
+        breakdown, "kernel_with", lambda piece: user_kernels(sensors.user_sensors())
+    )
+    command = next(c for c in INLINE if "--breakdown" in c).split()
+    assert main([*command[1:], "--repeats", "1"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    heads = [line for line in out if "ns per agent-step" in line]
+    assert [h.split(",")[0] for h in heads] == command[3:]
+    assert all("of the reference loop" in h for h in heads)
+    pieces = [line.split()[0] for line in out if line.startswith("  ")]
+    assert pieces == [*breakdown.PIECES, "control", "unnamed"] * 2  # "control bookkeeping"
+
+
+@pytest.mark.slow
+def test_the_throughput_command_with_action_repeat(capsys):
+    """The throughput command with action repeat (0.2 s a rate): its header says so and
+    it prints every rate."""
+    pytest.importorskip("stable_baselines3")
+    from fuzzyevo.rl import throughput
+
+    words = next(c for c in INLINE if "--action-repeat" in c).split()
+    assert words[:3] == ["python", "-m", "fuzzyevo.rl.throughput"]
+    args = words[3:]
+    args[args.index("--seconds") + 1] = "0.2"
+    assert throughput.main(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "action repeat 4" in lines[0] and len(lines) == 10
 
 
 @pytest.mark.slow
