@@ -4,8 +4,8 @@ Figures are agent-steps or inferences per second; each is the median over
 ``repeats`` timed calls after one untimed call that compiles (or loads) the kernel.
 Everything runs in the ``compact`` world (:data:`BENCH_WORLD`), so the figures stay
 comparable with those measured before the ``paper`` preset became the default
-(``paper`` episodes are about five times longer; the README compares the cost of a
-step in the two reference grids).
+(``paper`` episodes are about five times longer; docs/performance.md compares the cost
+of a step in the two reference grids).
 """
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None
         "--world-preset",
         choices=list(PRESETS),
         default=DEFAULT_PRESET,
-        help=f"the world (default {DEFAULT_PRESET}; see the README's presets)",
+        help=f"the world (default {DEFAULT_PRESET}; see docs/worlds.md, World presets)",
     )
     if overrides:
         p.add_argument(
@@ -185,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--notation",
         choices=["auto", "paper", "ponyge2"],
         default="auto",
-        help="how to read the grammar (default: auto, see the README)",
+        help="how to read the grammar (default: auto, see docs/grammars.md)",
     )
     p.add_argument(
         "--wrapping",

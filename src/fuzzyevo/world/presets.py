@@ -13,8 +13,8 @@ reaching the goal (+150) costs about 10 points of dense penalty. ``compact`` is 
 world of the first reference runs: about 110 steps an episode, so fitness is nearly
 three-valued (about 149 at the goal, -45 to 0 on a timeout, about -150 on a collision).
 
-How ``paper`` was calibrated (before any evolution ran in it; see the README's
-"Worlds, tasks and behaviors"): the geometry is ``compact``'s (the same generator
+How ``paper`` was calibrated (before any evolution ran in it; see
+docs/worlds.md, "World presets"): the geometry is ``compact``'s (the same generator
 settings, so the same 40 standard environments of every task), and time is dilated
 by a factor of 0.19: speeds x 0.19, the turn rate x 0.19, the speed change x 0.19^2,
 the sensors' horizons (in steps) / 0.19, so a trajectory keeps its shape and takes
