@@ -50,3 +50,43 @@ def test_the_page_states_the_files_numbers():
     for said in ("**PPO**, 7 settings", "**SAC**, 5 settings", "1,966,080", "every 196,608"):
         assert said in page
     assert "The 48 runs" in page
+
+
+def _choice_module():
+    import importlib.util
+    import sys
+
+    path = REPO / "studies" / "rl" / "tuning_choice.py"
+    spec = importlib.util.spec_from_file_location("tuning_choice", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_choice_takes_the_best_mean_validation_and_ties_to_the_first_listed():
+    choice = _choice_module()
+    tried = [
+        choice.Tried("a", 0, (140.0, 142.0), 2),
+        choice.Tried("b", 1, (141.0, 141.0 + 5e-10), 2),  # the same mean within 1e-9
+        choice.Tried("c", 2, (139.0, 140.0), 2),
+    ]
+    assert choice.choose(tried).block == "a"
+    assert choice.choose([tried[2], tried[1]]).block == "b"
+    # nothing is chosen while a setting's runs are unfinished
+    assert choice.choose([*tried, choice.Tried("d", 3, (150.0,), 2)]) is None
+    assert choice.choose([]) is None
+
+
+def test_the_choice_reads_the_tuning_file_in_its_order(tmp_path):
+    """Over an empty database: every learner and action, every setting in the file's
+    order, none decided."""
+    from fuzzyevo.store import Store
+
+    db = tmp_path / "tuning.db"
+    Store(db).close()
+    found = _choice_module().settings(str(db), str(FILE))
+    assert set(found) == {(a, b) for a in ("ppo", "sac") for b in ("motor", "doa")}
+    assert [t.block for t in found["ppo", "motor"]][-1] == "sb3-defaults, repeat 1"
+    assert len(found["ppo", "doa"]) == 7 and len(found["sac", "doa"]) == 5
+    assert all(not t.validation and t.planned == 2 for ts in found.values() for t in ts)
