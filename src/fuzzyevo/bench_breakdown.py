@@ -107,14 +107,11 @@ def kernel_with(piece: str) -> Any:
     return _rebound(run_range, step_episodes=_rebound(step_episodes, **loop))
 
 
-def _median_seconds(work: Callable[[], Any], repeats: int) -> float:
+def _seconds(work: Callable[[], Any]) -> float:
+    """One timed call (every copy has run once already: its episodes were checked)."""
+    started = time.perf_counter()
     work()
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        work()
-        times.append(time.perf_counter() - started)
-    return float(np.median(times))
+    return time.perf_counter() - started
 
 
 def breakdown(
@@ -161,7 +158,7 @@ def breakdown(
     samples: dict[str, list[float]] = {name: [] for name in works}
     for _ in range(repeats):
         for name, work in works.items():
-            samples[name].append(_median_seconds(work, 1))
+            samples[name].append(_seconds(work))
     reference_rate = reference_steps / float(np.median(samples.pop("reference")))
     ns = {name: float(np.median(s)) * 1e9 / agent_steps for name, s in samples.items()}
     return derive(ns), reference_rate

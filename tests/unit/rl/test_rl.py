@@ -246,21 +246,27 @@ def test_the_report_has_the_learner_section(tmp_path):
     assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d.png").exists()
 
 
-@pytest.mark.slow
-def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
-    experiment = parse_experiment(TINY.replace('actions = ["motor", "doa"]', 'actions = ["doa"]'))
-    whole = tmp_path / "whole.db"
-    run_experiment(experiment, str(whole), workers=1)
+def _kill_after_the_first_checkpoint(monkeypatch):
+    """Make the store's second checkpoint write a kill; returns the real writer."""
     original = Store.save_progress
     calls = []
 
-    def killed(self, *args, **kwargs):  # the kill comes after the first checkpoint
+    def killed(self, *args, **kwargs):
         if calls:
             raise KeyboardInterrupt
         calls.append(1)
         return original(self, *args, **kwargs)
 
     monkeypatch.setattr(Store, "save_progress", killed)
+    return original
+
+
+@pytest.mark.slow
+def test_a_killed_run_resumes_to_the_run_never_killed(tmp_path, monkeypatch):
+    experiment = parse_experiment(TINY.replace('actions = ["motor", "doa"]', 'actions = ["doa"]'))
+    whole = tmp_path / "whole.db"
+    run_experiment(experiment, str(whole), workers=1)
+    original = _kill_after_the_first_checkpoint(monkeypatch)
     parts = tmp_path / "parts.db"
     assert run_experiment(experiment, str(parts), workers=1).interrupted
     with sqlite3.connect(parts) as connection:
@@ -302,16 +308,7 @@ def test_a_run_with_action_repeat_counts_simulation_steps_and_resumes_to_the_bit
     )
     whole = tmp_path / "whole.db"
     run_experiment(experiment, str(whole), workers=1)
-    original = Store.save_progress
-    calls = []
-
-    def killed(self, *args, **kwargs):
-        if calls:
-            raise KeyboardInterrupt
-        calls.append(1)
-        return original(self, *args, **kwargs)
-
-    monkeypatch.setattr(Store, "save_progress", killed)
+    original = _kill_after_the_first_checkpoint(monkeypatch)
     parts = tmp_path / "parts.db"
     assert run_experiment(experiment, str(parts), workers=1).interrupted
     monkeypatch.setattr(Store, "save_progress", original)
