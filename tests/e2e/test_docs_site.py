@@ -120,25 +120,24 @@ def test_every_page_of_the_site_is_in_its_menu_or_reached_from_one():
 @pytest.mark.slow
 def test_the_fast_tier_selects_no_slow_test():
     """The quickstart's fast tier, collected (running it inside the suite would run the
-    suite twice): it selects tests, and none of them is marked slow."""
-
-    def collect(*options: str) -> str:
-        result = subprocess.run(
-            [sys.executable, "-m", "pytest", "--collect-only", *options],
-            cwd=REPO,
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
-        assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
-        return result.stdout
-
-    ids = {line for line in collect("-m", "not slow", "-n", "2").splitlines() if "::" in line}
-    chosen = {line for line in collect("-m", "not slow").splitlines() if "::" in line}
-    marked = {line for line in collect("-m", "slow").splitlines() if "::" in line}
-    assert ids == chosen and len(chosen) > 100
-    assert marked, "some tests are marked slow"
-    assert not chosen & marked
+    suite twice): it selects tests and leaves the slow ones out. One collection: its
+    summary counts both (pytest's own -m is what keeps a marked test out)."""
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-m", "not slow"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    chosen = {line for line in result.stdout.splitlines() if "::" in line}
+    summary = re.search(r"(\d+)/(\d+) tests collected \((\d+) deselected\)", result.stdout)
+    assert summary, result.stdout[-500:]
+    selected, total, deselected = map(int, summary.groups())
+    assert selected == len(chosen) > 100 and total == selected + deselected
+    assert deselected > 0, "some tests are marked slow"
+    slow = [line for line in chosen if "test_the_main_job_runs_in_a_clean_copy" in line]
+    assert not slow, slow
 
 
 @pytest.mark.slow

@@ -1,6 +1,8 @@
 """docs/tutorial.md, run as a reader would: every file block saved under its name, every
 command and Python block run in order, each in a fresh process, in one fresh directory,
-and the first of them from an empty numba cache (a reader's first command compiles).
+with the suite's numba cache (a reader's first run from an empty cache, and what it
+says while it compiles, are tests/e2e/test_first_run.py's and the main job's: compiling
+every kernel once more here cost CI minutes and tested nothing new).
 
 Outputs are pinned where they are deterministic (the simulations' tables, the grammar);
 where they hold times or paths, the test checks what they say."""
@@ -11,7 +13,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -39,22 +40,20 @@ def test_every_block_is_a_file_a_command_or_python():
         assert language in ("sh", "python") or FILE.match(body), body[:60]
 
 
-def _reader_environment(cache: Path) -> dict[str, str]:
-    """This checkout's package, the installed `fuzzyevo` command, and a numba cache of
-    the reader's own (empty at the first command)."""
+def _reader_environment() -> dict[str, str]:
+    """This checkout's package and the installed `fuzzyevo` command."""
     environment = dict(os.environ)
     environment["PYTHONPATH"] = os.pathsep.join(
         [str(SOURCE), *filter(None, [os.environ.get("PYTHONPATH")])]
     )
-    environment["NUMBA_CACHE_DIR"] = str(cache)
     environment["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), environment["PATH"]])
     return environment
 
 
-def run_tutorial(directory: Path, cache: Path) -> list[tuple[str, str]]:
+def run_tutorial(directory: Path) -> list[tuple[str, str]]:
     """Every step of the tutorial in ``directory``: (command line or "python", stdout)."""
     outputs: list[tuple[str, str]] = []
-    environment = _reader_environment(cache)
+    environment = _reader_environment()
     for language, body in steps():
         named = FILE.match(body)
         if named:
@@ -124,11 +123,6 @@ def check_outputs(outputs: list[tuple[str, str]], directory: Path) -> None:
 
 @pytest.mark.slow
 def test_the_tutorial_runs_from_start_to_end(tmp_path):
-    cache = tmp_path / "numba-cache"  # empty: the first command compiles from nothing
-    cache.mkdir()
     directory = tmp_path / "reader"
     directory.mkdir()
-    outputs = run_tutorial(directory, cache)
-    assert any(cache.rglob("*.nbi")), "the first command did not fill the empty cache"
-    check_outputs(outputs, directory)
-    shutil.rmtree(cache, ignore_errors=True)
+    check_outputs(run_tutorial(directory), directory)

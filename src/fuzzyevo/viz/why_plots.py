@@ -18,6 +18,7 @@ import numpy as np
 
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.viz.files import check_output, write_via_temporary
+from fuzzyevo.viz.movies import write_movie
 from fuzzyevo.viz.paths import params_caption
 from fuzzyevo.viz.scenes import Scene, scenes, team_summary
 from fuzzyevo.world.environments import Environment
@@ -254,7 +255,6 @@ def animate(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib import animation
 
     suffix = Path(path).suffix.lower()
     if suffix not in ANIMATION_FORMATS:
@@ -312,7 +312,7 @@ def animate(
     caption = figure.suptitle("", fontsize=9)
     figure.tight_layout(rect=(0, 0, 1, 0.95))  # room for the caption
 
-    def update(frame: int) -> list[Any]:
+    def update(frame: int) -> None:
         t = times[frame]
         for k, trail, agent, a, b in trails:
             upto = min(t, int(rec.steps[k]))
@@ -326,20 +326,12 @@ def animate(
             agent.set_color(behavior_color(d))
         cursor.set_xdata([min(t, max(steps0 - 1, 0))] * 2)
         caption.set_text((heading + ", " if heading else "") + f"step {t}")
-        return [*(x for _, trail, agent, _, _ in trails for x in (trail, agent)), cursor, caption]
 
-    movie = animation.FuncAnimation(figure, update, frames=len(times), blit=False)
-    if suffix == ".gif":
-        writer: Any = animation.PillowWriter(fps=fps)
-    else:
-        import imageio_ffmpeg  # type: ignore[import-untyped]
-
-        matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
-        writer = animation.FFMpegWriter(
-            fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"]
-        )
+    moving = [x for _, trail, agent, _, _ in trails for x in (trail, agent)] + [cursor, caption]
     write_via_temporary(
-        Path(path), "", lambda temporary: movie.save(str(temporary), writer=writer, dpi=80)
+        Path(path),
+        "",
+        lambda temporary: write_movie(temporary, figure, moving, update, len(times), fps, dpi=80),
     )
     plt.close(figure)
     return len(times)

@@ -347,6 +347,7 @@ IF goal-dir-phi IS SMALL_DOWN THEN steer-dir-phi IS SMALL_DOWN
 }
 
 
+@pytest.mark.slow  # the kernels compiled anew for the sensor (not cached on disk): 35 s alone
 def test_a_users_sensor_runs_in_the_kernel_as_in_the_reference(registered):
     assert features.features(2) == (
         *FEATURES_2D[:-N_PRIORITIES],
