@@ -17,7 +17,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from grids import ACROSS, results
+from grids import ACROSS, TINY, results
 from repo import REPO
 
 from fuzzyevo.experiment.grid import parse_experiment
@@ -92,12 +92,20 @@ if __name__ == "__main__":
 """
 
 
-def test_a_dask_cluster_runs_a_grid_from_a_cold_cache(tmp_path, across_reference):
+#: The Dask test's grid: one block, so one kernel each Dask worker compiles. Every kernel
+#: compiling in a worker is the test above's (ACROSS); what is Dask's own here is a
+#: worker that compiles at all (a worker's thread settings once broke every compile).
+ONE_KERNEL = TINY.split("[[block]]")[0] + "[[block]]" + TINY.split("[[block]]")[1]
+
+
+def test_a_dask_cluster_runs_a_grid_from_a_cold_cache(tmp_path):
     pytest.importorskip("distributed")
-    (tmp_path / "across.toml").write_text(ACROSS)
+    (tmp_path / "one.toml").write_text(ONE_KERNEL)
+    reference = tmp_path / "reference.db"
+    run_experiment(parse_experiment(ONE_KERNEL, "one.toml"), str(reference), workers=1)
     db = tmp_path / "dask.db"
     script = tmp_path / "dask_grid.py"
-    script.write_text(DASK.format(toml=str(tmp_path / "across.toml"), db=str(db)))
+    script.write_text(DASK.format(toml=str(tmp_path / "one.toml"), db=str(db)))
     result = subprocess.run(
         [sys.executable, str(script)],
         env=cold(tmp_path),
@@ -107,8 +115,9 @@ def test_a_dask_cluster_runs_a_grid_from_a_cold_cache(tmp_path, across_reference
     )
     assert result.returncode == 0, result.stderr[-3000:]
     done, total = finished_runs(db)
-    assert done == total == 7
-    assert results(db) == results(across_reference)
+    assert done == total == 4
+    assert any(Path(tmp_path / "numba-cache").rglob("*.nbi"))  # the workers did compile
+    assert results(db) == results(reference)
 
 
 PROBE = """
