@@ -302,7 +302,9 @@ class RLState:
 @dataclass(frozen=True)
 class RLRecord:
     """One point of the learning curve: the deterministic policy after ``agent_steps``
-    training agent-steps, scored on the validation fold."""
+    training agent-steps, scored on the validation fold, which took
+    ``validation_steps`` simulation steps more (every step a method simulates is
+    counted, each kind apart: training here, validation beside it)."""
 
     evaluation: int
     agent_steps: int
@@ -311,6 +313,7 @@ class RLRecord:
     training_return: float | None  # mean return of the interval's finished episodes
     episodes: int  # training episodes finished in the interval
     seconds: float  # the interval's training and evaluation time (a cost)
+    validation_steps: int = 0  # the agent-steps of this evaluation's episodes
 
 
 @dataclass(frozen=True)
@@ -322,6 +325,7 @@ class RLResult:
     bor_test: float
     bor_test_per_env: tuple[float, ...]
     bor_model: bytes
+    bor_test_steps: int = 0  # the agent-steps of the testing fold's episodes
 
 
 @dataclass(frozen=True)

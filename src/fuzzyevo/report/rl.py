@@ -50,6 +50,9 @@ class Curve:
     validation: np.ndarray  # the evaluated controller's mean validation fitness
     test: float  # the Best-of-Run's mean testing fitness
     seconds: float
+    #: a learner's agent-steps by kind: (training, validation, testing), None where its
+    #: database predates counting them (schema 7); GE's are in ``steps`` together
+    kinds: tuple[int, int | None, int | None] | None = None
 
 
 @dataclass(frozen=True)
@@ -92,17 +95,30 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
         found.setdefault((row.task, row.dims, name), []).append(
             Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds)
         )
-    learned: dict[int, list[tuple[float, float]]] = {}
-    for run_id, agent_steps, validation, _seconds in queries.learner_curves(db, experiment_ids):
-        learned.setdefault(run_id, []).append((agent_steps, validation))
+    learned: dict[int, list[queries.LearnerCurvePoint]] = {}
+    for point in queries.learner_curves(db, experiment_ids):
+        learned.setdefault(point.run_id, []).append(point)
     for lrow in queries.learner_runs(db, experiment_ids):
         if lrow.status != "done" or lrow.id not in learned:
             continue
-        steps, validation = np.array(learned[lrow.id], dtype=float).T
+        run_points = learned[lrow.id]
+        scores = np.array([p.validation for p in run_points], dtype=float)
+        training = np.array([p.agent_steps for p in run_points], dtype=float)
+        counted = all(p.validation_steps is not None for p in run_points)
+        # A point sits at the agent-steps spent before it was scored: training and the
+        # earlier evaluations' episodes (so the untrained policy is at 0, as GE's axis
+        # holds every generation's validation too); unrecorded (before schema 7): training
+        spent = [p.validation_steps or 0 for p in run_points]
+        steps = training + np.concatenate([[0.0], np.cumsum(spent[:-1])])
+        kinds = (
+            (int(training[-1]), int(sum(spent)), lrow.bor_test_steps)
+            if counted
+            else (int(training[-1]), None, lrow.bor_test_steps)
+        )
         assert lrow.bor_test is not None
         name = _named(f"{lrow.algorithm.upper()} {lrow.action}", _training_folds(lrow.spec, "rl"))
         found.setdefault((lrow.task, lrow.dims, name), []).append(
-            Curve(lrow.seed, steps, validation, lrow.bor_test, lrow.seconds)
+            Curve(lrow.seed, steps, scores, lrow.bor_test, lrow.seconds, kinds)
         )
     order = [f"GE {c}" for c in GE_ORDER] + ["PPO motor", "PPO doa", "SAC motor", "SAC doa"]
 
@@ -202,9 +218,11 @@ def rl_section(
         "A learner's controller is evaluated (deterministic policy, every validation "
         "environment) every `eval_every` training agent-steps; its Best of Run is the "
         "evaluated model with the best mean validation fitness, scored once on the testing "
-        "fold. GE's axis is the agent-steps each run simulated (training episodes of "
-        "phenotypes new to the run, and the BoG's validation episodes); the learners' is "
-        "their training agent-steps (their validation episodes are not counted).",
+        "fold. Both axes count every step a method simulated before the point: GE's, "
+        "the training episodes of phenotypes new to the run and the BoG's validation "
+        "episodes; the learners', their training agent-steps and their earlier "
+        "evaluations' episodes (the untrained policy at 0). The table of agent-steps "
+        "by kind below gives each apart.",
         "",
     ]
     for task, dims in sorted({(c.task, c.dims) for c in configs}):
@@ -267,6 +285,7 @@ def rl_section(
             "agent-steps of the axis by them.",
             "",
         ]
+        out += _kinds_table(group)
     # rl_field reads this module's configurations: imported here, not at the top
     from fuzzyevo.report.rl_field import field_section
 
@@ -276,6 +295,45 @@ def rl_section(
         libraries = ", ".join(f"{k} {v}" for k, v in sorted(json.loads(versions[-1]).items()))
         out += [f"Learner libraries: {libraries}.", ""]
     return "\n".join(out)
+
+
+def _kinds_table(group: list[Configuration]) -> list[str]:
+    """Each configuration's agent-steps per run by kind (means over its runs)."""
+
+    def mean(values: list[int | None]) -> str:
+        known = [v for v in values if v is not None]
+        return "not recorded" if len(known) < len(values) else _number(float(np.mean(known)))
+
+    out = [
+        "| configuration | training | validation | testing | in all |",
+        "|---|---|---|---|---|",
+    ]
+    for config in group:
+        if config.name.startswith("GE"):
+            total = _number(float(np.mean([c.steps[-1] for c in config.curves])))
+            out.append(
+                f"| {config.name} | {total} (with validation) | (in training) | — | {total} |"
+            )
+            continue
+        kinds = [c.kinds or (int(c.steps[-1]), None, None) for c in config.curves]
+        cells = [mean([k[i] for k in kinds]) for i in range(3)]
+        whole = (
+            _number(float(np.mean([sum(v or 0 for v in k) for k in kinds])))
+            if all(None not in k for k in kinds)
+            else "not recorded"
+        )
+        out.append(f"| {config.name} | {' | '.join(cells)} | {whole} |")
+    out += [
+        "",
+        "*Agent-steps by kind*, per run (means over the runs): a learner's training "
+        "steps, its evaluations' episodes on the validation fold (the untrained policy "
+        "and each interval's) and its Best of Run's testing episodes. GE stores its "
+        "training and validation steps together (`generations.simulated_steps`) and "
+        "does not count its Best of Run's testing episodes. Not recorded: the run's "
+        "database predates schema version 7.",
+        "",
+    ]
+    return out
 
 
 def _first_points(configs: list[Configuration]) -> float:

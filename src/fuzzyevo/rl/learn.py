@@ -34,7 +34,7 @@ import numpy as np
 from fuzzyevo.behaviors.tasks import get_task, task_environments
 from fuzzyevo.envs import TaskEnv
 from fuzzyevo.experiment.learners import RLOutcome, RLRecord, RLResult, RLSpec, RLState
-from fuzzyevo.rl.evaluation import run_episodes
+from fuzzyevo.rl.evaluation import Evaluation, run_episodes
 from fuzzyevo.rl.vec_env import TaskVecEnv
 from fuzzyevo.world.environments import Environment, fold_indices
 
@@ -128,9 +128,9 @@ def load_model(spec: RLSpec, data: bytes, env: Any = None) -> Any:
 
 def evaluate(
     model: Any, spec: RLSpec, environments: list[Environment], indices: list[int]
-) -> tuple[float, ...]:
-    """The deterministic policy's fitness in each of ``environments[indices]``: all the
-    episodes stepped together, one batched forward pass per step."""
+) -> Evaluation:
+    """The deterministic policy's episode in each of ``environments[indices]`` (its
+    fitness and steps there): all stepped together, one batched forward pass per step."""
     envs = [
         TaskEnv(
             spec.task,
@@ -142,7 +142,7 @@ def evaluate(
         )
         for _ in indices
     ]
-    return run_episodes(model, envs, indices).fitness
+    return run_episodes(model, envs, indices)
 
 
 def advance(
@@ -178,8 +178,9 @@ def advance(
         done = 0
         # the untrained policy, scored before any learning (a deterministic forward
         # pass draws no random numbers, so the training that follows is unchanged)
-        untrained = evaluate(model, spec, environments, validation_fold)
-        records.append(RLRecord(0, 0, float(np.mean(untrained)), untrained, None, 0, 0.0))
+        scored = evaluate(model, spec, environments, validation_fold)
+        untrained = scored.fitness
+        records.append(RLRecord(0, 0, scored.mean, untrained, None, 0, 0.0, sum(scored.steps)))
         state = RLState(0, 0, b"", _save(model), 0, 0, records[0].validation, untrained)
         records[0] = replace(records[0], seconds=time.perf_counter() - started)
     else:
@@ -201,7 +202,8 @@ def advance(
         # simulation steps taken (fewer: the next interval takes the rest)
         model.learn(-(-steps // repeat), reset_num_timesteps=False, progress_bar=False)
         agent_steps = done + env.vector.simulated_steps
-    per_env = evaluate(model, spec, environments, validation_fold)
+    validated = evaluate(model, spec, environments, validation_fold)
+    per_env = validated.fitness
     mean = float(np.mean(per_env))
     returns = list(env.returns)
     evaluation = interval + 1  # the policy after this many intervals
@@ -213,6 +215,7 @@ def advance(
         float(np.mean(returns)) if returns else None,
         len(returns),
         0.0,
+        sum(validated.steps),
     )
     current = _save(model)
     best = state
@@ -240,7 +243,8 @@ def advance(
     result = None
     if agent_steps >= spec.rl.budget:
         chosen = load_model(spec, new_state.best_model)
-        tested = evaluate(chosen, spec, environments, fold_indices(test, len(environments)))
+        testing = evaluate(chosen, spec, environments, fold_indices(test, len(environments)))
+        tested = testing.fitness
         result = RLResult(
             new_state.best_evaluation,
             new_state.best_agent_steps,
@@ -249,6 +253,7 @@ def advance(
             float(np.mean(tested)),
             tested,
             new_state.best_model,
+            sum(testing.steps),
         )
     seconds = time.perf_counter() - started
     records.append(replace(record, seconds=time.perf_counter() - trained_from))

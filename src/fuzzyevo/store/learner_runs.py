@@ -78,7 +78,9 @@ class LearnerRunTable(RunTable):
             (time.time(), seconds, __version__, versions, run_id),
         )
         db.executemany(
-            "INSERT OR REPLACE INTO rl_curves VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            "INSERT OR REPLACE INTO rl_curves (run_id, evaluation, agent_steps, validation, "
+            "validation_per_env, training_return, episodes, seconds, validation_steps) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [
                 (
                     run_id,
@@ -89,6 +91,7 @@ class LearnerRunTable(RunTable):
                     r.training_return,
                     r.episodes,
                     r.seconds,
+                    r.validation_steps,
                 )
                 for r in records
             ],
@@ -109,8 +112,8 @@ class LearnerRunTable(RunTable):
         db.execute(
             "UPDATE rl_runs SET status = 'done', finished = ?, error = NULL, "
             "bor_evaluation = ?, bor_agent_steps = ?, bor_validation = ?, "
-            "bor_validation_per_env = ?, bor_test = ?, bor_test_per_env = ?, bor_model = ? "
-            "WHERE id = ?",
+            "bor_validation_per_env = ?, bor_test = ?, bor_test_per_env = ?, bor_model = ?, "
+            "bor_test_steps = ? WHERE id = ?",
             (
                 time.time(),
                 result.bor_evaluation,
@@ -120,6 +123,7 @@ class LearnerRunTable(RunTable):
                 result.bor_test,
                 json.dumps(list(result.bor_test_per_env)),
                 result.bor_model,
+                result.bor_test_steps,
                 run_id,
             ),
         )

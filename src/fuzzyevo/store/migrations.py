@@ -2,6 +2,9 @@
 in one transaction, keeping everything it holds.
 
 * Versions 1 to 4 lack tables that later versions added: they are created (empty).
+* Versions 5 and 6 lack the columns of a learner run's evaluation agent-steps
+  (:data:`~fuzzyevo.store.schema.ADDED_COLUMNS`): they are added, NULL (not
+  recorded then), never guessed.
 * Versions 1 to 5 stored how a GE run was executed as part of what it is: the GE
   parameter ``generations_per_task`` (generations per piece of work between
   checkpoints) was in the run's spec, so in its key. A run's results do not depend on
@@ -19,14 +22,14 @@ import hashlib
 import json
 import sqlite3
 
-from fuzzyevo.store.schema import ADDED_TABLES, SCHEMA_VERSION, statements
+from fuzzyevo.store.schema import ADDED_COLUMNS, ADDED_TABLES, SCHEMA_VERSION, statements
 
 #: The ``ge.generations_per_task`` every stored GE spec holds since version 6: a
 #: constant of the stored format, not a setting (see the module's docstring).
 STORED_GENERATIONS_PER_TASK = 5
 
 #: The schema versions this module upgrades from.
-UPGRADABLE = ("1", "2", "3", "4", "5")
+UPGRADABLE = ("1", "2", "3", "4", "5", "6")
 
 
 def spec_key(stored_spec: str) -> str:
@@ -54,6 +57,10 @@ def upgrade(db: sqlite3.Connection) -> None:
     (the caller holds the transaction)."""
     for statement in statements(ADDED_TABLES):
         db.execute(statement)
+    for table, column, declaration in ADDED_COLUMNS:
+        present = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
+        if column not in present:
+            db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
     _rekey_ge_runs(db)
     db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 

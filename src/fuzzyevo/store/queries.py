@@ -207,6 +207,13 @@ def _rows(db: sqlite3.Connection, table: str, sql: str, parameters: tuple = ()) 
     return db.execute(sql, parameters).fetchall()
 
 
+def _column(db: sqlite3.Connection, table: str, column: str, alias: str = "") -> str:
+    """``column`` where ``table`` has it, else NULL: a read-only reader of an older
+    database (before version 7) gets None, never a guess."""
+    present = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
+    return (f"{alias}." if alias else "") + column if column in present else "NULL"
+
+
 def surveys(db: sqlite3.Connection) -> list[SurveyRow]:
     """Every run's survey of generation 0 (none before schema version 2)."""
     rows = _rows(
@@ -309,15 +316,17 @@ class LearnerRunRow(NamedTuple):
     bor_test_per_env: str | None  # JSON list
     versions: str | None  # JSON
     spec: str = "{}"  # JSON (``RLSpec.as_dict``)
+    bor_test_steps: int | None = None  # the testing episodes' agent-steps (None before 7)
 
 
 class LearnerCurvePoint(NamedTuple):
     """One evaluation of a learner run's deterministic policy on its validation fold."""
 
     run_id: int
-    agent_steps: int
+    agent_steps: int  # training agent-steps before this evaluation
     validation: float
     seconds: float
+    validation_steps: int | None  # this evaluation's agent-steps (None before version 7)
 
 
 def learner_runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> list[LearnerRunRow]:
@@ -326,8 +335,8 @@ def learner_runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> lis
         db,
         "rl_runs",
         "SELECT id, task, dims, algorithm, action, seed, budget, status, seconds, "
-        "bor_agent_steps, bor_validation, bor_test, bor_test_per_env, versions, spec "
-        "FROM rl_runs "
+        "bor_agent_steps, bor_validation, bor_test, bor_test_per_env, versions, spec, "
+        f"{_column(db, 'rl_runs', 'bor_test_steps')} FROM rl_runs "
         f"WHERE experiment_id IN ({_marks(experiment_ids)}) ORDER BY id",
         experiment_ids,
     )
@@ -341,7 +350,8 @@ def learner_curves(
     rows = _rows(
         db,
         "rl_curves",
-        "SELECT c.run_id, c.agent_steps, c.validation, c.seconds FROM rl_curves c "
+        "SELECT c.run_id, c.agent_steps, c.validation, c.seconds, "
+        f"{_column(db, 'rl_curves', 'validation_steps', 'c')} FROM rl_curves c "
         "JOIN rl_runs r ON c.run_id = r.id "
         f"WHERE r.experiment_id IN ({_marks(experiment_ids)}) ORDER BY c.run_id, c.evaluation",
         experiment_ids,

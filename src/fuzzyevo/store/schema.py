@@ -32,7 +32,9 @@ from fuzzyevo.errors import FuzzyevoError
 APPLICATION = "fuzzyevo"
 #: 6: a run's key and stored spec no longer carry how it was executed (the GE
 #: parameter ``generations_per_task``); :mod:`fuzzyevo.store.migrations` re-keys older runs.
-SCHEMA_VERSION = 6
+#: 7: a learner run counts its evaluation episodes' agent-steps apart from its training
+#: ones (``rl_curves.validation_steps``, ``rl_runs.bor_test_steps``; NULL before 7).
+SCHEMA_VERSION = 7
 
 SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -93,18 +95,26 @@ CREATE TABLE IF NOT EXISTS rl_runs (
     started REAL, finished REAL, seconds REAL NOT NULL DEFAULT 0, package_version TEXT,
     versions TEXT, bor_evaluation INTEGER, bor_agent_steps INTEGER, bor_validation REAL,
     bor_validation_per_env TEXT, bor_test REAL, bor_test_per_env TEXT, bor_model BLOB,
-    error TEXT,
+    error TEXT, bor_test_steps INTEGER,
     UNIQUE (experiment_id, spec_key));
 CREATE TABLE IF NOT EXISTS rl_curves (
     run_id INTEGER NOT NULL REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
     agent_steps INTEGER NOT NULL, validation REAL NOT NULL, validation_per_env TEXT NOT NULL,
     training_return REAL, episodes INTEGER NOT NULL, seconds REAL NOT NULL,
+    validation_steps INTEGER,
     PRIMARY KEY (run_id, evaluation));
 CREATE TABLE IF NOT EXISTS rl_checkpoints (
     run_id INTEGER PRIMARY KEY REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
     state TEXT NOT NULL, model BLOB NOT NULL, best_model BLOB NOT NULL, buffer BLOB);
 """
 SCHEMA = SCHEMA_V1 + ADDED_TABLES
+
+#: Columns a version added to a table an older version already had: (table, column,
+#: its declaration), at the table's end (where ``ALTER TABLE ADD COLUMN`` puts them).
+ADDED_COLUMNS = (
+    ("rl_runs", "bor_test_steps", "INTEGER"),
+    ("rl_curves", "validation_steps", "INTEGER"),
+)
 
 TABLES = (
     "meta",

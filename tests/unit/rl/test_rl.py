@@ -4,6 +4,7 @@ run resumed after a kill equal to one never killed, and bad input."""
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 
@@ -223,10 +224,42 @@ def test_tiny_ppo_run_through_the_cli_the_store_and_the_report(tmp_path, capsys)
         points = [c for c in curve if c[0] == run_id]
         # the untrained policy first, at agent-step 0 (issue 24), then each interval's
         assert [p[1] for p in points] == [0, 1, 2] and [p[2] for p in points] == [0, 512, 1024]
+    evaluation_steps_are_the_episodes_own(db)
     out = tmp_path / "report"
     assert main(["report", str(db), "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
     assert "## Reinforcement learning against GE" in report and "| PPO doa | 1 |" in report
+    assert "| configuration | training | validation | testing | in all |" in report
+
+
+def evaluation_steps_are_the_episodes_own(db: Path) -> None:
+    """Each run's evaluation agent-steps (issue 24: every simulated step counted, each
+    kind apart) are those of the episodes themselves, replayed here: the Best of Run's
+    on the validation fold (its curve row's count) and on the testing fold."""
+    from fuzzyevo.experiment.learners import RLSpec
+    from fuzzyevo.rl.learn import _environments, evaluate, load_model
+    from fuzzyevo.world.environments import fold_indices
+
+    with sqlite3.connect(db) as connection:
+        runs = connection.execute(
+            "SELECT id, spec, bor_evaluation, bor_model, bor_test_steps FROM rl_runs"
+        ).fetchall()
+        counted = dict(
+            ((run_id, evaluation), steps)
+            for run_id, evaluation, steps in connection.execute(
+                "SELECT run_id, evaluation, validation_steps FROM rl_curves"
+            )
+        )
+    assert all(steps is not None and steps > 0 for steps in counted.values())
+    for run_id, spec_text, bor_evaluation, model, test_steps in runs:
+        spec = RLSpec.from_dict(json.loads(spec_text))
+        environments = _environments(spec)
+        _, validation, test = spec.folds
+        chosen = load_model(spec, model)
+        on_validation = evaluate(chosen, spec, environments, fold_indices(validation, 40))
+        on_test = evaluate(chosen, spec, environments, fold_indices(test, 40))
+        assert counted[(run_id, bor_evaluation)] == sum(on_validation.steps)
+        assert test_steps == sum(on_test.steps) > 0
 
 
 @pytest.mark.slow
@@ -242,7 +275,13 @@ def test_the_report_has_the_learner_section(tmp_path):
     assert main(["report", str(db), "--out", str(tmp_path / "report")]) == 0
     report = (tmp_path / "report" / "report.md").read_text()
     assert "## Reinforcement learning against GE" in report
-    assert "| PPO motor | 1 | 1,024 |" in report and "| GE monolithic | 1 |" in report
+    assert "| PPO motor | 1 |" in report and "| GE monolithic | 1 |" in report
+    # by kind: the training budget, then its evaluations' episodes apart
+    (row,) = [line for line in report.splitlines() if line.startswith("| PPO motor | 1,024 | ")]
+    training, validation, testing, whole = (
+        float(cell.replace(",", "")) for cell in row.strip("|").split("|")[1:]
+    )
+    assert validation > 0 and testing > 0 and whole == training + validation + testing
     assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d.png").exists()
 
 

@@ -75,7 +75,7 @@ def test_opening_migrates_the_keys_and_keeps_the_results(legacy):
             "WHERE e.name = 'legacy-twins'"
         )
         (checkpoint,) = store.rows("SELECT run_id, generation FROM checkpoints")
-    assert _version(legacy) == str(SCHEMA_VERSION) == "6"
+    assert _version(legacy) == str(SCHEMA_VERSION) == "7"
     for _, key, spec in runs:  # every key is its spec's, and no spec says how it ran
         assert key == spec_key(spec)
         assert json.loads(spec)["ge"]["generations_per_task"] == 5
