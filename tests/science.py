@@ -9,5 +9,6 @@ from fuzzyevo.experiment.evolution import GenerationRecord
 
 
 def science(records: list[GenerationRecord]) -> list[GenerationRecord]:
-    """The records with the cost figure zeroed."""
-    return [dataclasses.replace(r, simulated_steps=0) for r in records]
+    """The records with the cost figures (what the process's fitness cache saved it)
+    zeroed."""
+    return [dataclasses.replace(r, simulated_steps=0, validation_steps=0) for r in records]

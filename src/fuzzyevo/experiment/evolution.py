@@ -59,6 +59,8 @@ class GenerationRecord:
     # agent-steps this process simulated for the generation (cache hits cost none): a
     # cost figure, like a run's seconds, not a result; it depends on the executor
     simulated_steps: int = 0
+    # of which the Best of Generation's validation episodes (a cost figure too)
+    validation_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -287,6 +289,7 @@ def advance(
                 text,
                 len(rulesets[bog].rules),
                 training_steps + validation_steps,
+                validation_steps,
             )
         )
         if validation > bor[1]:

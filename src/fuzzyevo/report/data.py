@@ -217,7 +217,7 @@ def _load(db: queries.Connection, database: Path, experiment: str | None) -> Rep
     names = {e.id: e.name for e in experiments}
     rows = queries.runs(db, tuple(names))
     curves: dict[int, list[tuple[float, float, int]]] = {}
-    for run_id, training, validation, steps in queries.curves(db, tuple(names)):
+    for run_id, training, validation, steps, _validation_steps in queries.curves(db, tuple(names)):
         curves.setdefault(run_id, []).append((training, validation, steps))
     surveys = {
         run_id: (best, effective / rulesets if rulesets else None)

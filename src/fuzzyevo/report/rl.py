@@ -50,8 +50,9 @@ class Curve:
     validation: np.ndarray  # the evaluated controller's mean validation fitness
     test: float  # the Best-of-Run's mean testing fitness
     seconds: float
-    #: a learner's agent-steps by kind: (training, validation, testing), None where its
-    #: database predates counting them (schema 7); GE's are in ``steps`` together
+    #: agent-steps by kind: (training, validation, testing), None where the database
+    #: predates counting them apart (schema 7) or the method does not count them (GE's
+    #: testing episodes)
     kinds: tuple[int, int | None, int | None] | None = None
 
 
@@ -84,16 +85,28 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
     (a configuration that trains on 8 folds is named so: :func:`_named`)."""
     found: dict[tuple[str, int, str], list[Curve]] = {}
     points: dict[int, list[tuple[float, float]]] = {}
-    for run_id, _training, validation, steps in queries.curves(db, experiment_ids):
+    validated: dict[int, list[int | None]] = {}
+    for run_id, _training, validation, steps, validation_steps in queries.curves(
+        db, experiment_ids
+    ):
         points.setdefault(run_id, []).append((steps, validation))
+        validated.setdefault(run_id, []).append(validation_steps)
     for row in queries.runs(db, experiment_ids):
         if row.status != "done" or row.controller not in GE_ORDER or row.id not in points:
             continue
         steps, validation = np.array(points[row.id], dtype=float).T
         assert row.bor_test is not None
         name = _named(f"GE {row.controller}", _training_folds(row.spec, "ge"))
+        counts = validated[row.id]
+        total = int(steps.sum())
+        on_validation = None if None in counts else sum(c or 0 for c in counts)
+        kinds: tuple[int, int | None, int | None] = (
+            total - (on_validation or 0),
+            on_validation,
+            None,
+        )
         found.setdefault((row.task, row.dims, name), []).append(
-            Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds)
+            Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds, kinds)
         )
     learned: dict[int, list[queries.LearnerCurvePoint]] = {}
     for point in queries.learner_curves(db, experiment_ids):
@@ -309,17 +322,19 @@ def _kinds_table(group: list[Configuration]) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for config in group:
-        if config.name.startswith("GE"):
+        kinds = [c.kinds or (int(c.steps[-1]), None, None) for c in config.curves]
+        ge = config.name.startswith("GE")
+        if ge and any(k[1] is None for k in kinds):  # before schema 7: one figure
             total = _number(float(np.mean([c.steps[-1] for c in config.curves])))
             out.append(
-                f"| {config.name} | {total} (with validation) | (in training) | — | {total} |"
+                f"| {config.name} | {total} (with validation) | not recorded | — | {total} |"
             )
             continue
-        kinds = [c.kinds or (int(c.steps[-1]), None, None) for c in config.curves]
-        cells = [mean([k[i] for k in kinds]) for i in range(3)]
+        cells = [mean([k[i] for k in kinds]) for i in range(2)]
+        cells.append("not counted" if ge else mean([k[2] for k in kinds]))
         whole = (
             _number(float(np.mean([sum(v or 0 for v in k) for k in kinds])))
-            if all(None not in k for k in kinds)
+            if all(None not in k[: 2 if ge else 3] for k in kinds)
             else "not recorded"
         )
         out.append(f"| {config.name} | {' | '.join(cells)} | {whole} |")
@@ -327,10 +342,11 @@ def _kinds_table(group: list[Configuration]) -> list[str]:
         "",
         "*Agent-steps by kind*, per run (means over the runs): a learner's training "
         "steps, its evaluations' episodes on the validation fold (the untrained policy "
-        "and each interval's) and its Best of Run's testing episodes. GE stores its "
-        "training and validation steps together (`generations.simulated_steps`) and "
-        "does not count its Best of Run's testing episodes. Not recorded: the run's "
-        "database predates schema version 7.",
+        "and each interval's) and its Best of Run's testing episodes; GE's, the "
+        "training episodes of phenotypes new to the run and each generation's "
+        "Best-of-Generation validation episodes "
+        "(its Best of Run's testing episodes are not counted: *in all* leaves them out). "
+        "Not recorded: the run's database predates schema version 7.",
         "",
     ]
     return out

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Self
 
 from fuzzyevo import __version__
-from fuzzyevo.store.migrations import UPGRADABLE, upgrade
+from fuzzyevo.store.migrations import UPGRADABLE, add_missing_columns, upgrade
 from fuzzyevo.store.schema import (
     APPLICATION,
     SCHEMA,
@@ -87,6 +87,7 @@ class Database:
         with self.transaction() as db:
             for statement in statements(SCHEMA):
                 db.execute(statement)
+            add_missing_columns(db)
             db.executemany(
                 "INSERT INTO meta VALUES (?, ?)",
                 [

@@ -26,7 +26,7 @@ COST_COLUMNS = {
     "runs": frozenset(
         {"id", "experiment_id", "attempts", "started", "finished", "seconds", "package_version"}
     ),
-    "generations": frozenset({"run_id", "simulated_steps"}),
+    "generations": frozenset({"run_id", "simulated_steps", "validation_steps"}),
     "checkpoints": frozenset({"run_id"}),
     "replays": frozenset({"run_id"}),
     "initial_populations": frozenset({"run_id"}),

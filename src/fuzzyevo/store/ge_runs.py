@@ -33,6 +33,7 @@ class GenerationRow(NamedTuple):
     bog_ruleset: str
     bog_rules: int
     simulated_steps: int
+    validation_steps: int | None = None  # None: stored before schema 7
 
 
 class ResultRow(NamedTuple):
@@ -102,7 +103,10 @@ class GERunTable(RunTable):
             (time.time(), seconds, __version__, run_id),
         )
         db.executemany(
-            "INSERT OR REPLACE INTO generations VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            "INSERT OR REPLACE INTO generations (run_id, generation, best, mean, median, "
+            "distinct_share, evaluations, bog_training, bog_validation, bog_phenotype, "
+            "bog_ruleset, bog_rules, simulated_steps, validation_steps) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [
                 (
                     run_id,
@@ -118,6 +122,7 @@ class GERunTable(RunTable):
                     r.bog_ruleset,
                     r.bog_rules,
                     r.simulated_steps,
+                    r.validation_steps,
                 )
                 for r in records
             ],
@@ -155,7 +160,8 @@ def run_history(
     rows = db.execute(
         "SELECT g.generation, g.best, g.mean, g.median, g.distinct_share, g.evaluations, "
         "g.bog_training, g.bog_validation, g.bog_phenotype, g.bog_ruleset, g.bog_rules, "
-        "g.simulated_steps FROM generations g JOIN runs r ON r.id = g.run_id "
+        "g.simulated_steps, g.validation_steps FROM generations g "
+        "JOIN runs r ON r.id = g.run_id "
         "JOIN experiments e ON e.id = r.experiment_id WHERE e.name = ? AND r.spec_key = ? "
         "ORDER BY g.generation",
         (experiment, key),

@@ -57,12 +57,18 @@ def upgrade(db: sqlite3.Connection) -> None:
     (the caller holds the transaction)."""
     for statement in statements(ADDED_TABLES):
         db.execute(statement)
+    add_missing_columns(db)
+    _rekey_ge_runs(db)
+    db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
+
+
+def add_missing_columns(db: sqlite3.Connection) -> None:
+    """Add each of :data:`~fuzzyevo.store.schema.ADDED_COLUMNS` its table lacks (a new
+    database's too: see there why)."""
     for table, column, declaration in ADDED_COLUMNS:
         present = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
         if column not in present:
             db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
-    _rekey_ge_runs(db)
-    db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
 
 #: The tables that hang off a GE run by ``run_id``: a run merged into its twin loses them.

@@ -78,7 +78,8 @@ class CurvePoint(NamedTuple):
     run_id: int
     bog_training: float
     bog_validation: float
-    simulated_steps: int
+    simulated_steps: int  # training and the BoG's validation episodes together
+    validation_steps: int | None  # of which validation (None before schema 7)
 
 
 class SurveyRow(NamedTuple):
@@ -191,7 +192,8 @@ def runs(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> list[RunRow
 def curves(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> list[CurvePoint]:
     """Every stored generation of the experiments' runs, by run and generation."""
     rows = db.execute(
-        "SELECT g.run_id, g.bog_training, g.bog_validation, g.simulated_steps "
+        "SELECT g.run_id, g.bog_training, g.bog_validation, g.simulated_steps, "
+        f"{_column(db, 'generations', 'validation_steps', 'g')} "
         "FROM generations g JOIN runs r ON g.run_id = r.id "
         f"WHERE r.experiment_id IN ({_marks(experiment_ids)}) "
         "ORDER BY g.run_id, g.generation",

@@ -32,8 +32,9 @@ from fuzzyevo.errors import FuzzyevoError
 APPLICATION = "fuzzyevo"
 #: 6: a run's key and stored spec no longer carry how it was executed (the GE
 #: parameter ``generations_per_task``); :mod:`fuzzyevo.store.migrations` re-keys older runs.
-#: 7: a learner run counts its evaluation episodes' agent-steps apart from its training
-#: ones (``rl_curves.validation_steps``, ``rl_runs.bor_test_steps``; NULL before 7).
+#: 7: the agent-steps of validation (and a learner's testing) episodes are counted apart
+#: from training ones (``generations.validation_steps``, ``rl_curves.validation_steps``,
+#: ``rl_runs.bor_test_steps``; NULL before 7).
 SCHEMA_VERSION = 7
 
 SCHEMA_V1 = """
@@ -95,13 +96,12 @@ CREATE TABLE IF NOT EXISTS rl_runs (
     started REAL, finished REAL, seconds REAL NOT NULL DEFAULT 0, package_version TEXT,
     versions TEXT, bor_evaluation INTEGER, bor_agent_steps INTEGER, bor_validation REAL,
     bor_validation_per_env TEXT, bor_test REAL, bor_test_per_env TEXT, bor_model BLOB,
-    error TEXT, bor_test_steps INTEGER,
+    error TEXT,
     UNIQUE (experiment_id, spec_key));
 CREATE TABLE IF NOT EXISTS rl_curves (
     run_id INTEGER NOT NULL REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
     agent_steps INTEGER NOT NULL, validation REAL NOT NULL, validation_per_env TEXT NOT NULL,
     training_return REAL, episodes INTEGER NOT NULL, seconds REAL NOT NULL,
-    validation_steps INTEGER,
     PRIMARY KEY (run_id, evaluation));
 CREATE TABLE IF NOT EXISTS rl_checkpoints (
     run_id INTEGER PRIMARY KEY REFERENCES rl_runs(id), evaluation INTEGER NOT NULL,
@@ -110,8 +110,12 @@ CREATE TABLE IF NOT EXISTS rl_checkpoints (
 SCHEMA = SCHEMA_V1 + ADDED_TABLES
 
 #: Columns a version added to a table an older version already had: (table, column,
-#: its declaration), at the table's end (where ``ALTER TABLE ADD COLUMN`` puts them).
+#: its declaration). A new database gets them as a migrated one does, by ``ALTER TABLE
+#: ADD COLUMN`` (:func:`fuzzyevo.store.migrations.add_missing_columns`): at the table's
+#: end, so both have one column order. The ``CREATE`` statements above are each
+#: table's first form.
 ADDED_COLUMNS = (
+    ("generations", "validation_steps", "INTEGER"),
     ("rl_runs", "bor_test_steps", "INTEGER"),
     ("rl_curves", "validation_steps", "INTEGER"),
 )

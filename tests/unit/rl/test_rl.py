@@ -181,9 +181,13 @@ def test_a_run_scores_its_untrained_policy_at_agent_step_0_first(algorithm):
     expected = rl.evaluate(untrained, "fuzzyevo/CaGsRa2D-DOA-v0", seed=3, split="validation")
     assert first.validation_per_env == expected.fitness
     assert first.validation == expected.mean
+    assert first.validation_steps == sum(expected.steps) > 0  # counted, apart
     # and the interval trained from it as it would have without that evaluation
+    from fuzzyevo.rl.evaluation import Evaluation
+
+    nothing = Evaluation((0, 1, 2, 3), ("timeout",) * 4, (0.0,) * 4, (0,) * 4)
     monkey = pytest.MonkeyPatch()
-    monkey.setattr(learn, "evaluate", lambda model, *args: (0.0,) * 4)
+    monkey.setattr(learn, "evaluate", lambda model, *args: nothing)
     try:
         quiet = learn.advance(0, spec, None)
     finally:
@@ -282,6 +286,16 @@ def test_the_report_has_the_learner_section(tmp_path):
         float(cell.replace(",", "")) for cell in row.strip("|").split("|")[1:]
     )
     assert validation > 0 and testing > 0 and whole == training + validation + testing
+    # GE's training and validation apart too; its testing episodes are not counted
+    (row,) = [
+        line
+        for line in report.splitlines()
+        if line.startswith("| GE monolithic | ") and "not counted" in line
+    ]
+    cells = [cell.strip() for cell in row.strip("|").split("|")[1:]]
+    assert cells[2] == "not counted"
+    training, validation, whole = (float(cells[i].replace(",", "")) for i in (0, 1, 3))
+    assert training > 0 and validation > 0 and whole == training + validation
     assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d.png").exists()
 
 

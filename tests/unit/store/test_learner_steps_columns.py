@@ -1,5 +1,5 @@
-"""Schema 7: a learner run's evaluation agent-steps, counted apart from its training
-ones (issue 24). A version-6 database, which has no such columns, is read as it is
+"""Schema 7: validation (and a learner's testing) agent-steps, counted apart from
+training ones (issue 24). A version-6 database, which has no such columns, is read as it is
 (the counts are None: not recorded, never guessed) and migrated in place when opened
 for writing (the columns added, NULL for the old rows)."""
 
@@ -57,6 +57,7 @@ def test_opening_a_version_6_database_adds_the_columns_empty(tmp_path):
         pass
     assert _columns(path, "rl_curves")[-1] == "validation_steps"
     assert _columns(path, "rl_runs")[-1] == "bor_test_steps"
+    assert _columns(path, "generations")[-1] == "validation_steps"
     with sqlite3.connect(path) as db:
         version = db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
         steps = db.execute("SELECT validation_steps FROM rl_curves").fetchall()
@@ -64,5 +65,5 @@ def test_opening_a_version_6_database_adds_the_columns_empty(tmp_path):
     # a new database has the same columns, in the same order, as a migrated one
     with Store(tmp_path / "new.db"):
         pass
-    for table in ("rl_curves", "rl_runs"):
+    for table in ("rl_curves", "rl_runs", "generations"):
         assert _columns(path, table) == _columns(tmp_path / "new.db", table)
