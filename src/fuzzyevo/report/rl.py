@@ -99,7 +99,7 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
         name = _named(f"GE {row.controller}", _training_folds(row.spec, "ge"))
         counts = validated[row.id]
         total = int(steps.sum())
-        on_validation = None if None in counts else sum(c or 0 for c in counts)
+        on_validation = None if None in counts else sum(c for c in counts if c is not None)
         kinds: tuple[int, int | None, int | None] = (
             total - (on_validation or 0),
             on_validation,
@@ -123,11 +123,7 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
         # holds every generation's validation too); unrecorded (before schema 7): training
         spent = [p.validation_steps or 0 for p in run_points]
         steps = training + np.concatenate([[0.0], np.cumsum(spent[:-1])])
-        kinds = (
-            (int(training[-1]), int(sum(spent)), lrow.bor_test_steps)
-            if counted
-            else (int(training[-1]), None, lrow.bor_test_steps)
-        )
+        kinds = (int(training[-1]), sum(spent) if counted else None, lrow.bor_test_steps)
         assert lrow.bor_test is not None
         name = _named(f"{lrow.algorithm.upper()} {lrow.action}", _training_folds(lrow.spec, "rl"))
         found.setdefault((lrow.task, lrow.dims, name), []).append(

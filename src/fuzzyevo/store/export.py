@@ -10,7 +10,7 @@ import sqlite3
 from pathlib import Path
 
 from fuzzyevo.store.database import Database
-from fuzzyevo.store.schema import TABLES, StoreError, explain
+from fuzzyevo.store.schema import TABLES, StoreError, explain, table_columns
 
 #: Columns that record what a result cost, or when, where and by what it was made,
 #: not the result itself: they differ between executors, machines and sessions
@@ -70,7 +70,7 @@ class Export(Database):
                 continue
             columns = "*"
             if table == "rl_runs":
-                names = [r[1] for r in self.connection.execute("PRAGMA table_info(rl_runs)")]
+                names = table_columns(self.connection, "rl_runs")
                 columns = ", ".join(n for n in names if n != "bor_model")
             cursor = self.connection.execute(f"SELECT {columns} FROM {table}")
             header = [d[0] for d in cursor.description]
@@ -97,11 +97,7 @@ def comparable_results(path: str | Path) -> dict[str, list[tuple]]:
     try:
         tables: dict[str, list[tuple]] = {}
         for table, cost in COST_COLUMNS.items():
-            columns = [
-                row[1]
-                for row in connection.execute(f"PRAGMA table_info({table})")
-                if row[1] not in cost
-            ]
+            columns = [c for c in table_columns(connection, table) if c not in cost]
             if not columns:  # a table an older version did not have: it holds nothing
                 if table not in ONLY_WHEN_FILLED:
                     tables[table] = []

@@ -2,7 +2,7 @@
 in one transaction, keeping everything it holds.
 
 * Versions 1 to 4 lack tables that later versions added: they are created (empty).
-* Versions 5 and 6 lack the columns of a learner run's evaluation agent-steps
+* Versions 1 to 6 lack the columns of validation and testing agent-steps
   (:data:`~fuzzyevo.store.schema.ADDED_COLUMNS`): they are added, NULL (not
   recorded then), never guessed.
 * Versions 1 to 5 stored how a GE run was executed as part of what it is: the GE
@@ -22,7 +22,13 @@ import hashlib
 import json
 import sqlite3
 
-from fuzzyevo.store.schema import ADDED_COLUMNS, ADDED_TABLES, SCHEMA_VERSION, statements
+from fuzzyevo.store.schema import (
+    ADDED_COLUMNS,
+    ADDED_TABLES,
+    SCHEMA_VERSION,
+    statements,
+    table_columns,
+)
 
 #: The ``ge.generations_per_task`` every stored GE spec holds since version 6: a
 #: constant of the stored format, not a setting (see the module's docstring).
@@ -66,8 +72,7 @@ def add_missing_columns(db: sqlite3.Connection) -> None:
     """Add each of :data:`~fuzzyevo.store.schema.ADDED_COLUMNS` its table lacks (a new
     database's too: see there why)."""
     for table, column, declaration in ADDED_COLUMNS:
-        present = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
-        if column not in present:
+        if column not in table_columns(db, table):
             db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {declaration}")
 
 

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from fuzzyevo.store.migrations import stored_identity
-from fuzzyevo.store.schema import SCHEMA_VERSION
+from fuzzyevo.store.schema import SCHEMA_VERSION, table_columns
 
 if TYPE_CHECKING:  # the store imports nothing from here; this is only for the hints
     from fuzzyevo.store import Store
@@ -212,8 +212,9 @@ def _rows(db: sqlite3.Connection, table: str, sql: str, parameters: tuple = ()) 
 def _column(db: sqlite3.Connection, table: str, column: str, alias: str = "") -> str:
     """``column`` where ``table`` has it, else NULL: a read-only reader of an older
     database (before version 7) gets None, never a guess."""
-    present = {row[1] for row in db.execute(f"PRAGMA table_info({table})")}
-    return (f"{alias}." if alias else "") + column if column in present else "NULL"
+    if column not in table_columns(db, table):
+        return "NULL"
+    return f"{alias}.{column}" if alias else column
 
 
 def surveys(db: sqlite3.Connection) -> list[SurveyRow]:

@@ -136,6 +136,11 @@ TABLES = (
 )
 
 
+def table_columns(db: sqlite3.Connection, table: str) -> list[str]:
+    """``table``'s columns in order, as this file has them (none: no such table)."""
+    return [row[1] for row in db.execute(f"PRAGMA table_info({table})")]
+
+
 def statements(script: str) -> list[str]:
     """The statements of a schema script, one by one (``sqlite3`` runs one at a time
     inside a transaction)."""
