@@ -88,4 +88,6 @@ nav:
       - Multi-agent tasks (widening 2 measured): multi-agent/widening-2-output.md
       - Multi-agent tasks (widening 3, corridors): multi-agent/widening-3.md
       - Multi-agent tasks (widening 3 measured): multi-agent/widening-3-output.md
+      - Multi-agent tasks (widening 4, a passage sensor): multi-agent/widening-4.md
+      - Multi-agent tasks (widening 4 measured): multi-agent/widening-4-output.md
   - API reference: api.md
