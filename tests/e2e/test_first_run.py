@@ -72,6 +72,9 @@ def test_worker_processes_run_a_grid_from_a_cold_cache(tmp_path, across_referenc
     )
     assert result.returncode == 0, result.stderr
     assert "failed" not in result.stderr
+    # piped, as every test runs its commands, a first run compiles without a word
+    # (the terminal's notice: test_the_first_run_says_it_is_compiling...)
+    assert "compil" not in result.stderr, result.stderr
     done, total = finished_runs(db)
     assert done == total == 7
     assert any(Path(tmp_path / "numba-cache").rglob("*.nbi"))  # it did compile, into there
@@ -195,9 +198,7 @@ def test_the_first_run_says_it_is_compiling_and_a_warm_one_does_not(tmp_path):
     again = _run_on_a_terminal(command, environment, tmp_path)  # the cache is warm now
     assert "compiling" not in again and "compiled" not in again, again
     assert "mean fitness" in again
-    # piped, as the other tests run every command, it says nothing (stderr stays empty)
-    (tmp_path / "piped").mkdir()
-    piped = subprocess.run(
-        command, env=cold(tmp_path / "piped"), cwd=tmp_path, capture_output=True, text=True
-    )
+    # piped and warm, nothing on stderr at all (piped and cold, a grid says nothing of
+    # its compiling either: test_worker_processes_run_a_grid_from_a_cold_cache)
+    piped = subprocess.run(command, env=environment, cwd=tmp_path, capture_output=True, text=True)
     assert piped.returncode == 0 and piped.stderr == "", piped.stderr
