@@ -90,6 +90,41 @@ def qualifying(results: dict[tuple[str, int, int], dict[str, object]]) -> list[t
     ]
 
 
+def decide(
+    results: dict[tuple[str, int, int], dict[str, object]], tasks: tuple[str, ...], next_step: str
+) -> list[str]:
+    """The summary table and the decision rule's verdict over ``tasks``, as Markdown
+    lines (a later widening step's; ``next_step`` ends the verdict when nothing
+    qualifies). A step qualifies when some task qualifies in 2D and some in 3D."""
+    lines = ["## Summary\n", "| task | dims | K | every criterion | missed |"]
+    lines.append("|---|---|---|---|---|")
+    for (name, dims, k), r in results.items():
+        missed = [c for c, v in verdicts(r).items() if not v]
+        every = "no" if missed else "yes"
+        lines.append(f"| {name} | {dims} | {k} | {every} | {'; '.join(missed) or '-'} |")
+    measured = {k for _, _, k in results}
+    lines.append("\n## The decision rule\n")
+    if measured != set(TEAM_SIZES):
+        lines.append(
+            f"Measured here: K = {', '.join(map(str, sorted(measured)))} only; the rule "
+            f"needs K = {' and '.join(map(str, TEAM_SIZES))}."
+        )
+        return lines
+    passing = [
+        (name, dims)
+        for name in tasks
+        for dims in (2, 3)
+        if all(all(verdicts(results[name, dims, k]).values()) for k in TEAM_SIZES)
+    ]
+    ok = any(d == 2 for _, d in passing) and any(d == 3 for _, d in passing)
+    where = ", ".join(f"{n} {d}D" for n, d in passing) or "none"
+    lines.append(
+        f"Qualifying tasks: {where}; the step {'qualifies' if ok else 'does not qualify'}"
+        + ("." if ok else next_step)
+    )
+    return lines
+
+
 def main() -> None:
     started = time.perf_counter()
     print("# The first widening step against the acceptance criteria (issue 23)\n")

@@ -31,7 +31,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from criteria import TEAM_SIZES, evaluate  # noqa: E402
-from widening import table, verdicts  # noqa: E402
+from widening import decide, table  # noqa: E402
 
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
 from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
@@ -57,37 +57,6 @@ def passage_sensor() -> sensors.Sensor:
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.passage_sensor()
-
-
-def decide(results: dict[tuple[str, int, int], dict[str, object]]) -> list[str]:
-    """The summary table and the decision rule's verdict, as Markdown lines."""
-    lines = ["## Summary\n", "| task | dims | K | every criterion | missed |"]
-    lines.append("|---|---|---|---|---|")
-    for (name, dims, k), r in results.items():
-        missed = [c for c, v in verdicts(r).items() if not v]
-        every = "no" if missed else "yes"
-        lines.append(f"| {name} | {dims} | {k} | {every} | {'; '.join(missed) or '-'} |")
-    measured = {k for _, _, k in results}
-    lines.append("\n## The decision rule\n")
-    if measured != set(TEAM_SIZES):
-        lines.append(
-            f"Measured here: K = {', '.join(map(str, sorted(measured)))} only; the rule "
-            f"needs K = {' and '.join(map(str, TEAM_SIZES))}."
-        )
-        return lines
-    passing = [
-        (name, dims)
-        for name in HIERARCHIES
-        for dims in (2, 3)
-        if all(all(verdicts(results[name, dims, k]).values()) for k in TEAM_SIZES)
-    ]
-    ok = any(d == 2 for _, d in passing) and any(d == 3 for _, d in passing)
-    where = ", ".join(f"{n} {d}D" for n, d in passing) or "none"
-    lines.append(
-        f"Qualifying tasks: {where}; the step {'qualifies' if ok else 'does not qualify'}"
-        + ("." if ok else NEXT)
-    )
-    return lines
 
 
 def main(sizes: tuple[int, ...]) -> None:
@@ -121,7 +90,7 @@ def main(sizes: tuple[int, ...]) -> None:
                     else f"The control FAILED: {', '.join(moved)} differ without the sensor."
                 )
                 print(f"\n({time.perf_counter() - begun:.0f} s)\n", flush=True)
-    print("\n".join(decide(results)))
+    print("\n".join(decide(results, tuple(HIERARCHIES), NEXT)))
     print(f"\nCompute: {time.perf_counter() - started:.0f} s on this machine, one thread.")
 
 
