@@ -90,4 +90,5 @@ nav:
       - Multi-agent tasks (widening 3 measured): multi-agent/widening-3-output.md
       - Multi-agent tasks (widening 4, a passage sensor): multi-agent/widening-4.md
       - Multi-agent tasks (widening 4 measured): multi-agent/widening-4-output.md
+      - Multi-agent tasks (widening 5, heterogeneous roles): multi-agent/widening-5.md
   - API reference: api.md
