@@ -38,7 +38,7 @@ from fuzzyevo.world.fusion import UNIT_AREA
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.recording import Recording, record_episodes
 from fuzzyevo.world.simulator import SimulationResult, simulate
-from fuzzyevo.world.teams import check_roles
+from fuzzyevo.world.teams import TeamError, check_roles
 
 
 @dataclass(frozen=True)
@@ -177,6 +177,53 @@ class Controller:
         job = self._job(roles, environments, params, as_roles=True)
         return self._simulate(job, environments, record, parallel)
 
+    def run_teams(
+        self,
+        teams: Sequence[Sequence[Ruleset]],
+        environments: EnvironmentBatch,
+        params: WorldParams,
+        record: bool = False,
+        parallel: bool = False,
+    ) -> SimulationResult:
+        """Several heterogeneous teams in every team world of ``environments``, in one
+        kernel call: ``teams[i]`` is the roles of one :meth:`run_roles` call (its own
+        ``R_i``, ``1 <= R_i <= K``). Agent ``i * E + a`` (``E`` the environments) is
+        agent ``a`` of team assignment ``i``, running ``teams[i][(a % K) % R_i]``, so
+        each assignment's agents are :meth:`run_roles` of ``teams[i]``, to the bit.
+        What scoring many role teams needs (a role-wise search; evolving roles)."""
+        if not teams:
+            raise TeamError("teams: no team to run (give one list of roles per team)")
+        for roles in teams:
+            check_roles(len(roles), int(params.agents))
+        self._check_dims(environments)
+        # a ruleset in several teams (one role's constant beside many others) is
+        # compiled once: which pack entry an agent runs is all that differs
+        distinct: dict[int, int] = {}
+        for ruleset in (r for roles in teams for r in roles):
+            distinct.setdefault(id(ruleset), len(distinct))
+        by_id = {id(r): r for roles in teams for r in roles}
+        pack, tree, first = self.compiled([by_id[i] for i in distinct])
+        n_env = len(environments)
+        member = np.arange(n_env) % int(params.agents)
+        chosen = [
+            first + np.array([distinct[id(r)] for r in roles])[member % len(roles)]
+            for roles in teams
+        ]
+        job = _Job(
+            pack,
+            tree,
+            self.task.scored(params),
+            np.tile(np.arange(n_env), len(teams)),
+            np.concatenate(chosen),
+        )
+        return self._simulate(job, environments, record, parallel)
+
+    def _check_dims(self, environments: EnvironmentBatch) -> None:
+        if environments.dims != self.dims:
+            raise FuzzyevoError(
+                f"the environments are {environments.dims}D, the controller {self.dims}D"
+            )
+
     def _simulate(
         self, job: _Job, environments: EnvironmentBatch, record: bool, parallel: bool
     ) -> SimulationResult:
@@ -200,10 +247,7 @@ class Controller:
     ) -> _Job:
         """What the kernel needs to run ``rulesets`` in ``environments`` (run and
         record), or with ``as_roles`` a team's roles (run_roles and record_roles)."""
-        if environments.dims != self.dims:
-            raise FuzzyevoError(
-                f"the environments are {environments.dims}D, the controller {self.dims}D"
-            )
+        self._check_dims(environments)
         if as_roles:
             check_roles(len(rulesets), int(params.agents))
         pack, tree, first = self.compiled(rulesets)

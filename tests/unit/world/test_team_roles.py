@@ -146,3 +146,52 @@ def test_bad_roles_are_refused_with_one_line(count, agents, says):
     assert str(error.value).startswith(says) and "\n" not in str(error.value)
     with pytest.raises(TeamError):
         controller.record_roles([ruleset] * count, batch, params)
+
+
+def part(result, i: int, n: int) -> dict:
+    """Team assignment ``i``'s agents of a run_teams result (``n`` per assignment)."""
+    rows = slice(i * n, (i + 1) * n)
+    return {
+        "outcome": result.outcome[rows],
+        "steps": result.steps[rows],
+        "fitness": result.fitness[rows],
+        "trajectories": result.trajectories[rows],
+    }
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_many_role_teams_in_one_call_are_each_run_roles_to_the_bit(dims):
+    """run_teams: assignment i's agents are run_roles(teams[i]) to the bit, teams of
+    different R in one call, a ruleset shared by several teams (compiled once)."""
+    controller = Controller(TASK, dims, "single")
+    a, b, c = roles_of(dims)
+    params = world(4, 250)
+    batch = EnvironmentBatch.of([e for team in scenes(4, dims, jitter=0.05) for e in team])
+    teams = [[a, b], [b, a], [c], [a, b, c, a], [a, b]]
+    together = controller.run_teams(teams, batch, params, record=True)
+    n = len(batch)
+    assert len(together.outcome) == n * len(teams)
+    for i, roles in enumerate(teams):
+        alone = controller.run_roles(roles, batch, params, record=True)
+        got = part(together, i, n)
+        assert np.array_equal(got["outcome"], alone.outcome)
+        assert np.array_equal(got["steps"], alone.steps)
+        assert np.array_equal(got["fitness"], alone.fitness)
+        assert np.array_equal(got["trajectories"], alone.trajectories, equal_nan=True)
+    # the assignments differ (so a mix-up of teams would show), the repeated one not
+    assert not np.array_equal(part(together, 0, n)["fitness"], part(together, 1, n)["fitness"])
+    assert np.array_equal(part(together, 0, n)["fitness"], part(together, 4, n)["fitness"])
+
+
+def test_bad_teams_are_refused_with_one_line():
+    controller = Controller(TASK, 2, "single")
+    ruleset = roles_of(2)[0]
+    batch = EnvironmentBatch.of([e for team in scenes(4, 2) for e in team][:4])
+    params = WorldParams(agents=4)
+    for teams, says in (
+        ([], "teams: no team to run"),
+        ([[ruleset], [ruleset] * 5], "roles: 5 rulesets for teams of 4 agents"),
+    ):
+        with pytest.raises(TeamError) as error:
+            controller.run_teams(teams, batch, params)
+        assert str(error.value).startswith(says) and "\n" not in str(error.value)
