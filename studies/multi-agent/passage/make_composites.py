@@ -59,7 +59,24 @@ def rule(conditions: list[tuple[str, str]], conclusions: list[tuple[str, str]]) 
     return f"IF {left} THEN {right}"
 
 
-def composite(dims: int, hazards: bool) -> str:
+#: widening 5's roles (docs/multi-agent/widening-5.md): FIRST has the right of way
+#: outside a passage, SECOND gives way there; None is widening 4's composite
+FIRST, SECOND = "first", "second"
+#: how the walls weigh in a passage with an agent on a course: as sides (widening 4;
+#: widening 5's design A) or by their time (widening 5's design B)
+SIDES_WALLS, TIMED_WALLS = "sides", "time"
+
+
+def composite(
+    dims: int,
+    hazards: bool,
+    role: str | None = None,
+    walls: str = SIDES_WALLS,
+    header: list[str] | None = None,
+) -> str:
+    """The composite's rules file: widening 4's by default; with ``role`` and
+    ``walls``, widening 5's role composites, which differ from it only outside a
+    passage with an agent on a course (the role) and inside with one (the walls)."""
     ra = [("runaway", "ZERO")] if hazards else []
     lines: list[str] = []
     ttc, agent = "time-till-collision", "agent-time-till-collision"
@@ -73,34 +90,54 @@ def composite(dims: int, hazards: bool) -> str:
         zero = ra if inside or time in ("NOW", "REAL_SOON") else []
         lines.append(rule([(ttc, time), *extra, *region], out + zero))
 
-    lines.append("# Outside a passage: the shipped obstacle rules; an agent on a course: yield.")
+    # what an agent on a course outside a passage means, and what it does there
+    outside_course = (*ON_COURSE, "LONG_TIME") if role == SECOND else ON_COURSE
+    if role == FIRST:
+        doing = "go on and keep right (the right of way)"
+        outside_out = [("agent-avoidance", "HIGH"), ("goal-seek", "LOW"), *ra]
+    else:
+        doing = "give way, from LONG_TIME" if role == SECOND else "yield"
+        outside_out = [("agent-avoidance", "FULL"), ("goal-seek", "ZERO"), *ra]
+    lines.append(f"# Outside a passage: the shipped obstacle rules; an agent on a course: {doing}.")
     for region in outside(dims):
         for time in OBSTACLE:
             obstacle_rule(time, region, [])
-        for course in ON_COURSE:
-            out = [("agent-avoidance", "FULL"), ("goal-seek", "ZERO"), *ra]
-            lines.append(rule([(agent, course), *region], out))
+        for course in outside_course:
+            lines.append(rule([(agent, course), *region], outside_out))
     lines.append("# In a passage, no agent on a course: the shipped obstacle rules.")
     for region in inside(dims):
         for course in OFF_COURSE:
             for time in OBSTACLE:
                 obstacle_rule(time, region, [(agent, course)], inside=True)
-    lines.append(
-        "# In a passage, an agent on a course: go on and keep right; the walls as sides"
-        " (COLLISIONAVOIDANCE LOW, FULL where a side is TIGHT)."
-    )
+    if walls == SIDES_WALLS:
+        lines.append(
+            "# In a passage, an agent on a course: go on and keep right; the walls as sides"
+            " (COLLISIONAVOIDANCE LOW, FULL where a side is TIGHT)."
+        )
+    else:
+        lines.append(
+            "# In a passage, an agent on a course: go on and keep right; the walls by their"
+            " time (COLLISIONAVOIDANCE by the shipped obstacle rules)."
+        )
     for region in inside(dims):
         tight = any(term == "TIGHT" for _, term in region)
         for course in ON_COURSE:
-            out = [
-                ("agent-avoidance", "HIGH"),
-                ("goal-seek", "LOW"),
-                ("collision-avoidance", "FULL" if tight else "LOW"),
-                *ra,
-            ]
-            lines.append(rule([(agent, course), *region], out))
+            out = [("agent-avoidance", "HIGH"), ("goal-seek", "LOW")]
+            if walls == SIDES_WALLS:
+                out.append(("collision-avoidance", "FULL" if tight else "LOW"))
+                lines.append(rule([(agent, course), *region], out + ra))
+                continue
+            lines.append(rule([(agent, course), *region], out + ra))
+            for time in OBSTACLE:
+                conditions = [(ttc, time), (agent, course), *region]
+                lines.append(rule(conditions, [("collision-avoidance", OBSTACLE[time][0])]))
     lines.append("# No agent on a course, anywhere; both collisions DISTANT: GOALSEEK FULL.")
-    lines.append(rule([(agent, "LONG_TIME")], [("agent-avoidance", "LOW"), ("goal-seek", "HIGH")]))
+    later = [("agent-avoidance", "LOW"), ("goal-seek", "HIGH")]
+    if role == SECOND:  # outside, LONG_TIME is a course it gives way to
+        for region in inside(dims):
+            lines.append(rule([(agent, "LONG_TIME"), *region], later))
+    else:
+        lines.append(rule([(agent, "LONG_TIME")], later))
     lines.append(rule([(agent, "DISTANT")], [("agent-avoidance", "ZERO")]))
     lines.append(rule([(ttc, "DISTANT"), (agent, "DISTANT")], [("goal-seek", "FULL")]))
     if hazards:
@@ -108,22 +145,25 @@ def composite(dims: int, hazards: bool) -> str:
             "# Hazards: RUNAWAY by runaway-strength only outside a passage, with room and no"
             " agent on a course; ZERO otherwise (above) and while runaway-strength is ZERO."
         )
+        off_course = ("DISTANT",) if role == SECOND else OFF_COURSE
         for region in outside(dims):
-            for course in OFF_COURSE:
+            for course in off_course:
                 for time in ROOM:
                     for strength in STRENGTHS:
                         conditions = [(agent, course), (ttc, time), *region]
                         conditions.append(("runaway-strength", strength))
                         lines.append(rule(conditions, [("runaway", strength)]))
         lines.append(rule([("runaway-strength", "ZERO")], [("runaway", "ZERO")]))
-    header = [
-        f"# Hand-made {'CA-GS-RA-AA' if hazards else 'CA-GS-AA'} composite for the corridor",
-        f"# worlds with the passage sensor ({dims}D; docs/multi-agent/widening-4.md), written by",
-        "# studies/multi-agent/passage/make_composites.py before the step's first measurement,",
-        "# from the design, not from measurements. Outside a passage yield where there is room",
-        "# to; inside it go on and keep right, and weigh its walls as sides.",
-        "# In a passage: no side OPEN. Every case term by term, one rule per combination.",
-    ]
+    if header is None:
+        header = [
+            f"# Hand-made {'CA-GS-RA-AA' if hazards else 'CA-GS-AA'} composite for the corridor",
+            f"# worlds with the passage sensor ({dims}D; docs/multi-agent/widening-4.md),"
+            " written by",
+            "# studies/multi-agent/passage/make_composites.py before the step's first measurement,",
+            "# from the design, not from measurements. Outside a passage yield where there is room",
+            "# to; inside it go on and keep right, and weigh its walls as sides.",
+            "# In a passage: no side OPEN. Every case term by term, one rule per combination.",
+        ]
     return "\n".join(header + lines) + "\n"
 
 

@@ -62,3 +62,50 @@ def test_with_a_team_size_unmeasured_it_decides_nothing(widening):
     lines = widening.decide(measured, TASKS, " NEXT")
     assert verdict(lines).startswith(f"Measured here: K = {small} only")
     assert not any("qualif" in line for line in lines)
+
+
+@pytest.fixture(scope="module")
+def widening5() -> ModuleType:
+    path = REPO / "studies" / "multi-agent" / "widening5.py"
+    spec = importlib.util.spec_from_file_location("widening5_under_test", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def role_results(widening5: ModuleType, passing: set[tuple[str, int]]) -> dict:
+    """Every (design, task, dims, K); those whose (design, dims) is in ``passing``
+    meet every criterion for the first task, the others miss criterion 4."""
+    found = {}
+    for design, name, dims, k in itertools.product(
+        widening5.DESIGNS, widening5.HIERARCHIES, (2, 3), widening5.TEAM_SIZES
+    ):
+        first = name == next(iter(widening5.HIERARCHIES))
+        met = first and (design, dims) in passing
+        found[design, name, dims, k] = {"1 line": True, "4 role team": met}
+    return found
+
+
+@pytest.mark.parametrize(
+    ("passing", "says"),
+    [
+        ({("a", 2), ("a", 3), ("b", 2), ("b", 3)}, "design A is chosen"),
+        ({("b", 2), ("b", 3), ("a", 2)}, "design B is chosen"),
+        ({("a", 2), ("b", 2)}, "candidate 6, the 3D tube's mouths"),
+        ({("a", 2), ("b", 3)}, "a review of the five steps as a whole"),  # not mixed
+        ({("b", 3)}, "a review of the five steps as a whole"),
+        (set(), "a review of the five steps as a whole"),
+    ],
+)
+def test_the_role_steps_rule_chooses_a_design_or_names_the_next_step(widening5, passing, says):
+    lines = widening5.decide(role_results(widening5, passing), (2, 3))
+    assert says in lines[-1]
+    if "chosen" not in says:
+        assert "does not qualify" in lines[-1]
+
+
+def test_the_role_step_decides_nothing_on_one_dims(widening5):
+    found = {key: v for key, v in role_results(widening5, set()).items() if key[2] == 2}
+    lines = widening5.decide(found, (2,))
+    assert lines[-1].startswith("Measured here:") and "dims 2;" in lines[-1]
