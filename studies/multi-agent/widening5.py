@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -91,33 +92,36 @@ class Teams:
 
 
 def role_constants(
-    teams: Teams, task: Task, dims: int, start: tuple[str, ...]
-) -> tuple[tuple[str, ...], tuple[str, ...], Measure, int]:
-    """The coordinate ascent from the best homogeneous constant ``start`` for both
-    roles: a round gives SECOND the best constant with FIRST fixed, then FIRST the
-    best with SECOND fixed (ties: the earlier constant); it stops after a round that
-    changes neither, or after ROUNDS. (first's terms, second's, its measure, rounds)."""
-    terms = constant_terms(task)
-    constants = [constant_ruleset(task, dims, t) for t in terms]
-    first = second = terms.index(start)
-    best = teams.measure([roles_of(constants[first], constants[second], teams.k)])[0]
+    measure_teams: Callable[[list[list[Ruleset]]], list[Measure]],
+    k: int,
+    constants: list[Ruleset],
+    start: int,
+) -> tuple[int, int, Measure, int]:
+    """The coordinate ascent over ``constants`` from ``start`` (the best homogeneous
+    constant) for both roles: a round gives SECOND the best constant with FIRST
+    fixed, then FIRST the best with SECOND fixed (the best team fitness; ties: the
+    earlier constant, as ``evaluate``); it stops after a round that changes neither,
+    or after ROUNDS. Returns FIRST's and SECOND's indices, their measure, the rounds.
+    (The pair in place is among those tried, so the score never falls.)"""
+    first = second = start
+    best: Measure | None = None
     rounds = 0
     while rounds < ROUNDS:
         rounds += 1
         before = (first, second)
         for which in ("second", "first"):
             if which == "second":
-                tried = [roles_of(constants[first], c, teams.k) for c in constants]
+                tried = [roles_of(constants[first], c, k) for c in constants]
             else:
-                tried = [roles_of(c, constants[second], teams.k) for c in constants]
-            scores = teams.measure(tried)
-            pick = max(range(len(terms)), key=lambda i: (scores[i].team_fitness, -i))
-            if scores[pick].team_fitness > best.team_fitness:
-                best = scores[pick]
-                first, second = (first, pick) if which == "second" else (pick, second)
+                tried = [roles_of(c, constants[second], k) for c in constants]
+            scores = measure_teams(tried)
+            pick = max(range(len(constants)), key=lambda i: (scores[i].team_fitness, -i))
+            best = scores[pick]
+            first, second = (first, pick) if which == "second" else (pick, second)
         if (first, second) == before:
             break
-    return terms[first], terms[second], best, rounds
+    assert best is not None
+    return first, second, best, rounds
 
 
 def widening4_rows(name: str, dims: int, k: int) -> list[str]:
@@ -149,7 +153,12 @@ def case(name: str, dims: int, k: int) -> tuple[list[str], dict[str, dict[str, b
     teams = Teams(task, dims, k, tree)
     best_terms = r["best_terms"]
     assert isinstance(best_terms, tuple)
-    c_first, c_second, constant, rounds = role_constants(teams, task, dims, best_terms)
+    terms = constant_terms(task)
+    constants = [constant_ruleset(task, dims, t) for t in terms]
+    i_first, i_second, constant, rounds = role_constants(
+        teams.measure, k, constants, terms.index(best_terms)
+    )
+    c_first, c_second = terms[i_first], terms[i_second]
     lines += [
         "| role teams | agents at goal | agent collisions | worlds with one | team fitness |",
         "|---|---|---|---|---|",

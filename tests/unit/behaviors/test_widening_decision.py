@@ -109,3 +109,51 @@ def test_the_role_step_decides_nothing_on_one_dims(widening5):
     found = {key: v for key, v in role_results(widening5, set()).items() if key[2] == 2}
     lines = widening5.decide(found, (2,))
     assert lines[-1].startswith("Measured here:") and "dims 2;" in lines[-1]
+
+
+class Scored:
+    """A stand-in for the kernel: a role team (its members' constants) scores
+    ``table[first, second]``; it records every call's teams."""
+
+    def __init__(self, table: dict[tuple[int, int], float], measure: type, k: int) -> None:
+        self.table, self.measure, self.k, self.calls = table, measure, k, []
+
+    def __call__(self, teams):
+        self.calls.append(teams)
+        half = (self.k + 1) // 2
+        found = []
+        for team in teams:
+            assert len(team) == self.k and len(set(map(id, team[:half]))) == 1
+            first, second = team[0], team[-1]
+            score = self.table.get((first, second), -100.0)
+            found.append(self.measure(0.0, 0.0, 0.0, score))
+        return found
+
+
+def ascend(widening5, table, start, k=4):
+    scored = Scored(table, widening5.Measure, k)
+    return widening5.role_constants(scored, k, list(range(5)), start), scored
+
+
+def test_the_ascent_takes_second_then_first_and_stops_after_a_round_without_change(widening5):
+    table = {(2, 2): 1.0, (2, 4): 3.0, (1, 4): 5.0}
+    (first, second, best, rounds), scored = ascend(widening5, table, start=2)
+    assert (first, second, best.team_fitness) == (1, 4, 5.0)
+    assert rounds == 2 and len(scored.calls) == 4  # round 2 changed nothing
+    # the first call varies SECOND with FIRST fixed at the start
+    assert [team[-1] for team in scored.calls[0]] == list(range(5))
+    assert {team[0] for team in scored.calls[0]} == {2}
+
+
+def test_ties_go_to_the_earlier_constant_even_from_the_one_in_place(widening5):
+    table = {(3, 3): 2.0, (3, 1): 2.0}  # SECOND: 1 ties with 3, which is in place
+    (first, second, _, _), _ = ascend(widening5, table, start=3)
+    assert (first, second) == (3, 1)
+
+
+def test_the_ascent_stops_after_three_rounds(widening5):
+    # a staircase: each half-round climbs one step, (i, i) -> (i, i + 1) -> (i + 1, i + 1)
+    table = {(i, i): 2.0 * i for i in range(5)} | {(i, i + 1): 2.0 * i + 1 for i in range(4)}
+    (first, second, best, rounds), scored = ascend(widening5, table, start=0)
+    assert rounds == 3 and len(scored.calls) == 6
+    assert (first, second, best.team_fitness) == (3, 3, 6.0)  # (4, 4) was not reached

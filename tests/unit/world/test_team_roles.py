@@ -14,6 +14,7 @@ from test_team_kernel import BLIND, assert_same, kernel, scenes, world
 
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
+from fuzzyevo.experiment.baselines import constant_ruleset
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams
@@ -159,15 +160,26 @@ def part(result, i: int, n: int) -> dict:
     }
 
 
-@pytest.mark.parametrize("dims", [2, 3])
-def test_many_role_teams_in_one_call_are_each_run_roles_to_the_bit(dims):
+def composites_of(dims: int) -> list:
+    """Three composites over CA-GS: the example and two constant ones."""
+    return [
+        example_composite(TASK, dims),
+        constant_ruleset(TASK, dims, ("HIGH", "LOW")),
+        constant_ruleset(TASK, dims, ("LOW", "FULL")),
+    ]
+
+
+@pytest.mark.parametrize(("dims", "kind"), [(2, "single"), (3, "single"), (2, "hierarchy")])
+def test_many_role_teams_in_one_call_are_each_run_roles_to_the_bit(dims, kind):
     """run_teams: assignment i's agents are run_roles(teams[i]) to the bit, teams of
-    different R in one call, a ruleset shared by several teams (compiled once)."""
-    controller = Controller(TASK, dims, "single")
-    a, b, c = roles_of(dims)
+    different R in one call (R = 3 with K = 4: member m runs m mod K mod R, not
+    a mod R), a ruleset shared by several teams (compiled once); over a hierarchy
+    the pack's fixed rulesets come first (the evolved ones are offset)."""
+    controller = Controller(TASK, dims, kind)
+    a, b, c = roles_of(dims) if kind == "single" else composites_of(dims)
     params = world(4, 250)
     batch = EnvironmentBatch.of([e for team in scenes(4, dims, jitter=0.05) for e in team])
-    teams = [[a, b], [b, a], [c], [a, b, c, a], [a, b]]
+    teams = [[a, b], [b, a], [c], [a, b, c, a], [a, b], [c, a, b]]
     together = controller.run_teams(teams, batch, params, record=True)
     n = len(batch)
     assert len(together.outcome) == n * len(teams)
