@@ -91,4 +91,5 @@ nav:
       - Multi-agent tasks (widening 4, a passage sensor): multi-agent/widening-4.md
       - Multi-agent tasks (widening 4 measured): multi-agent/widening-4-output.md
       - Multi-agent tasks (widening 5, heterogeneous roles): multi-agent/widening-5.md
+      - Multi-agent tasks (widening 5 measured): multi-agent/widening-5-output.md
   - API reference: api.md
