@@ -268,11 +268,31 @@ def decide(
     return lines
 
 
+def decide_from(text: str) -> list[str]:
+    """The decision rule over every Summary row of an output (K = 4 and K = 8 measured
+    by two runs, their outputs one after the other): each row's "every criterion"."""
+    results: dict[tuple[str, str, int, int], dict[str, bool]] = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 6 and cells[0].lower() in DESIGNS:
+            design, name, dims, k, every = cells[0].lower(), cells[1], cells[2], cells[3], cells[4]
+            results[design, name, int(dims), int(k)] = {"every criterion": every == "yes"}
+    dims_measured = tuple(sorted({dims for _, _, dims, _ in results}))
+    lines = decide(results, dims_measured)
+    return lines[lines.index("\n## The decision rule\n") :]
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sizes", nargs="*", type=int, help="team sizes (default: 4 and 8)")
     parser.add_argument("--dims", type=int, action="append", choices=(2, 3))
+    parser.add_argument(
+        "--decide", metavar="OUTPUT", help="the decision over an output's Summary rows"
+    )
     arguments = parser.parse_args()
+    if arguments.decide:
+        print("\n".join(decide_from(Path(arguments.decide).read_text())))
+        sys.exit(0)
     chosen = tuple(arguments.sizes) or TEAM_SIZES
     if not set(chosen) <= set(TEAM_SIZES):
         parser.error(f"K must be among {TEAM_SIZES}, not {chosen}")

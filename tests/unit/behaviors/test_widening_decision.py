@@ -157,3 +157,18 @@ def test_the_ascent_stops_after_three_rounds(widening5):
     (first, second, best, rounds), scored = ascend(widening5, table, start=0)
     assert rounds == 3 and len(scored.calls) == 6
     assert (first, second, best.team_fitness) == (3, 3, 6.0)  # (4, 4) was not reached
+
+
+def test_the_decision_over_two_outputs_reads_every_summary_row(widening5):
+    """K = 4 and K = 8 run apart: --decide reads both Summary tables."""
+    rows = []
+    for k in widening5.TEAM_SIZES:
+        rows += ["## Summary\n", "| design | task | dims | K | every criterion | missed |"]
+        for design, name, dims in itertools.product(
+            widening5.DESIGNS, widening5.HIERARCHIES, (2, 3)
+        ):
+            every = "yes" if design == "b" and name == "ca-gs-ma-corridor" else "no"
+            rows.append(f"| {design.upper()} | {name} | {dims} | {k} | {every} | - |")
+    assert "design B is chosen" in widening5.decide_from("\n".join(rows))[-1]
+    one_k = "\n".join(rows[: len(rows) // 2])
+    assert widening5.decide_from(one_k)[-1].startswith("Measured here:")
