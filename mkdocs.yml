@@ -92,4 +92,5 @@ nav:
       - Multi-agent tasks (widening 4 measured): multi-agent/widening-4-output.md
       - Multi-agent tasks (widening 5, heterogeneous roles): multi-agent/widening-5.md
       - Multi-agent tasks (widening 5 measured): multi-agent/widening-5-output.md
+      - Multi-agent tasks (the five steps reviewed): multi-agent/review.md
   - API reference: api.md
