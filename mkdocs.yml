@@ -75,6 +75,7 @@ nav:
       - The 2D CA-GS-RA generalization loss: robustness/generalization.md
       - Against reinforcement learning: rl-comparison/README.md
       - Against reinforcement learning (the tuning protocol): rl-comparison/tuning.md
+      - Against reinforcement learning (the tuning runs so far): rl-comparison/tuning-runs/README.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
       - Multi-agent worlds (the model): multi-agent/model.md
