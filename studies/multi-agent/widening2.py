@@ -27,7 +27,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from criteria import TEAM_SIZES, evaluate  # noqa: E402
-from widening import table, verdicts  # noqa: E402
+from widening import decide, table  # noqa: E402
 
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
 from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
@@ -35,6 +35,11 @@ from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
 STUDY = HERE / "bottleneck"
 #: the bottleneck task -> its hierarchy (with the hand-made composite as example)
 HIERARCHIES = {"ca-gs-ma-gap": "ca-gs-aa-gap", "ca-gs-ra-ma-gap": "ca-gs-ra-aa-gap"}
+
+
+NEXT = (
+    " (the next step is candidate 3, conflicting swaps through a corridor, stated before it runs)."
+)
 
 
 def main() -> None:
@@ -55,31 +60,7 @@ def main() -> None:
                 print(f"## {name} {dims}D, K = {k} (`{tree.name}`)\n")
                 print("\n".join(table(r)))
                 print(f"({time.perf_counter() - begun:.0f} s)\n", flush=True)
-    print("## Summary\n")
-    print("| task | dims | K | every criterion | missed |")
-    print("|---|---|---|---|---|")
-    for (name, dims, k), r in results.items():
-        missed = [c for c, v in verdicts(r).items() if not v]
-        every = "no" if missed else "yes"
-        print(f"| {name} | {dims} | {k} | {every} | {'; '.join(missed) or '-'} |")
-    passing = [
-        (name, dims)
-        for name in HIERARCHIES
-        for dims in (2, 3)
-        if all(all(verdicts(results[name, dims, k]).values()) for k in TEAM_SIZES)
-    ]
-    ok = any(d == 2 for _, d in passing) and any(d == 3 for _, d in passing)
-    where = ", ".join(f"{n} {d}D" for n, d in passing) or "none"
-    print("\n## The decision rule\n")
-    print(
-        f"Qualifying tasks: {where}; the step {'qualifies' if ok else 'does not qualify'}"
-        + (
-            "."
-            if ok
-            else " (the next step is candidate 3, conflicting swaps through a corridor, "
-            "stated before it runs)."
-        )
-    )
+    print("\n".join(decide(results, tuple(HIERARCHIES), NEXT)))
     print(f"\nCompute: {time.perf_counter() - started:.0f} s on this machine, one thread.")
 
 
