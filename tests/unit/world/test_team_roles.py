@@ -207,3 +207,33 @@ def test_bad_teams_are_refused_with_one_line():
         with pytest.raises(TeamError) as error:
             controller.run_teams(teams, batch, params)
         assert str(error.value).startswith(says) and "\n" not in str(error.value)
+
+
+def test_a_team_reading_priorities_beside_one_that_does_not_is_each_its_own_run():
+    """run_teams decides over all its teams whether the pack needs the priority rules;
+    a team whose composites read no priority, run beside one whose composite does,
+    still gives run_roles' results to the bit (so do both teams)."""
+    controller = Controller(TASK, 2, "hierarchy")
+    inputs, outputs = controller.allowed_variables()
+    reads = parse_ruleset(
+        "IF collision-avoidance-priority IS HIGH THEN collision-avoidance-doa IS FULL "
+        "AND goal-seek-doa IS LOW\n"
+        "IF collision-avoidance-priority IS ZERO THEN goal-seek-doa IS FULL",
+        "priorities.rules",
+        inputs=inputs,
+        outputs=outputs,
+    )
+    plain = composites_of(2)
+    assert controller.needs_priorities([reads]) and not controller.needs_priorities(plain)
+    params = world(4, 250)
+    batch = EnvironmentBatch.of([e for team in scenes(4, 2, jitter=0.05) for e in team])
+    teams = [plain[:2], [reads, plain[0]]]
+    together = controller.run_teams(teams, batch, params, record=True)
+    n = len(batch)
+    for i, roles in enumerate(teams):
+        alone = controller.run_roles(roles, batch, params, record=True)
+        got = part(together, i, n)
+        assert np.array_equal(got["outcome"], alone.outcome)
+        assert np.array_equal(got["steps"], alone.steps)
+        assert np.array_equal(got["fitness"], alone.fitness)
+        assert np.array_equal(got["trajectories"], alone.trajectories, equal_nan=True)
