@@ -2,7 +2,10 @@
 tests/integration/, tests/e2e/): the repository's root and the tests' own folder
 (their shared data, conftest.py, the pinned outputs)."""
 
+import importlib.util
+import sys
 from pathlib import Path
+from types import ModuleType
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
@@ -23,3 +26,15 @@ README_PAGES = (
     "docs/development.md",
     "docs/api.md",
 )
+
+
+def load_script(path: Path, name: str | None = None) -> ModuleType:
+    """A script that is not a package module (a study, a docs hook), loaded from its
+    path under ``name`` (its stem by default) and registered in ``sys.modules``, where
+    its dataclasses look their module up."""
+    spec = importlib.util.spec_from_file_location(name or path.stem, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module

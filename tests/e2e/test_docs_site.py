@@ -5,13 +5,12 @@ the parser's, and every shell line a reader can copy from it is run by some test
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import re
 import subprocess
 import sys
 
 import pytest
-from repo import README_PAGES, REPO
+from repo import README_PAGES, REPO, load_script
 
 DOCS = REPO / "docs"
 HOOK = DOCS / "site_hooks" / "commands.py"
@@ -19,11 +18,7 @@ BLOCK = re.compile(r"```(\w*)\n(.*?)```", re.S)
 
 
 def _hook():
-    spec = importlib.util.spec_from_file_location("site_commands", HOOK)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(HOOK, "site_commands")
 
 
 def _shell_lines(text: str) -> list[str]:

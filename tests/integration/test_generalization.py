@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from repo import REPO
+from repo import REPO, load_script
 
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
@@ -265,12 +265,8 @@ def test_failures_are_the_matrix_failures_recorded(matrices):
 
 @pytest.mark.slow
 def test_the_script_writes_the_tables_and_refuses_bad_input(tiny_db, tmp_path, capsys):
-    import importlib.util
-
     script = REPO / "docs" / "robustness" / "generalization.py"
-    spec = importlib.util.spec_from_file_location("generalization_script", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(script, "generalization_script")
     assert module.main([str(tmp_path / "missing.db"), "--out", str(tmp_path / "x")]) == 2
     assert "no such database" in capsys.readouterr().err
     out = tmp_path / "out"

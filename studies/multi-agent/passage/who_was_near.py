@@ -12,22 +12,9 @@ of any step.
 
 from __future__ import annotations
 
-import sys
-from dataclasses import replace
-from pathlib import Path
-
 import numpy as np
+from handmade_runs import recorded_runs
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-import widening4
-
-from fuzzyevo.behaviors.controllers import Controller
-from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
-from fuzzyevo.behaviors.tree import resolve_hierarchy
-from fuzzyevo.world import sensors
-from fuzzyevo.world.environments import EnvironmentBatch
-from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import COLLISION
 
 #: the agent's last steps looked at, and what counts as near (centre to centre: the
@@ -53,29 +40,18 @@ def nearest(result, a: int, k: int) -> tuple[float, bool]:
 
 
 def main(k: int = 4) -> None:
-    sensor = widening4.passage_sensor()
-    with sensors.REGISTRY.temporarily(sensor.name, sensor):
-        for name, (passage, _) in widening4.HIERARCHIES.items():
-            task = get_task(name)
-            tree = resolve_hierarchy(widening4.STUDY / f"{passage}.toml")
-            for dims in (2, 3):
-                world = task.team_world(replace(WorldParams(), agents=k))
-                batch = EnvironmentBatch.of(task_environments(task, dims, world))
-                composite = example_composite(task, dims, tree)
-                result = Controller(task, dims, "hierarchy", tree).run(
-                    [composite], batch, world, record=True
-                )
-                walls = [a for a in range(len(result.outcome)) if result.outcome[a] == COLLISION]
-                found = [nearest(result, a, k) for a in walls]
-                oncoming = sum(1 for d, other in found if d < NEAR and other)
-                own = sum(1 for d, other in found if d < NEAR and not other)
-                print(
-                    f"{name} {dims}D, K = {k}: {len(walls)} of {len(result.outcome)} agents "
-                    f"in obstacle collisions; another agent within {NEAR:g} in their last "
-                    f"{LAST_STEPS} steps, the nearest of the other group: {oncoming}, of their "
-                    f"own group: {own}; none within {NEAR:g}: {len(walls) - oncoming - own}",
-                    flush=True,
-                )
+    for name, dims, result in recorded_runs(k):
+        walls = [a for a in range(len(result.outcome)) if result.outcome[a] == COLLISION]
+        found = [nearest(result, a, k) for a in walls]
+        oncoming = sum(1 for d, other in found if d < NEAR and other)
+        own = sum(1 for d, other in found if d < NEAR and not other)
+        print(
+            f"{name} {dims}D, K = {k}: {len(walls)} of {len(result.outcome)} agents "
+            f"in obstacle collisions; another agent within {NEAR:g} in their last "
+            f"{LAST_STEPS} steps, the nearest of the other group: {oncoming}, of their "
+            f"own group: {own}; none within {NEAR:g}: {len(walls) - oncoming - own}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

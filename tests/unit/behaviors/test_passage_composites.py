@@ -7,12 +7,11 @@ the composites conclude what the design says, region by region."""
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 from types import ModuleType
 
 import pytest
-from repo import REPO
+from repo import REPO, load_script
 
 from fuzzyevo.behaviors.primitives import load_primitive, shipped_primitive
 from fuzzyevo.behaviors.tasks import example_composite, get_task
@@ -28,11 +27,7 @@ HIERARCHIES = {
 
 
 def load(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, PASSAGE / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(PASSAGE / f"{name}.py")
 
 
 @pytest.fixture

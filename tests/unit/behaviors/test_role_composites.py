@@ -8,12 +8,11 @@ or by their time); everywhere else every role composite is the fourth step's."""
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 from types import ModuleType
 
 import pytest
-from repo import REPO
+from repo import REPO, load_script
 
 from fuzzyevo.behaviors.tasks import example_composite, get_task
 from fuzzyevo.behaviors.tree import resolve_hierarchy
@@ -32,11 +31,7 @@ CLEARANCES = {"TIGHT": 0.2 / 6, "CLOSE": 2.5 / 6, "OPEN": 1.0}
 
 
 def load(path) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(path)
 
 
 @pytest.fixture(scope="module")

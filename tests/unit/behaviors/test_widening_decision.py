@@ -5,24 +5,24 @@ and says that it has not measured enough when a team size is missing."""
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 from types import ModuleType
 
 import pytest
-from repo import REPO
+from repo import REPO, load_script
 
 TASKS = ("task-a", "task-b")
 
 
+def load_study(name: str) -> ModuleType:
+    """studies/multi-agent/NAME.py, under a name of its own (the studies import one
+    another by their file names)."""
+    return load_script(REPO / "studies" / "multi-agent" / f"{name}.py", f"{name}_under_test")
+
+
 @pytest.fixture(scope="module")
 def widening() -> ModuleType:
-    path = REPO / "studies" / "multi-agent" / "widening.py"
-    spec = importlib.util.spec_from_file_location("widening_under_test", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study("widening")
 
 
 def results(widening: ModuleType, failing: set[tuple[str, int, int]]) -> dict:
@@ -66,12 +66,7 @@ def test_with_a_team_size_unmeasured_it_decides_nothing(widening):
 
 @pytest.fixture(scope="module")
 def widening5() -> ModuleType:
-    path = REPO / "studies" / "multi-agent" / "widening5.py"
-    spec = importlib.util.spec_from_file_location("widening5_under_test", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_study("widening5")
 
 
 def role_results(widening5: ModuleType, passing: set[tuple[str, int]]) -> dict:

@@ -2,13 +2,13 @@
 experiments/rl-tuning.toml runs: the settings, the seeds no study uses, one budget."""
 
 from collections import Counter
-from pathlib import Path
+
+from repo import REPO, load_script
 
 from fuzzyevo.experiment.grid import parse_experiment
 from fuzzyevo.rl import LEARNER_SETTINGS
 from fuzzyevo.world.presets import world_preset
 
-REPO = Path(__file__).resolve().parents[3]
 FILE = REPO / "experiments" / "rl-tuning.toml"
 PAGE = REPO / "docs" / "rl-comparison" / "tuning.md"
 GAMMAS = (0.99, 0.995, 0.999)
@@ -53,15 +53,7 @@ def test_the_page_states_the_files_numbers():
 
 
 def _choice_module():
-    import importlib.util
-    import sys
-
-    path = REPO / "studies" / "rl" / "tuning_choice.py"
-    spec = importlib.util.spec_from_file_location("tuning_choice", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_script(REPO / "studies" / "rl" / "tuning_choice.py")
 
 
 def test_the_choice_takes_the_best_mean_validation_and_ties_to_the_first_listed():

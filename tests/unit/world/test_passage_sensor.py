@@ -5,21 +5,17 @@ equals the definition computed obstacle by obstacle; its terms are a partition."
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from typing import NamedTuple
 
 import numpy as np
 import pytest
-from repo import REPO
+from repo import REPO, load_script
 
 from fuzzyevo.world.params import WorldParams
 
 PATH = REPO / "studies" / "multi-agent" / "passage" / "passage_sensor.py"
-_spec = importlib.util.spec_from_file_location("passage_sensor", PATH)
-assert _spec is not None and _spec.loader is not None
-passage = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(passage)
+passage = load_script(PATH)
 
 AGENT_RADIUS = WorldParams().agent_radius
 S = 9.0  # the corridor's lattice spacing: WALL_RADIUS 6 + WIDTH 6 / 2

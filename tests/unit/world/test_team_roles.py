@@ -7,6 +7,8 @@ recording records the same run; and bad roles are refused with one line."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from test_reference_team import AWARE
@@ -149,15 +151,16 @@ def test_bad_roles_are_refused_with_one_line(count, agents, says):
         controller.record_roles([ruleset] * count, batch, params)
 
 
-def part(result, i: int, n: int) -> dict:
-    """Team assignment ``i``'s agents of a run_teams result (``n`` per assignment)."""
+def part(result, i: int, n: int) -> SimpleNamespace:
+    """Team assignment ``i``'s agents of a run_teams result (``n`` per assignment),
+    with a SimulationResult's fields, so ``same`` compares it."""
     rows = slice(i * n, (i + 1) * n)
-    return {
-        "outcome": result.outcome[rows],
-        "steps": result.steps[rows],
-        "fitness": result.fitness[rows],
-        "trajectories": result.trajectories[rows],
-    }
+    return SimpleNamespace(
+        outcome=result.outcome[rows],
+        steps=result.steps[rows],
+        fitness=result.fitness[rows],
+        trajectories=result.trajectories[rows],
+    )
 
 
 def composites_of(dims: int) -> list:
@@ -184,15 +187,10 @@ def test_many_role_teams_in_one_call_are_each_run_roles_to_the_bit(dims, kind):
     n = len(batch)
     assert len(together.outcome) == n * len(teams)
     for i, roles in enumerate(teams):
-        alone = controller.run_roles(roles, batch, params, record=True)
-        got = part(together, i, n)
-        assert np.array_equal(got["outcome"], alone.outcome)
-        assert np.array_equal(got["steps"], alone.steps)
-        assert np.array_equal(got["fitness"], alone.fitness)
-        assert np.array_equal(got["trajectories"], alone.trajectories, equal_nan=True)
+        same(part(together, i, n), controller.run_roles(roles, batch, params, record=True))
     # the assignments differ (so a mix-up of teams would show), the repeated one not
-    assert not np.array_equal(part(together, 0, n)["fitness"], part(together, 1, n)["fitness"])
-    assert np.array_equal(part(together, 0, n)["fitness"], part(together, 4, n)["fitness"])
+    assert not np.array_equal(part(together, 0, n).fitness, part(together, 1, n).fitness)
+    assert np.array_equal(part(together, 0, n).fitness, part(together, 4, n).fitness)
 
 
 def test_bad_teams_are_refused_with_one_line():
@@ -231,9 +229,4 @@ def test_a_team_reading_priorities_beside_one_that_does_not_is_each_its_own_run(
     together = controller.run_teams(teams, batch, params, record=True)
     n = len(batch)
     for i, roles in enumerate(teams):
-        alone = controller.run_roles(roles, batch, params, record=True)
-        got = part(together, i, n)
-        assert np.array_equal(got["outcome"], alone.outcome)
-        assert np.array_equal(got["steps"], alone.steps)
-        assert np.array_equal(got["fitness"], alone.fitness)
-        assert np.array_equal(got["trajectories"], alone.trajectories, equal_nan=True)
+        same(part(together, i, n), controller.run_roles(roles, batch, params, record=True))
