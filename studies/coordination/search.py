@@ -40,9 +40,19 @@ composites, measures, verdict and preference.)
 
     python studies/coordination/search.py --round 2 > docs/coordination/search-output-2.md
 
+Round 2 met none either, so ``--round 3`` measures ``worlds.WINNER_TAKE_ALL``, stated in
+docs/coordination/search.md before it ran, with criteria.md's amendment of the same
+commit (a candidate may name its fusion method): the shipped primitives and the
+paper's hierarchies fused by ``winner-take-all`` (``studies/coordination/wta/``), with
+hand-made composites written for that fusion (``wta/handmade-<hierarchy>-<d>d.rules``),
+first in the paper tasks' standard environments, then in every round-1 candidate's
+40 environments, in round 1's order; the same measures, verdict and preference.
+
+    python studies/coordination/search.py --round 3 > docs/coordination/search-output-3.md
+
 **What is measured**, per candidate, task and dims (2, 3), on its 40 environments,
-fusion center-of-sums (the criteria's; the other methods are reported beside, not
-criteria), in one process:
+fusion center-of-sums (the criteria's; round 3's candidates name winner-take-all,
+criteria.md's amendment), in one process:
 
 - (a) the equal-DOA composite (every DOA ``FULL``) and the best constant composite
   (the best mean fitness over all 40 of the 25 / 125 constant composites of
@@ -92,7 +102,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from worlds import CANDIDATES, WIDENED, Candidate, register  # noqa: E402
+from worlds import CANDIDATES, WIDENED, WINNER_TAKE_ALL, Candidate, register  # noqa: E402
 
 from fuzzyevo.behaviors.controllers import Controller  # noqa: E402
 from fuzzyevo.behaviors.tasks import (  # noqa: E402
@@ -188,8 +198,8 @@ def scores(
     ]
 
 
-def handmade(task: Task, hierarchy: str, dims: int) -> Ruleset:
-    path = HERE / f"handmade-{hierarchy}-{dims}d.rules"
+def handmade(task: Task, hierarchy: str, dims: int, folder: Path = HERE) -> Ruleset:
+    path = folder / f"handmade-{hierarchy}-{dims}d.rules"
     inputs, outputs = controller_variables(task, dims, "full")
     return parse_ruleset(path.read_text(), str(path.name), inputs=inputs, outputs=outputs)
 
@@ -216,7 +226,7 @@ def best(found: list[Score], key) -> Score:
     return found[int(np.argmax(values))]  # the first of equal maxima
 
 
-def measure(task: Task, hierarchy: str, dims: int) -> Case:
+def measure(task: Task, hierarchy: str, dims: int, folder: Path = HERE) -> Case:
     batch = EnvironmentBatch.of(task_environments(task, dims, WORLD))
     assert len(batch) == 40
     candidates = constant_terms(task)
@@ -230,7 +240,7 @@ def measure(task: Task, hierarchy: str, dims: int) -> Case:
     )
     equal = constants[candidates.index(("FULL",) * len(task.primitives))]
     (hand,) = scores(
-        task, dims, "hierarchy", [handmade(task, hierarchy, dims)], ["hand-made"], batch
+        task, dims, "hierarchy", [handmade(task, hierarchy, dims, folder)], ["hand-made"], batch
     )
     alone = scores(
         task,
@@ -279,11 +289,22 @@ def table(title: str, cases: list[Case]) -> list[str]:
     return lines
 
 
+#: The widening steps by round: their candidates, and the title of their output.
+ROUNDS = {
+    2: (WIDENED, " --round 2: the first widening step"),
+    3: (WINNER_TAKE_ALL, " --round 3: the second widening step, winner-take-all"),
+}
+
+
 def main() -> None:
-    widened = sys.argv[1:] == ["--round", "2"]
+    args = sys.argv[1:]
+    if args and (len(args) != 2 or args[0] != "--round" or args[1] not in ("2", "3")):
+        print("search.py: the only option is --round 2 or --round 3", file=sys.stderr)
+        raise SystemExit(2)
+    widened = bool(args)
+    rounds, title = ROUNDS[int(args[1])] if args else (CANDIDATES, "")
     lines = [
-        "# The coordination worlds' search (output of studies/coordination/search.py"
-        + (" --round 2: the first widening step)" if widened else ")"),
+        "# The coordination worlds' search (output of studies/coordination/search.py" + title + ")",
         "",
         "Means are over the 40 environments; shares of them reach the goal (goal) or "
         "collide (coll.). Criteria: docs/coordination/criteria.md.",
@@ -298,11 +319,12 @@ def main() -> None:
         print(f"paper {hierarchy} done", file=sys.stderr)
     chosen: dict[str, Candidate | None] = {"ca-gs": None, "ca-gs-ra": None}
     summary: list[str] = []
-    for candidate in WIDENED if widened else CANDIDATES:
+    for candidate in rounds:
         tasks = register(candidate)
         lines += [f"## {candidate.name} ({candidate.family})", "", candidate.describe(), ""]
+        folder = candidate.folder() if candidate.fusion else HERE
         for hierarchy, task in tasks.items():
-            cases = [measure(task, hierarchy, d) for d in (2, 3)]
+            cases = [measure(task, hierarchy, d, folder) for d in (2, 3)]
             lines += [*table(hierarchy, cases), ""]
             met = not any(c.missed() for c in cases)
             summary.append(f"| {candidate.name} | {hierarchy} | {'yes' if met else 'no'} |")
@@ -317,8 +339,8 @@ def main() -> None:
         "## Chosen (the first in order meeting every criterion)",
         "",
     ]
-    for hierarchy, candidate in chosen.items():
-        lines.append(f"- {hierarchy}: " + (candidate.name if candidate else "none"))
+    for hierarchy, pick in chosen.items():
+        lines.append(f"- {hierarchy}: " + (pick.name if pick else "none"))
     print("\n".join(lines))
 
 

@@ -78,6 +78,16 @@ class Candidate:
     #: the round-1 candidate whose 40 environments this one reuses, to the bit (its
     #: generator's random numbers are drawn as that candidate's were)
     environments_of: str = ""
+    #: the second widening step: the fusion method its hierarchy names, with its
+    #: hand-made composites (studies/coordination/wta/ for winner-take-all); "" is
+    #: the paper's Center of Sums over the hierarchy of rounds 1 and 2
+    fusion: str = ""
+
+    def folder(self) -> Path:
+        """Where its hierarchies (if not the shipped ones) and hand-made composites are."""
+        if self.fusion:
+            return HERE / FUSION_FOLDERS[self.fusion]
+        return HERE / "always" if self.variant else HERE
 
     def generator_name(self) -> str:
         return f"coordination-{self.name}"
@@ -110,6 +120,8 @@ class Candidate:
             fields.append("the paper task's standard environments")
         if self.variant:
             fields.append("primitives whose rules always fire (always/)")
+        if self.fusion:
+            fields.append(f"fusion {self.fusion} ({FUSION_FOLDERS[self.fusion]}/)")
         weight = self.runaway_weight
         fields.append(
             f"runaway weight {weight:g}" + (" (ours)" if weight != RUNAWAY_WEIGHT_PAPER else "")
@@ -190,6 +202,19 @@ WIDENED: tuple[Candidate, ...] = (
         replace(c, name=f"always-{c.name}", variant=True, environments_of=c.name)
         for c in CANDIDATES
         if c.family in ("goal-hazard", "goal-guard")
+    ),
+)
+
+#: The second widening step (stated in docs/coordination/search.md before it runs):
+#: the shipped primitives and the paper's hierarchies fused by winner-take-all, with
+#: hand-made composites written for it, first in the paper tasks' standard
+#: environments, then in every round-1 candidate's 40 environments, in round 1's order.
+FUSION_FOLDERS = {"winner-take-all": "wta"}
+WINNER_TAKE_ALL: tuple[Candidate, ...] = (
+    Candidate("wta-paper", "paper", ("ca-gs", "ca-gs-ra"), fusion="winner-take-all"),
+    *(
+        replace(c, name=f"wta-{c.name}", environments_of=c.name, fusion="winner-take-all")
+        for c in CANDIDATES
     ),
 )
 
@@ -388,7 +413,7 @@ def register(candidate: Candidate) -> dict[str, Task]:
         except FuzzyevoError:
             pass
         paper = get_task(hierarchy)
-        settings = ()
+        settings: tuple[tuple[str, float], ...] = ()
         if hierarchy == "ca-gs-ra" and candidate.runaway_weight != RUNAWAY_WEIGHT_PAPER:
             settings = (("runaway_weight", candidate.runaway_weight),)
         made[hierarchy] = register_task(
@@ -397,8 +422,8 @@ def register(candidate: Candidate) -> dict[str, Task]:
                 ("monolithic", *LEVELS),
                 obstacles=True,
                 hazards=paper.hazards,
-                hierarchy=str(HERE / "always" / f"{hierarchy}.toml")
-                if candidate.variant
+                hierarchy=str(candidate.folder() / f"{hierarchy}.toml")
+                if candidate.variant or candidate.fusion
                 else hierarchy,
                 description=f"{paper.description}; coordination candidate: {candidate.describe()}",
                 generator=candidate.generator_name(),
