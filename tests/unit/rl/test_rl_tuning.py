@@ -12,6 +12,7 @@ from fuzzyevo.world.presets import world_preset
 FILE = REPO / "experiments" / "rl-tuning.toml"
 PAGE = REPO / "docs" / "rl-comparison" / "tuning.md"
 GAMMAS = (0.99, 0.995, 0.999)
+PARTS = REPO / "docs" / "rl-comparison" / "tuning-runs"
 
 
 def _setting(spec):
@@ -43,6 +44,17 @@ def test_the_tuning_file_runs_the_pages_grid():
         # every setting once per action and tuning seed
         assert set(runs_of.values()) == {1} and len(runs_of) == 4 * len(expected)
     assert len(runs) == 4 * (len(ppo) + len(sac)) == 48
+
+
+def test_the_two_parts_run_the_grids_runs_learner_by_learner():
+    """docs/rl-comparison/tuning-runs/rl-tuning-{ppo,sac}.toml: the grid's runs of one
+    learner each, unchanged (the same specs, hence the same run keys and results)."""
+    grid = parse_experiment(FILE.read_text(), str(FILE)).learner_runs
+    for algorithm in ("ppo", "sac"):
+        path = PARTS / f"rl-tuning-{algorithm}.toml"
+        part = parse_experiment(path.read_text(), str(path))
+        assert part.name == f"rl-tuning-{algorithm}"
+        assert list(part.learner_runs) == [s for s in grid if s.algorithm == algorithm]
 
 
 def test_the_page_states_the_files_numbers():
