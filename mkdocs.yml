@@ -94,4 +94,5 @@ nav:
       - Multi-agent tasks (widening 5, heterogeneous roles): multi-agent/widening-5.md
       - Multi-agent tasks (widening 5 measured): multi-agent/widening-5-output.md
       - Multi-agent tasks (the five steps reviewed): multi-agent/review.md
+      - Multi-agent tasks (widening 6, winner-take-all): multi-agent/widening-6.md
   - API reference: api.md
