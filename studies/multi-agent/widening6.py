@@ -63,6 +63,7 @@ def main(sizes: tuple[int, ...]) -> None:
     print("criteria: docs/multi-agent/criteria.md with its fusion amendment. No evolution.\n")
     printed = CRITERIA_OUTPUT.read_text()
     results = {}
+    failed = []
     for k in sizes:
         for name in TASKS:
             task = get_task(name)
@@ -76,6 +77,8 @@ def main(sizes: tuple[int, ...]) -> None:
                 print("\n".join(lines))
                 mine = [line for line in lines if FUSION_FREE.match(line)]
                 same = mine == rows_of(printed, name, dims, k)
+                if not same:
+                    failed.append(f"{name} {dims}D K = {k}")
                 print(
                     "The control: the straight line, the single-agent composite and each "
                     "primitive alone are criteria-output.md's rows, as printed."
@@ -83,6 +86,9 @@ def main(sizes: tuple[int, ...]) -> None:
                     else "The control FAILED: a fusion-free row differs from criteria-output.md."
                 )
                 print(f"\n({time.perf_counter() - begun:.0f} s)\n", flush=True)
+    if failed:  # a measure that should not move did: no decision is made on it
+        print(f"The control failed in {', '.join(failed)}: no decision.")
+        raise SystemExit(1)
     print("\n".join(decide(results, TASKS, NEXT)))
     print(f"\nCompute: {time.perf_counter() - started:.0f} s on this machine, one thread.")
 

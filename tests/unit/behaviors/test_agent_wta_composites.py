@@ -90,3 +90,23 @@ def test_the_control_reads_the_fusion_free_rows_of_the_committed_output():
         "| agent-avoidance alone",
     ]
     assert rows[0] == "| straight line | 0% | 48% | 75% | -157.5 |"
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_a_felt_push_puts_runaway_first_wherever_no_collision_is_soon(dims):
+    """Item 4 over the whole region, not only at the terms' middles: both collision
+    times at or beyond 0.5 (no membership in SOON or sooner, LONG_TIME and DISTANT
+    overlapping between 0.75 and 0.85) and a push from LOW's core up. The first
+    version of the file missed this between 0.77 and 0.83 (review, after the first
+    run): its 'NOT DISTANT AND NOT LONG_TIME' rules fired at 0.5 in the overlap."""
+    task = get_task("ca-gs-ra-ma")
+    composite = example_composite(task, dims, resolve_hierarchy(WTA / "ca-gs-ra-aa.toml"))
+    times = [0.5 + 0.02 * i for i in range(26)]
+    for o, a, push in itertools.product(times, times, (0.15, 0.3, 0.52, 0.85)):
+        state = {v.name: 0.5 for v in composite.inputs} | {
+            "time-till-collision": o,
+            "agent-time-till-collision": a,
+            "runaway-strength": push,
+        }
+        doas = infer(composite, state).values
+        assert max(doas, key=lambda n: doas[n]) == "runaway-doa", (o, a, push, doas)
