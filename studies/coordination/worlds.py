@@ -84,7 +84,8 @@ class Candidate:
     fusion: str = ""
 
     def folder(self) -> Path:
-        """Where its hierarchies (if not the shipped ones) and hand-made composites are."""
+        """Where its hierarchies are, if not the shipped ones (round 3's also holds its
+        hand-made composites; round 2's are round 1's, in this folder's parent)."""
         if self.fusion:
             return HERE / FUSION_FOLDERS[self.fusion]
         return HERE / "always" if self.variant else HERE
