@@ -8,6 +8,10 @@ docs/multi-agent/criteria.md (widening 6 qualified in 3D only) and says so.
     NUMBA_NUM_THREADS=1 python studies/multi-agent/exploratory_wta.py results/wta-3d.db \
         > docs/multi-agent/exploratory-wta-3d-output.md
 
+The database's runs are committed as docs/multi-agent/exploratory-wta-3d-runs/runs.csv
+(the database itself, 25 MB, is not); given that file instead, the script gives the
+same output.
+
 Per task (``ca-gs-ma``, ``ca-gs-ra-ma``; 3D, K = 4, the 40 standard team worlds) and
 seed, the baselines are scored on the seed's testing fold (the GE run's): the best
 constant composite (the best of the 5^n by mean team fitness over the seed's training
@@ -32,6 +36,7 @@ hierarchies. The rules (``decide``):
 
 from __future__ import annotations
 
+import csv
 import sqlite3
 import sys
 from collections.abc import Mapping, Sequence
@@ -140,17 +145,36 @@ def e3(levels: Mapping[str, Sequence[float]], monolithic: Sequence[float]) -> di
     return {name: bool(q < ALPHA) for name, q in zip(names, adjusted, strict=True)}
 
 
-def read_runs(db: Path) -> dict[str, dict[str, dict[int, tuple[float, tuple[int, int, int]]]]]:
-    """task -> controller -> seed -> (BoR testing fitness, its folds), finished runs."""
+def read_runs(path: Path) -> dict[str, dict[str, dict[int, tuple[float, tuple[int, int, int]]]]]:
+    """task -> controller -> seed -> (BoR testing fitness, its folds), finished runs,
+    from a results database or from the committed CSV of its runs
+    (docs/multi-agent/exploratory-wta-3d-runs/runs.csv, finished runs only)."""
     found: dict[str, dict[str, dict[int, tuple[float, tuple[int, int, int]]]]] = {}
-    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as connection:
-        rows = connection.execute(
-            "SELECT task, controller, seed, bor_test, train_fold, validation_fold, test_fold"
-            " FROM runs WHERE status = 'done' AND dims = ?",
-            (DIMS,),
-        ).fetchall()
-    for task, controller, seed, test, *folds in rows:
-        found.setdefault(task, {}).setdefault(controller, {})[seed] = (test, tuple(folds))
+    if path.suffix == ".csv":
+        with path.open(newline="") as handle:
+            rows = [
+                (
+                    r["task"],
+                    r["controller"],
+                    int(r["seed"]),
+                    float(r["bor_test"]),
+                    int(r["train_fold"]),
+                    int(r["validation_fold"]),
+                    int(r["test_fold"]),
+                )
+                for r in csv.DictReader(handle)
+                if int(r["dims"]) == DIMS
+            ]
+    else:
+        with sqlite3.connect(f"file:{path}?mode=ro", uri=True) as connection:
+            rows = connection.execute(
+                "SELECT task, controller, seed, bor_test, train_fold, validation_fold,"
+                " test_fold FROM runs WHERE status = 'done' AND dims = ?",
+                (DIMS,),
+            ).fetchall()
+    for task, controller, seed, test, train, validation, tested in rows:
+        entry = (float(test), (int(train), int(validation), int(tested)))
+        found.setdefault(task, {}).setdefault(controller, {})[int(seed)] = entry
     return found
 
 
@@ -162,7 +186,7 @@ def describe(values: Sequence[float]) -> str:
 
 def main(argv: list[str]) -> int:
     if len(argv) != 1 or not Path(argv[0]).is_file():
-        print("exploratory_wta.py: give one results database", file=sys.stderr)
+        print("exploratory_wta.py: give one results database or runs CSV", file=sys.stderr)
         return 2
     runs = read_runs(Path(argv[0]))
     print("# The exploratory multi-agent study under winner-take-all, 3D: output\n")

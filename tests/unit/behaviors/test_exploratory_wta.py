@@ -78,3 +78,18 @@ def test_the_baselines_choose_on_training_and_validation_and_score_on_testing(st
     assert found.best_terms[5] == terms[1] and found.best_constant[5] == 90.0
     assert found.handmade == {0: 55.0, 5: 55.0}
     assert found.equal == {0: -20.0, 5: -20.0}
+
+
+def test_the_committed_runs_csv_reads_as_the_database_does(study, tmp_path):
+    """read_runs from a CSV of the runs table: task -> controller -> seed -> (BoR
+    testing fitness, (training, validation, testing) folds), 3D rows only."""
+    path = tmp_path / "runs.csv"
+    path.write_text(
+        "task,dims,controller,seed,train_fold,validation_fold,test_fold,bor_test\n"
+        "ca-gs-ma,3,full,4,4,5,6,141.5\n"
+        "ca-gs-ma,3,small,4,4,5,6,-12.25\n"
+        "ca-gs-ma,2,full,4,4,5,6,99.0\n"
+    )
+    assert study.read_runs(path) == {
+        "ca-gs-ma": {"full": {4: (141.5, (4, 5, 6))}, "small": {4: (-12.25, (4, 5, 6))}}
+    }
