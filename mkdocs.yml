@@ -76,6 +76,7 @@ nav:
       - Against reinforcement learning: rl-comparison/README.md
       - Against reinforcement learning (the tuning protocol): rl-comparison/tuning.md
       - Against reinforcement learning (the tuning runs so far): rl-comparison/tuning-runs/README.md
+      - Against reinforcement learning (the study's plan): rl-comparison/study-plan.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
       - Multi-agent worlds (the model): multi-agent/model.md
