@@ -96,5 +96,8 @@ nav:
       - Multi-agent tasks (widening 5 measured): multi-agent/widening-5-output.md
       - Multi-agent tasks (the five steps reviewed): multi-agent/review.md
       - Multi-agent tasks (widening 6, winner-take-all): multi-agent/widening-6.md
+      - Multi-agent tasks (widening 6 measured): multi-agent/widening-6-output.md
+      - Multi-agent tasks (widening 6, the first run): multi-agent/widening-6-first-run.md
       - Multi-agent tasks (an exploratory study, winner-take-all, 3D): multi-agent/exploratory-wta-3d.md
+      - Multi-agent tasks (the exploratory study measured): multi-agent/exploratory-wta-3d-output.md
   - API reference: api.md
