@@ -77,6 +77,7 @@ nav:
       - Against reinforcement learning (the tuning protocol): rl-comparison/tuning.md
       - Against reinforcement learning (the tuning runs so far): rl-comparison/tuning-runs/README.md
       - Against reinforcement learning (the study's plan): rl-comparison/study-plan.md
+      - Against reinforcement learning (the study's runs so far): rl-comparison/study-runs/README.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
       - Multi-agent worlds (the model): multi-agent/model.md
