@@ -46,6 +46,19 @@ DESIGNS = {
 HIERARCHIES = {"crossing": "gs-aa", "ca-gs-ma": "ca-gs-aa", "ca-gs-ra-ma": "ca-gs-ra-aa"}
 
 
+def team_sizes(argv: list[str], script: str) -> tuple[int, ...]:
+    """The team sizes a step's script is asked to measure: those given on its command
+    line, else all of the criteria's; anything else ends it with one line (exit 2)."""
+    try:
+        chosen = tuple(int(a) for a in argv) or TEAM_SIZES
+    except ValueError:
+        chosen = ()
+    if not chosen or not set(chosen) <= set(TEAM_SIZES):
+        print(f"{script}: K must be among {TEAM_SIZES}, not {' '.join(argv)}", file=sys.stderr)
+        raise SystemExit(2)
+    return chosen
+
+
 def hierarchy(task: str, design: str) -> Hierarchy:
     return resolve_hierarchy(ALWAYS / f"{HIERARCHIES[task]}-{design.lower()}.toml")
 

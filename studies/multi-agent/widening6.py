@@ -31,8 +31,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from criteria import TASKS, TEAM_SIZES, evaluate  # noqa: E402
-from widening import decide, table  # noqa: E402
+from criteria import TASKS, evaluate  # noqa: E402
+from widening import decide, table, team_sizes  # noqa: E402
 
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
 from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
@@ -94,7 +94,4 @@ def main(sizes: tuple[int, ...]) -> None:
 
 
 if __name__ == "__main__":
-    chosen = tuple(int(a) for a in sys.argv[1:]) or TEAM_SIZES
-    if not set(chosen) <= set(TEAM_SIZES):
-        sys.exit(f"widening6.py: K must be among {TEAM_SIZES}, not {chosen}")
-    main(chosen)
+    main(team_sizes(sys.argv[1:], "widening6.py"))

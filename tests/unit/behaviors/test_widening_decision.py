@@ -167,3 +167,18 @@ def test_the_decision_over_two_outputs_reads_every_summary_row(widening5):
     assert "design B is chosen" in widening5.decide_from("\n".join(rows))[-1]
     one_k = "\n".join(rows[: len(rows) // 2])
     assert widening5.decide_from(one_k)[-1].startswith("Measured here:")
+
+
+def test_a_steps_team_sizes_come_from_its_command_line_or_are_refused(widening, capsys):
+    """widening.team_sizes, the K argument of widening3/4/6.py: none given means every
+    team size of the criteria; a size outside them, or not a number, is one line on
+    stderr and exit status 2."""
+    small, large = widening.TEAM_SIZES
+    assert widening.team_sizes([], "step.py") == (small, large)
+    assert widening.team_sizes([str(large)], "step.py") == (large,)
+    for bad in (["5"], ["four"], [str(small), "16"]):
+        with pytest.raises(SystemExit) as stop:
+            widening.team_sizes(bad, "step.py")
+        assert stop.value.code == 2
+        said = capsys.readouterr().err
+        assert said.startswith("step.py: K must be among") and said.count("\n") == 1
