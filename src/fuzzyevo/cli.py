@@ -349,6 +349,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="a study of several experiments (levels, e.g. experiments/robustness.toml): write "
         "robustness.md, the paper's claims decided at each level (with --replay: for each)",
     )
+    p.add_argument(
+        "--worlds",
+        nargs="+",
+        metavar="EXPERIMENT",
+        help="compare the methods (GE's and the learners') of these experiments, each a world "
+        "named by task, dims and preset, with the claim rules C-R1 to C-R3 (shell patterns "
+        "such as 'rl-study-ge/*'; with --replay: each one's baselines and equal-DOA floor "
+        "first); writes report.md to --out",
+    )
     p.set_defaults(handler=cmd_report)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")

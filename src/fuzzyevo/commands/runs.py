@@ -306,6 +306,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise UsageError("fuzzyevo report", "give --out DIR, --compare A B, or both")
     if args.robustness:
         return _robustness_report(args)
+    if args.worlds:
+        return _worlds_report(args)
     experiment = choose_experiment(args.db, args.experiment)  # before anything is written
     comparison = None
     if args.compare is not None:  # also before anything is written: the names must match
@@ -324,6 +326,25 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(comparison)
     if args.out is not None:
         print(f"report: {write_report(args.db, args.out, experiment, why=not args.no_why)}")
+    return 0
+
+
+def _worlds_report(args: argparse.Namespace) -> int:
+    from fuzzyevo.report import match_experiments, write_worlds
+
+    if args.out is None or args.compare is not None or args.experiment is not None:
+        raise UsageError(
+            "fuzzyevo report", "--worlds takes --out DIR (not --compare or --experiment)"
+        )
+    names = match_experiments(args.db, args.worlds)  # before anything is written
+    if args.replay:
+        from fuzzyevo.experiment.baselines import compute_baselines
+        from fuzzyevo.store import Store
+
+        with Store(args.db, create=False) as store:
+            for name in names:
+                compute_baselines(store, name, equal_doa=True)
+    print(f"report: {write_worlds(args.db, args.out, names)}")
     return 0
 
 

@@ -31,6 +31,10 @@ pairs with the runs of its seed:
   term's value is its centroid: ZERO is about 0.019, not 0. As the motor commands
   are the Center of Sums of the weighted primitives' sets, a primitive held at a
   small DOA still steers alone wherever the other primitives' rules do not fire.)
+* ``equal`` (only when asked: ``equal_doa``; the paper's report has no row for it):
+  the *equal-DOA composite*, the constant composite with every DOA at its top term
+  (FULL), chosen by nothing: issue 24's floor for the learners, what a policy that
+  weighs every primitive alike gets.
 * ``example``: the shipped example hierarchy (``behaviors/data/examples``).
 * ``collision-avoidance``, ``goal-seek``, ``runaway``: each of the task's shipped
   primitives alone, giving the motor commands itself.
@@ -163,6 +167,11 @@ def constant_terms(task: Task) -> list[tuple[str, ...]]:
     order), the first primitive varying slowest and each in its catalog term order:
     the order in which ties are broken."""
     return list(itertools.product(*doa_terms(task)))
+
+
+def equal_terms(task: Task) -> tuple[str, ...]:
+    """The equal-DOA composite's terms: each primitive's top DOA term (FULL)."""
+    return tuple(terms[-1] for terms in doa_terms(task))
 
 
 def constant_text(task: Task, terms: Sequence[str]) -> str:
@@ -314,12 +323,13 @@ def baselines_for(
     environment_set: EnvironmentSet | None = None,
     training_folds: int = DEFAULT_TRAINING_FOLDS,
     hierarchy: Hierarchy | None = None,
+    equal_doa: bool = False,
 ) -> list[BaselineResult]:
     """Every baseline of (task, dims) in ``world`` (and ``environment_set``, if not
     the standard one), for each seed, training on the runs' ``training_folds``, over
     the runs' ``hierarchy`` when it is not the task's: its fusion method, its
     primitives (each alone is the hierarchy's, swapped or not) and its example
-    composite (none if it has no example)."""
+    composite (none if it has no example); ``equal_doa``: the ``equal`` kind too."""
     task = get_task(task_name)
     rows: list[BaselineResult] = []
     n = training_folds
@@ -332,6 +342,9 @@ def baselines_for(
             score(constant, choose(constant, s, n), task.name, dims, "constant", s, n)
             for s in seeds
         ]
+        if equal_doa:
+            top = constant_terms(task).index(equal_terms(task))
+            rows += [score(constant, top, task.name, dims, "equal", s, n) for s in seeds]
     example_of = _example(task, dims, hierarchy) if "example" in kinds else None
     if example_of is not None:
         ruleset, name = example_of
@@ -392,8 +405,12 @@ def specs_by_configuration(store: Store, experiment: str) -> dict[tuple[str, int
     return grouped
 
 
-def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> int:
-    """Store the baselines of every (task, dims) of the experiment; rows written.
+def compute_baselines(
+    store: Store, experiment: str, parallel: bool = True, equal_doa: bool = False
+) -> int:
+    """Store the baselines of every (task, dims) of the experiment; rows written
+    (``equal_doa``: with the ``equal`` kind, the learners' floor, where a constant
+    composite fits).
 
     The seeds and the world of a (task, dims) are those of its runs. A (task, dims)
     whose baselines are all stored already is skipped (they are a pure function of
@@ -422,6 +439,8 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
         tree = trees.pop() if trees else None
         seeds = sorted({spec.seed for spec in specs})
         kinds = baseline_kinds(get_task(task), tree, dims)
+        if equal_doa and "constant" in kinds:
+            kinds = ("equal", *kinds)
         if all((task, dims, kind, seed) in stored for kind in kinds for seed in seeds):
             continue
         world, environment_set, training_folds = worlds.pop()
@@ -429,7 +448,7 @@ def compute_baselines(store: Store, experiment: str, parallel: bool = True) -> i
             rows: list[BaselineResult] = []  # no constant composite fits its composite
         else:
             rows = baselines_for(
-                task, dims, world, seeds, parallel, environment_set, training_folds, tree
+                task, dims, world, seeds, parallel, environment_set, training_folds, tree, equal_doa
             )
         store.replace_baselines(experiment, task, dims, rows)
         written += len(rows)

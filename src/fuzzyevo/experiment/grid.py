@@ -119,12 +119,11 @@ class Experiment:
         if not self.stored_as:
             return [self]
         part_of = dict(self.stored_as)
-        every = [*self.specs, *(p.spec for p in self.planned)]
+        every: list[RunSpec | RLSpec] = [*self.specs, *(p.spec for p in self.planned)]
+        every += self.learner_runs
         order = list(dict.fromkeys(part_of.get(s.key(), self.name) for s in every))
-        if self.learner_runs and self.name not in order:  # learners stay in the file's
-            order.insert(0, self.name)
 
-        def mine(spec: RunSpec, part: str) -> bool:
+        def mine(spec: RunSpec | RLSpec, part: str) -> bool:
             return part_of.get(spec.key(), self.name) == part
 
         return [
@@ -138,7 +137,7 @@ class Experiment:
                     for block, runs in self.block_runs
                     if all(mine(s, part) for s in runs)
                 ),
-                learner_runs=self.learner_runs if part == self.name else (),
+                learner_runs=tuple(r for r in self.learner_runs if mine(r, part)),
                 stored_as=(),
             )
             for part in order
@@ -247,12 +246,6 @@ def parse_experiment(
         )
         seeds = seed_list(source, f"{where}.seeds", block["seeds"])
         if is_learner_block(controllers):
-            if stored_under != name:
-                raise table_error(
-                    source,
-                    f"{where}.experiment",
-                    "a learner block is stored with the file's experiment",
-                )
             block_world = world_table(source, f"{where}.world", block.get("world", {}), world)
             for learner_spec in learner_specs(
                 block,
@@ -271,6 +264,8 @@ def parse_experiment(
                     raise table_error(source, where, f"run {learner_spec.label} appears twice")
                 seen.add(learner_spec.key())
                 learner_runs.append(learner_spec)
+                if stored_under != name:  # e.g. beside the GE runs of its world
+                    stored_as[learner_spec.key()] = stored_under
             continue
         for key in RL_KEYS:
             if key in block:

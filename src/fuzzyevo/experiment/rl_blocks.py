@@ -21,8 +21,10 @@
 
 A block's controllers are all GE controllers or all learners. Learner blocks take
 the block keys ``tasks``, ``dims``, ``seeds``, ``world``, ``environments`` /
-``generator`` and ``name`` as GE blocks do; not ``ge``, ``skip``, ``hierarchy`` or
-``primitives``.
+``generator``, ``name`` and ``experiment`` as GE blocks do (``experiment``: store the
+runs in that experiment, such as the one a GE part of a study already ran in, so that
+``fuzzyevo report --worlds`` reads both as one world); not ``ge``, ``skip``,
+``hierarchy`` or ``primitives``.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from fuzzyevo.report.claims import NOT_SUPPORTED, PARTLY, check_claims
 from fuzzyevo.report.comparison import comparison_text
-from fuzzyevo.report.data import ReportData, ReportError, best_run, load
+from fuzzyevo.report.data import ReportData, ReportError, best_run, experiment_names, load
 from fuzzyevo.report.figures import (
     TASK_TITLES,
     box_figure,
@@ -44,7 +44,14 @@ from fuzzyevo.report.markdown import (
 from fuzzyevo.report.protocol import mark_changed, protocol_line
 from fuzzyevo.report.why import why_figures
 
-__all__ = ["ReportError", "compare_groups", "load", "write_report"]
+__all__ = [
+    "ReportError",
+    "compare_groups",
+    "load",
+    "match_experiments",
+    "write_report",
+    "write_worlds",
+]
 
 #: The paper's figure numbers.
 PAPER_FIGURES = {"ca-gs": 5, "ca-gs-ra": 6, "goalseek": 7}
@@ -176,6 +183,65 @@ def _learner_section(database: str | Path, experiment: str | None, figures: Path
         raise ReportError(f"{database}: cannot read ({error})") from None
     finally:
         db.close()
+
+
+def match_experiments(database: str | Path, patterns: list[str]) -> list[str]:
+    """The experiments of ``database`` that the shell-style ``patterns`` name
+    (``rl-study-ge/*``), in the database's order; a pattern that names none is an error
+    that suggests the nearest name."""
+    import fnmatch
+
+    from fuzzyevo.registry import did_you_mean
+
+    names = experiment_names(database)
+    chosen: list[str] = []
+    for pattern in patterns:
+        found = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        if not found:
+            raise ReportError(
+                f"{database}: no experiment named {pattern!r}{did_you_mean(pattern, names)} "
+                f"(it holds {', '.join(names) or 'none'})"
+            )
+        chosen += [n for n in found if n not in chosen]
+    return [n for n in names if n in chosen]
+
+
+def write_worlds(database: str | Path, out: str | Path, names: list[str]) -> Path:
+    """``out/report.md`` (and its figures) comparing the methods of several experiments
+    of ``database``, each a world (issue 24's study: GE's and the learners' runs, a
+    world named by its task, dims and preset), by :func:`fuzzyevo.report.rl.rl_section`
+    and its claim rules; GE runs alone are compared as well."""
+    from fuzzyevo.report.rl import rl_section
+    from fuzzyevo.store import queries
+
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ReportError(f"{out}: cannot create ({error.strerror})") from None
+    scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
+    db = queries.connect_read_only(Path(database))
+    try:
+        ids = tuple(e.id for e in queries.experiments(db) if e.name in names)
+        section = rl_section(db, ids, scratch / "figures", require_learners=False)
+        if section is None:
+            raise ReportError(f"{database}: no finished runs in {', '.join(names)}")
+        listed = ", ".join(f"`{n}`" for n in names)
+        text = f"# fuzzyevo report: {len(names)} worlds\n\nDatabase `{Path(database).name}`; "
+        text += f"experiments {listed}, each a world.\n\n{section}"
+        (scratch / "report.md").write_text(text, encoding="utf-8")
+        if (out / "figures").exists():
+            shutil.rmtree(out / "figures")
+        os.replace(scratch / "figures", out / "figures")
+        os.replace(scratch / "report.md", out / "report.md")
+    except queries.DatabaseError as error:
+        raise ReportError(f"{database}: cannot read ({error})") from None
+    except OSError as error:
+        raise ReportError(f"{out}: cannot write the report ({error.strerror})") from None
+    finally:
+        db.close()
+        shutil.rmtree(scratch, ignore_errors=True)
+    return out / "report.md"
 
 
 #: What a report without its why figures says in their place.

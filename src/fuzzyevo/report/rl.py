@@ -20,6 +20,7 @@ the same runs in the statistics the RL field reports (:mod:`fuzzyevo.report.rl_f
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,10 +63,33 @@ class Configuration:
     task: str
     dims: int
     curves: tuple[Curve, ...]
+    #: the world its runs ran in (:func:`world_name`); "" for the task and dims alone
+    world: str = ""
+
+    @property
+    def where(self) -> str:
+        """The world's name as the report prints it: ``"ca-gs-ra 2D hazardous"``."""
+        return self.world or f"{self.task} {self.dims}D"
 
     @property
     def budget(self) -> int:
         return int(min(c.steps[-1] for c in self.curves))
+
+
+def world_name(task: str, dims: int, spec: str) -> str:
+    """A run's world as the report names it: task, dims and the world preset its spec's
+    ``world`` is (or the nearest preset and what differs: ``report.robustness.world_label``),
+    so that two experiments of one task and dims in different worlds are never one."""
+    from fuzzyevo.report.robustness import world_label
+    from fuzzyevo.world.params import WorldParams
+
+    world = json.loads(spec or "{}").get("world", {})
+    return f"{task} {dims}D {world_label(WorldParams(**world))}"
+
+
+def slug(name: str) -> str:
+    """``name`` as part of a file name: ``"ca-gs-ra 2D paper"`` -> ``"ca-gs-ra_2d_paper"``."""
+    return re.sub(r"[^a-z0-9-]+", "_", name.lower()).strip("_")
 
 
 def _training_folds(spec: str, table: str) -> int:
@@ -83,7 +107,7 @@ def _named(name: str, training_folds: int) -> str:
 def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> list[Configuration]:
     """The finished runs of the experiments, GE's and the learners', by configuration
     (a configuration that trains on 8 folds is named so: :func:`_named`)."""
-    found: dict[tuple[str, int, str], list[Curve]] = {}
+    found: dict[tuple[str, int, str, str], list[Curve]] = {}
     points: dict[int, list[tuple[float, float]]] = {}
     validated: dict[int, list[int | None]] = {}
     for run_id, _training, validation, steps, validation_steps in queries.curves(
@@ -105,7 +129,8 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
             on_validation,
             None,
         )
-        found.setdefault((row.task, row.dims, name), []).append(
+        where = world_name(row.task, row.dims, row.spec)
+        found.setdefault((row.task, row.dims, where, name), []).append(
             Curve(row.seed, np.cumsum(steps), validation, row.bor_test, row.seconds, kinds)
         )
     learned: dict[int, list[queries.LearnerCurvePoint]] = {}
@@ -126,18 +151,19 @@ def configurations(db: queries.Connection, experiment_ids: tuple[int, ...]) -> l
         kinds = (int(training[-1]), sum(spent) if counted else None, lrow.bor_test_steps)
         assert lrow.bor_test is not None
         name = _named(f"{lrow.algorithm.upper()} {lrow.action}", _training_folds(lrow.spec, "rl"))
-        found.setdefault((lrow.task, lrow.dims, name), []).append(
+        where = world_name(lrow.task, lrow.dims, lrow.spec)
+        found.setdefault((lrow.task, lrow.dims, where, name), []).append(
             Curve(lrow.seed, steps, scores, lrow.bor_test, lrow.seconds, kinds)
         )
     order = [f"GE {c}" for c in GE_ORDER] + ["PPO motor", "PPO doa", "SAC motor", "SAC doa"]
 
-    def rank(key: tuple[str, int, str]) -> tuple:
-        base = key[2].split(" (")[0]  # an 8-fold configuration sorts beside its 1-fold one
-        return (key[0], key[1], order.index(base) if base in order else len(order), key[2])
+    def rank(key: tuple[str, int, str, str]) -> tuple:
+        base = key[3].split(" (")[0]  # an 8-fold configuration sorts beside its 1-fold one
+        return (*key[:3], order.index(base) if base in order else len(order), key[3])
 
     return [
-        Configuration(name, task, dims, tuple(sorted(curves, key=lambda c: c.seed)))
-        for (task, dims, name), curves in sorted(found.items(), key=lambda kv: rank(kv[0]))
+        Configuration(name, task, dims, tuple(sorted(curves, key=lambda c: c.seed)), where)
+        for (task, dims, where, name), curves in sorted(found.items(), key=lambda kv: rank(kv[0]))
     ]
 
 
@@ -159,6 +185,21 @@ def first_effective(curve: Curve, level: float = EFFECTIVE) -> float | None:
     """The agent-steps at which the curve first reaches ``level`` (None: never)."""
     reached = np.flatnonzero(curve.validation >= level)
     return float(curve.steps[reached[0]]) if len(reached) else None
+
+
+def times_to_effective(
+    config: Configuration, level: float = EFFECTIVE
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(durations, observed)`` for :func:`~fuzzyevo.report.rl_statistics.kaplan_meier`:
+    the agent-steps at which each run's validation fitness first reached ``level``, or,
+    for a run that never did, its last evaluation's agent-steps, censored (it says only
+    that the time is longer than its budget)."""
+    durations, observed = [], []
+    for curve in config.curves:
+        reached = first_effective(curve, level)
+        durations.append(float(curve.steps[-1]) if reached is None else reached)
+        observed.append(reached is not None)
+    return np.array(durations), np.array(observed, dtype=bool)
 
 
 def learning_figure(configs: list[Configuration], directory: Path, stem: str) -> str:
@@ -206,18 +247,24 @@ def _number(value: float) -> str:
 
 
 def rl_section(
-    db: queries.Connection, experiment_ids: tuple[int, ...], figures: Path
+    db: queries.Connection,
+    experiment_ids: tuple[int, ...],
+    figures: Path,
+    require_learners: bool = True,
 ) -> str | None:
-    """The section's markdown (None when the experiments have no learner runs)."""
-    if not queries.has_learner_runs(db, experiment_ids):
+    """The section's markdown (None when the experiments have no learner runs, or with
+    ``require_learners=False`` no finished runs at all: then GE's are compared alone)."""
+    if require_learners and not queries.has_learner_runs(db, experiment_ids):
         return None
     configs = configurations(db, experiment_ids)
+    if not configs:
+        return None
     learners = [c for c in configs if not c.name.startswith("GE")]
-    if not learners:
+    if not learners and require_learners:
         return "## Reinforcement learning\n\nNo learner run has finished yet.\n"
     versions = sorted({r.versions for r in queries.learner_runs(db, experiment_ids) if r.versions})
     rng = np.random.default_rng(20261214)
-    out = ["## Reinforcement learning against GE", ""]
+    out = ["## Reinforcement learning against GE" if learners else "## GE's methods", ""]
     eight = any("training folds)" in c.name for c in configs)
     out += [
         "The same protocol as the GE runs (paper, section 6): the runs of seed s train on "
@@ -234,11 +281,12 @@ def rl_section(
         "by kind below gives each apart.",
         "",
     ]
-    for task, dims in sorted({(c.task, c.dims) for c in configs}):
-        group = [c for c in configs if (c.task, c.dims) == (task, dims)]
-        stem = f"rl_learning_{task}_{dims}d"
-        name = learning_figure(group, figures, stem)
-        out += [f"### {task.upper()} {dims}D", "", f"![learning curves](figures/{name})", ""]
+    for where in dict.fromkeys(c.where for c in configs):  # in the configurations' order
+        group = [c for c in configs if c.where == where]
+        name = learning_figure(group, figures, f"rl_learning_{slug(where)}")
+        task, dims, *world = where.split(" ", 2)
+        title = " ".join([task.upper(), dims, *world])
+        out += [f"### {title}", "", f"![learning curves](figures/{name})", ""]
         out += [
             "Each configuration's mean over its runs, drawn only where every run has "
             "reached that many agent-steps; dotted: the paper's effective level (140).",
@@ -299,7 +347,13 @@ def rl_section(
     from fuzzyevo.report.rl_field import field_section
 
     baselines = queries.baselines(db, experiment_ids)
-    out += [field_section(configs, baselines, figures, np.random.default_rng(20261215)), ""]
+    # a baseline pairs with the GE runs of its experiment, task and dims: their world
+    worlds = {
+        (r.experiment_id, r.task, r.dims): world_name(r.task, r.dims, r.spec)
+        for r in queries.runs(db, experiment_ids)
+    }
+    rng = np.random.default_rng(20261215)
+    out += [field_section(configs, baselines, figures, rng, baseline_worlds=worlds), ""]
     if versions:
         libraries = ", ".join(f"{k} {v}" for k, v in sorted(json.loads(versions[-1]).items()))
         out += [f"Learner libraries: {libraries}.", ""]

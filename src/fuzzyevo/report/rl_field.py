@@ -28,7 +28,7 @@ import numpy as np
 
 from fuzzyevo.report.figures import _pyplot
 from fuzzyevo.report.figures import _save as save_figure
-from fuzzyevo.report.rl import COLORS, Configuration, first_effective
+from fuzzyevo.report.rl import COLORS, Configuration, slug, times_to_effective
 from fuzzyevo.report.rl_statistics import (
     Interval,
     TaskScores,
@@ -49,47 +49,57 @@ FLOOR_LABELS = {"constant": "best constant composite", "equal": "equal-DOA compo
 REPS = 10_000
 
 
+#: Where a baseline's world is: (experiment id, task, dims) -> the world's name.
+BaselineWorlds = Mapping[tuple[int, str, int], str]
+
+
 def world(task: str, dims: int) -> str:
     return f"{task} {dims}D"
+
+
+def _baseline_world(b: queries.BaselineRow, worlds: BaselineWorlds | None) -> str:
+    """The baseline's world: its runs' (``worlds``), else its task and dims alone (as a
+    :class:`Configuration` without a world names its own)."""
+    if worlds is None:
+        return world(b.task, b.dims)
+    return worlds.get((b.experiment_id, b.task, b.dims), world(b.task, b.dims))
 
 
 def bor_scores(configs: Sequence[Configuration]) -> dict[str, ByWorld]:
     """Each method's Best-of-Run testing fitness, by world, in run (seed) order."""
     out: dict[str, ByWorld] = {}
     for config in configs:
-        out.setdefault(config.name, {})[world(config.task, config.dims)] = np.array(
-            [c.test for c in config.curves]
-        )
+        out.setdefault(config.name, {})[config.where] = np.array([c.test for c in config.curves])
     return out
 
 
-def times_to_effective(
-    config: Configuration, level: float = EFFECTIVE
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(durations, observed)`` for :func:`~fuzzyevo.report.rl_statistics.kaplan_meier`:
-    the agent-steps at which each run's validation fitness first reached ``level``, or,
-    for a run that never did, its last evaluation's agent-steps, censored (it says only
-    that the time is longer than its budget)."""
-    durations, observed = [], []
-    for curve in config.curves:
-        reached = first_effective(curve, level)
-        durations.append(float(curve.steps[-1]) if reached is None else reached)
-        observed.append(reached is not None)
-    return np.array(durations), np.array(observed, dtype=bool)
-
-
-def floors(baselines: Sequence[queries.BaselineRow]) -> dict[str, dict[str, ByWorld]]:
+def floors(
+    baselines: Sequence[queries.BaselineRow], worlds: BaselineWorlds | None = None
+) -> dict[str, dict[str, ByWorld]]:
     """The floor baselines' testing (``"test"``) and validation (``"validation"``)
-    fitness by label and world, one value per seed."""
+    fitness by label and world, one value per seed in seed order (``worlds``: where
+    each experiment's baselines are, :data:`BaselineWorlds`)."""
     out: dict[str, dict[str, ByWorld]] = {}
     for kind, label in FLOOR_LABELS.items():
-        rows = [b for b in baselines if b.kind == kind]
+        rows = sorted((b for b in baselines if b.kind == kind), key=lambda b: b.seed)
         for split in ("test", "validation"):
             by_world: dict[str, list[float]] = {}
             for b in rows:
-                by_world.setdefault(world(b.task, b.dims), []).append(getattr(b, split))
+                by_world.setdefault(_baseline_world(b, worlds), []).append(getattr(b, split))
             if by_world:
                 out.setdefault(label, {})[split] = {w: np.array(v) for w, v in by_world.items()}
+    return out
+
+
+def floor_seeds(
+    baselines: Sequence[queries.BaselineRow], worlds: BaselineWorlds | None = None
+) -> dict[str, dict[str, dict[int, float]]]:
+    """The floors' testing fitness by label, world and seed (C-R3 pairs them by seed)."""
+    out: dict[str, dict[str, dict[int, float]]] = {}
+    for b in baselines:
+        if b.kind in FLOOR_LABELS:
+            by_world = out.setdefault(FLOOR_LABELS[b.kind], {})
+            by_world.setdefault(_baseline_world(b, worlds), {})[b.seed] = float(b.test)
     return out
 
 
@@ -195,12 +205,16 @@ def field_section(
     figures: Path,
     rng: np.random.Generator,
     extra_floors: Mapping[str, Mapping[str, ByWorld]] | None = None,
+    baseline_worlds: BaselineWorlds | None = None,
 ) -> str:
-    """The markdown (with its figures written to ``figures``) of the statistics above.
+    """The markdown (with its figures written to ``figures``) of the statistics above,
+    then the claim rules' verdicts (:mod:`fuzzyevo.report.rl_claims`).
     ``extra_floors``: more floors, label -> {"test" | "validation": by world}, as
-    :func:`floors` gives them (for the equal-DOA composite, which no store has yet)."""
+    :func:`floors` gives them (a study's own: they are in the tables and figures, not
+    in C-R3, which pairs floors with runs by seed); ``baseline_worlds``: where each
+    experiment's baselines are (:data:`BaselineWorlds`; None: by task and dims)."""
     methods = bor_scores(configs)
-    floor_data = {**floors(baselines), **(extra_floors or {})}
+    floor_data = {**floors(baselines, baseline_worlds), **(extra_floors or {})}
     worlds = sorted({w for by_world in methods.values() for w in by_world})
     out = ["### Statistics as the field reports them", ""]
     out += [
@@ -228,7 +242,7 @@ def field_section(
     out += [
         "",
         "Rows in italics are floors (no training): one value per seed, their folds the "
-        "runs'. The equal-DOA composite is a floor only where a study supplies it.",
+        "runs'. The equal-DOA composite is stored by `fuzzyevo report --worlds ... --replay`.",
         "",
     ]
     out += _improvement_table(rows, rng)
@@ -242,6 +256,11 @@ def field_section(
         "",
     ]
     out += _survival_part(configs, floor_data, figures)
+    # a generator of its own, so that adding the verdicts moved no interval above
+    from fuzzyevo.report.rl_claims import claims_part  # it reads this module's floors
+
+    seeds = floor_seeds(baselines, baseline_worlds)
+    out += claims_part(configs, seeds, np.random.default_rng(20261216))
     return "\n".join(out)
 
 
@@ -280,16 +299,15 @@ def _survival_part(
     figures: Path,
 ) -> list[str]:
     out: list[str] = []
-    for key in sorted({(c.task, c.dims) for c in configs}):
-        here = world(*key)
-        group = [c for c in configs if (c.task, c.dims) == key]
+    for here in dict.fromkeys(c.where for c in configs):
+        group = [c for c in configs if c.where == here]
         times = {c.name: times_to_effective(c) for c in group}
         effective = {
             label: bool(np.mean(data["validation"][here]) >= EFFECTIVE)
             for label, data in floor_data.items()
             if here in data.get("validation", {})
         }
-        name = survival_figure(times, effective, figures, f"rl_survival_{key[0]}_{key[1]}d")
+        name = survival_figure(times, effective, figures, f"rl_survival_{slug(here)}")
         out += [
             f"#### Time to an effective controller, {here}",
             "",

@@ -125,6 +125,7 @@ class BaselineRow(NamedTuple):
     test: float
     test_goal_share: float
     test_per_env: str  # JSON list
+    experiment_id: int = 0  # the experiment whose runs' folds and world it pairs with
 
 
 class FinishedRun(NamedTuple):
@@ -255,8 +256,9 @@ def baselines(db: sqlite3.Connection, experiment_ids: tuple[int, ...]) -> list[B
         db,
         "baselines",
         "SELECT task, dims, kind, seed, train_fold, validation_fold, test_fold, description, "
-        "training, validation, test, test_goal_share, test_per_env FROM baselines "
-        f"WHERE experiment_id IN ({_marks(experiment_ids)}) ORDER BY task, dims, kind, seed",
+        "training, validation, test, test_goal_share, test_per_env, experiment_id "
+        f"FROM baselines WHERE experiment_id IN ({_marks(experiment_ids)}) "
+        "ORDER BY task, dims, kind, seed",
         experiment_ids,
     )
     return [BaselineRow(*row) for row in rows]

@@ -370,3 +370,32 @@ def test_a_hierarchy_the_constant_composites_cannot_weigh_gets_no_baselines():
     assert B.fits(get_task("ca-gs"), 2, _unit_area("ca-gs"))
     with pytest.raises(Exception, match="the baselines need collision-avoidance-doa"):
         B.check_hierarchy(get_task("ca-gs"), 2, tree)
+
+
+def test_the_equal_doa_floor_is_every_primitive_at_full_and_only_when_asked():
+    task, world = get_task("ca-gs"), WorldParams(max_steps=400)
+    rows = B.baselines_for("ca-gs", 2, world, [0, 3], equal_doa=True)
+    equal = [r for r in rows if r.kind == "equal"]
+    assert [(r.seed, r.description) for r in equal] == [(0, "FULL, FULL"), (3, "FULL, FULL")]
+    ruleset = B.constant_ruleset(task, 2, ("FULL", "FULL"))
+    environments = EnvironmentBatch.of(task_environments(task, 2, world))
+    fitness = Controller(task, 2, "hierarchy").fitness([ruleset], environments, world)[0]
+    for row in equal:
+        folds = RunSpec("ca-gs", 2, "full", row.seed).folds
+        assert [row.training, row.validation, row.test] == [
+            float(np.mean(fitness[fold_indices(f)])) for f in folds
+        ]
+    # not asked: the rows are those of before, the equal floor's kind absent
+    plain = B.baselines_for("ca-gs", 2, world, [0, 3])
+    assert plain == [r for r in rows if r.kind != "equal"]
+
+
+def test_the_store_gets_the_equal_doa_floor_when_asked(tmp_path):
+    specs = [RunSpec("ca-gs", 2, "full", s, world=WorldParams(max_steps=300)) for s in (0, 1)]
+    with Store(tmp_path / "equal.db") as store:
+        store.register("e", "e.toml", {}, specs)
+        written = B.compute_baselines(store, "e", parallel=False)
+        assert not any(k[2] == "equal" for k in store.baseline_keys("e"))
+        assert B.compute_baselines(store, "e", parallel=False, equal_doa=True) == written + 2
+        assert {k[3] for k in store.baseline_keys("e") if k[2] == "equal"} == {0, 1}
+        assert B.compute_baselines(store, "e", parallel=False, equal_doa=True) == 0  # stored

@@ -296,7 +296,7 @@ def test_the_report_has_the_learner_section(tmp_path):
     assert cells[2] == "not counted"
     training, validation, whole = (float(cells[i].replace(",", "")) for i in (0, 1, 3))
     assert training > 0 and validation > 0 and whole == training + validation
-    assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d.png").exists()
+    assert (tmp_path / "report" / "figures" / "rl_learning_ca-gs-ra_2d_paper.png").exists()
 
 
 def _kill_after_the_first_checkpoint(monkeypatch):
@@ -489,3 +489,38 @@ def test_the_comparison_commands_run(tmp_path, monkeypatch, capsys):
     # the installation the README names is the CI's
     ci = (REPO / ".ci" / "run").read_text(encoding="utf-8")
     assert "pip install torch==2.13.0" in ci and '".[test,rl]"' in ci
+
+
+def test_learners_join_the_ge_runs_experiment_and_report_as_one_world(tmp_path):
+    """Issue 24's study: the GE part runs first; the learners' file stores its runs in
+    the GE part's experiment, so that one world holds both, and the GE runs are left
+    as they were."""
+    ge = (
+        'name = "study"\n[ge]\npopulation = 6\ngenerations = 2\n[[block]]\n'
+        'experiment = "study/paper-2d"\ntasks = ["ca-gs-ra"]\ndims = [2]\n'
+        'controllers = ["monolithic"]\nseeds = 1\n'
+    )
+    learner = (
+        TINY.replace('name = "rl-tiny"', 'name = "study-ppo"')
+        .replace("seeds = 1", 'seeds = 1\nexperiment = "study/paper-2d"')
+        .replace('actions = ["motor", "doa"]', 'actions = ["motor"]')
+    )
+    db = tmp_path / "study.db"
+    ge_file, learner_file = tmp_path / "ge.toml", tmp_path / "ppo.toml"
+    ge_file.write_text(ge)
+    learner_file.write_text(learner)
+    assert main(["run", str(ge_file), "--db", str(db), "--quiet"]) == 0
+    with sqlite3.connect(db) as connection:
+        before = connection.execute("SELECT * FROM runs ORDER BY id").fetchall()
+    assert main(["run", str(learner_file), "--db", str(db), "--quiet"]) == 0
+    with sqlite3.connect(db) as connection:
+        assert connection.execute("SELECT * FROM runs ORDER BY id").fetchall() == before
+        names = connection.execute("SELECT name FROM experiments").fetchall()
+        owners = connection.execute(
+            "SELECT DISTINCT experiment_id FROM runs UNION SELECT experiment_id FROM rl_runs"
+        ).fetchall()
+    assert names == [("study/paper-2d",)] and len(owners) == 1
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--worlds", "study/*", "--out", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    assert "| GE monolithic | PPO motor | ca-gs-ra 2D paper |" in text
