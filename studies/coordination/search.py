@@ -50,6 +50,15 @@ first in the paper tasks' standard environments, then in every round-1 candidate
 
     python studies/coordination/search.py --round 3 > docs/coordination/search-output-3.md
 
+Round 3 met every criterion in 3D only, so ``--round 4`` measures ``worlds.CA_VARIANTS``,
+stated in docs/coordination/search.md before it ran: round 3's `paper` candidate with
+each of the eight 2D COLLISIONAVOIDANCE variants of ``wta_ca/`` (``v0``: the shipped
+rules, whose rows must be round 3's as printed), in 2D only, the hand-made composites
+of ``wta/`` unchanged; it chooses no world (the statement's amendment) and reports per
+variant whether CA-GS-RA 2D meets every criterion.
+
+    python studies/coordination/search.py --round 4 > docs/coordination/search-output-4.md
+
 **What is measured**, per candidate, task and dims (2, 3), on its 40 environments,
 fusion center-of-sums (the criteria's; round 3's candidates name winner-take-all,
 criteria.md's amendment), in one process:
@@ -102,7 +111,14 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from worlds import CANDIDATES, WIDENED, WINNER_TAKE_ALL, Candidate, register  # noqa: E402
+from worlds import (  # noqa: E402
+    CA_VARIANTS,
+    CANDIDATES,
+    WIDENED,
+    WINNER_TAKE_ALL,
+    Candidate,
+    register,
+)
 
 from fuzzyevo.behaviors.controllers import Controller  # noqa: E402
 from fuzzyevo.behaviors.tasks import (  # noqa: E402
@@ -293,16 +309,57 @@ def table(title: str, cases: list[Case]) -> list[str]:
 ROUNDS = {
     2: (WIDENED, " --round 2: the first widening step"),
     3: (WINNER_TAKE_ALL, " --round 3: the second widening step, winner-take-all"),
+    4: (CA_VARIANTS, " --round 4: the third widening step, COLLISIONAVOIDANCE variants, 2D"),
 }
+#: Round 4 measures 2D only (3D keeps the shipped COLLISIONAVOIDANCE: round 3's rows).
+ROUND_DIMS = {4: (2,)}
+ROUND_3_OUTPUT = HERE.parent.parent / "docs" / "coordination" / "search-output-3.md"
+
+
+def round_3_rows(hierarchy: str, dims: int) -> str:
+    """The `paper` world's row of a hierarchy and dims in round 3's output, as printed."""
+    text = ROUND_3_OUTPUT.read_text().split("## wta-paper (paper)\n", 1)[1].split("\n## ", 1)[0]
+    table = text.split(f"| {hierarchy} | equal DOAs", 1)[1].split("\n\n", 1)[0]
+    (row,) = [line for line in table.splitlines() if line.startswith(f"| {dims}D |")]
+    return row
+
+
+def round_4(lines: list[str], summary: list[str], met: dict[int, bool], control: bool) -> None:
+    """Round 4's summary: per variant, whether CA-GS-RA 2D meets every criterion; the
+    control (v0 = round 3, as printed); no world is chosen (search.md's amendment)."""
+    lines += [
+        "## Summary",
+        "",
+        "| variant | hierarchy | meets every criterion, 2D |",
+        "|---|---|---|",
+    ]
+    lines += [*summary, ""]
+    lines += [
+        "## The control",
+        "",
+        "v0 (the shipped rules): its 2D rows are round 3's as printed in search-output-3.md: "
+        + ("**yes**." if control else "**NO**: nothing below may be read."),
+        "",
+        "## What the round decides",
+        "",
+        "No world is chosen (search.md's amendment: CA-GS 2D misses (d) by an arc, whatever "
+        "COLLISIONAVOIDANCE does). CA-GS-RA 2D meets every criterion with: "
+        + (", ".join(f"v{n}" for n, ok in met.items() if ok and n > 0) or "no variant")
+        + ".",
+    ]
 
 
 def main() -> None:
     args = sys.argv[1:]
-    if args and (len(args) != 2 or args[0] != "--round" or args[1] not in ("2", "3")):
-        print("search.py: the only option is --round 2 or --round 3", file=sys.stderr)
+    if args and (len(args) != 2 or args[0] != "--round" or args[1] not in ("2", "3", "4")):
+        print("search.py: the only option is --round 2, 3 or 4", file=sys.stderr)
         raise SystemExit(2)
     widened = bool(args)
-    rounds, title = ROUNDS[int(args[1])] if args else (CANDIDATES, "")
+    number = int(args[1]) if args else 1
+    rounds, title = ROUNDS[number] if args else (CANDIDATES, "")
+    dims_list = ROUND_DIMS.get(number, (2, 3))
+    variant_met: dict[int, bool] = {}
+    control = True
     lines = [
         "# The coordination worlds' search (output of studies/coordination/search.py" + title + ")",
         "",
@@ -322,15 +379,24 @@ def main() -> None:
     for candidate in rounds:
         tasks = register(candidate)
         lines += [f"## {candidate.name} ({candidate.family})", "", candidate.describe(), ""]
-        folder = candidate.folder() if candidate.fusion else HERE
+        folder = candidate.composites()
         for hierarchy, task in tasks.items():
-            cases = [measure(task, hierarchy, d, folder) for d in (2, 3)]
-            lines += [*table(hierarchy, cases), ""]
+            cases = [measure(task, hierarchy, d, folder) for d in dims_list]
+            rows = table(hierarchy, cases)
+            lines += [*rows, ""]
             met = not any(c.missed() for c in cases)
             summary.append(f"| {candidate.name} | {hierarchy} | {'yes' if met else 'no'} |")
+            if candidate.ca_variant == 0:  # the control: round 3's rows, as printed
+                control &= rows[2:] == [round_3_rows(hierarchy, d) for d in dims_list]
+            if candidate.ca_variant >= 0 and hierarchy == "ca-gs-ra":
+                variant_met[candidate.ca_variant] = met
             if met and chosen[hierarchy] is None:
                 chosen[hierarchy] = candidate
             print(f"{candidate.name} {hierarchy}: {'met' if met else 'missed'}", file=sys.stderr)
+    if number == 4:
+        round_4(lines, summary, variant_met, control)
+        print("\n".join(lines))
+        return
     lines += ["## Summary", "", "| candidate | hierarchy | meets every criterion, 2D and 3D |"]
     lines += [
         "|---|---|---|",

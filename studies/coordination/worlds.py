@@ -82,13 +82,23 @@ class Candidate:
     #: hand-made composites (studies/coordination/wta/ for winner-take-all); "" is
     #: the paper's Center of Sums over the hierarchy of rounds 1 and 2
     fusion: str = ""
+    #: the third widening step: which COLLISIONAVOIDANCE variant (``wta_ca/vN``) its
+    #: 2D hierarchies use in place of the shipped one; -1: none
+    ca_variant: int = -1
 
     def folder(self) -> Path:
         """Where its hierarchies are, if not the shipped ones (round 3's also holds its
         hand-made composites; round 2's are round 1's, in this folder's parent)."""
+        if self.ca_variant >= 0:
+            return HERE / "wta_ca" / f"v{self.ca_variant}"
         if self.fusion:
             return HERE / FUSION_FOLDERS[self.fusion]
         return HERE / "always" if self.variant else HERE
+
+    def composites(self) -> Path:
+        """Where its hand-made composites are: round 3's for a fusion's candidates
+        (round 4 keeps them unchanged), round 1's otherwise."""
+        return HERE / FUSION_FOLDERS[self.fusion] if self.fusion else HERE
 
     def generator_name(self) -> str:
         return f"coordination-{self.name}"
@@ -123,6 +133,11 @@ class Candidate:
             fields.append("primitives whose rules always fire (always/)")
         if self.fusion:
             fields.append(f"fusion {self.fusion} ({FUSION_FOLDERS[self.fusion]}/)")
+        if self.ca_variant >= 0:
+            fields.append(
+                f"2D COLLISIONAVOIDANCE variant v{self.ca_variant} (wta_ca/v{self.ca_variant}/), "
+                "the hand-made composites of wta/"
+            )
         weight = self.runaway_weight
         fields.append(
             f"runaway weight {weight:g}" + (" (ours)" if weight != RUNAWAY_WEIGHT_PAPER else "")
@@ -217,6 +232,13 @@ WINNER_TAKE_ALL: tuple[Candidate, ...] = (
         replace(c, name=f"wta-{c.name}", environments_of=c.name, fusion="winner-take-all")
         for c in CANDIDATES
     ),
+)
+
+#: The third widening step (stated in docs/coordination/search.md before it runs):
+#: round 3's `paper` candidate with each 2D COLLISIONAVOIDANCE variant of
+#: ``wta_ca/make_variants.py`` (v0: the shipped rules, the control), measured in 2D.
+CA_VARIANTS: tuple[Candidate, ...] = tuple(
+    replace(WINNER_TAKE_ALL[0], name=f"wta-ca-v{n}-paper", ca_variant=n) for n in range(8)
 )
 
 HERE = Path(__file__).resolve().parent
