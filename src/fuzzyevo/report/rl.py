@@ -202,12 +202,20 @@ def times_to_effective(
     return np.array(durations), np.array(observed, dtype=bool)
 
 
-def learning_figure(configs: list[Configuration], directory: Path, stem: str) -> str:
-    """Mean validation fitness (left) and best so far (right) against agent-steps."""
+def learning_figure(
+    configs: list[Configuration],
+    directory: Path,
+    stem: str,
+    floors: dict[str, float] | None = None,
+) -> str:
+    """Mean validation fitness (left) and best so far (right) against agent-steps;
+    ``floors``: each floor's mean validation fitness (label -> level), a horizontal line
+    on both panels (a floor needs no training: its level holds from agent-step 0)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     directory.mkdir(parents=True, exist_ok=True)
     low = min(c.steps[0] for config in configs for c in config.curves)
@@ -229,7 +237,10 @@ def learning_figure(configs: list[Configuration], directory: Path, stem: str) ->
                 linestyle="-" if config.name.startswith("GE") else "--",
             )
         ax.axhline(140.0, color="black", linestyle=":", linewidth=0.8)
+        for (label, level), style in zip((floors or {}).items(), ("-.", (0, (5, 5))), strict=False):
+            ax.axhline(level, color="gray", linestyle=style, linewidth=1, label=f"{label} (floor)")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels overlap
         ax.set_xlabel("agent-steps consumed")
         ax.set_title(title)
         ax.grid(alpha=0.3)
@@ -281,15 +292,31 @@ def rl_section(
         "by kind below gives each apart.",
         "",
     ]
+    # rl_field reads this module's configurations: imported here, not at the top
+    from fuzzyevo.report.rl_field import field_section, floors
+
+    baselines = queries.baselines(db, experiment_ids)
+    # a baseline pairs with the GE runs of its experiment, task and dims: their world
+    worlds = {
+        (r.experiment_id, r.task, r.dims): world_name(r.task, r.dims, r.spec)
+        for r in queries.runs(db, experiment_ids)
+    }
+    floor_data = floors(baselines, worlds)
     for where in dict.fromkeys(c.where for c in configs):  # in the configurations' order
         group = [c for c in configs if c.where == where]
-        name = learning_figure(group, figures, f"rl_learning_{slug(where)}")
+        levels = {
+            label: float(np.mean(data["validation"][where]))
+            for label, data in floor_data.items()
+            if where in data.get("validation", {})
+        }
+        name = learning_figure(group, figures, f"rl_learning_{slug(where)}", levels)
         task, dims, *world = where.split(" ", 2)
         title = " ".join([task.upper(), dims, *world])
         out += [f"### {title}", "", f"![learning curves](figures/{name})", ""]
         out += [
             "Each configuration's mean over its runs, drawn only where every run has "
-            "reached that many agent-steps; dotted: the paper's effective level (140).",
+            "reached that many agent-steps; dotted: the paper's effective level (140); "
+            "grey lines: the floors' mean validation fitness (no training: from step 0).",
             "",
         ]
         # the learners' budgets, and the agent-steps every GE run has reached
@@ -343,15 +370,6 @@ def rl_section(
             "",
         ]
         out += _kinds_table(group)
-    # rl_field reads this module's configurations: imported here, not at the top
-    from fuzzyevo.report.rl_field import field_section
-
-    baselines = queries.baselines(db, experiment_ids)
-    # a baseline pairs with the GE runs of its experiment, task and dims: their world
-    worlds = {
-        (r.experiment_id, r.task, r.dims): world_name(r.task, r.dims, r.spec)
-        for r in queries.runs(db, experiment_ids)
-    }
     rng = np.random.default_rng(20261215)
     out += [field_section(configs, baselines, figures, rng, baseline_worlds=worlds), ""]
     if versions:

@@ -47,6 +47,7 @@ def test_a_report_over_two_worlds(tmp_path, capsys):
     assert "| GE monolithic | GE full | all worlds |" in text
     assert "| *equal-DOA composite* | 4 |" in text  # 2 seeds in each world
     assert "| GE full | equal-DOA composite | ca-gs 2D compact | 2 |" in text
+    assert "grey lines: the floors' mean validation fitness" in text  # on the learning curves
     for name in ("rl_learning_ca-gs_2d_paper", "rl_learning_ca-gs_2d_compact"):
         assert (out / "figures" / f"{name}.png").stat().st_size > 1000
     # --replay stored the equal floor with each experiment's runs, in its world
