@@ -358,6 +358,13 @@ def build_parser() -> argparse.ArgumentParser:
         "such as 'rl-study-ge/*'; with --replay: each one's baselines and equal-DOA floor "
         "first); writes report.md to --out",
     )
+    p.add_argument(
+        "--note",
+        default="",
+        metavar="TEXT",
+        help="with --worlds: a sentence printed under every claim rule's table (a study's "
+        "caveats, such as how its methods were tuned)",
+    )
     p.set_defaults(handler=cmd_report)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")

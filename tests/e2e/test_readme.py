@@ -440,6 +440,7 @@ def _check_worlds(out: str, err: str, tmp: Path) -> None:
     text = Path(out.split()[1]).read_text()
     assert "each a world" in text and "#### C-R1, final performance" in text, text
     assert "| *equal-DOA composite* |" in text  # --replay stored the floor
+    assert text.count("\ntuned\n") == 3  # --note, under each claim rule's table
 
 
 def _check_no_why(out: str, err: str, tmp: Path) -> None:
@@ -709,7 +710,7 @@ EXAMPLES: list[tuple[str, str | None, int, Callable[[str, str, Path], None]]] = 
     ("report {db} --out {tmp}/report --experiment readme --replay", None, 0, _check_report),
     ("report {db} --out {tmp}/report --no-why", None, 0, _check_no_why),
     ("report {db} --out {tmp}/levels --robustness --replay", None, 0, _check_report),
-    ("report {db} --out {tmp}/worlds --worlds read* --replay", None, 0, _check_worlds),
+    ("report {db} --out {tmp}/worlds --worlds read* --replay --note tuned", None, 0, _check_worlds),
     ("report {worlds} --compare spread=1.2 spread=3.0", None, 0, _check_compare),
     (
         "evolve ca-gs --dims 2 --controller large --seed 4 --generations 2 --population 6 "

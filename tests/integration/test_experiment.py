@@ -499,3 +499,23 @@ def test_a_failing_run_is_marked_and_the_grid_goes_on(tmp_path, monkeypatch):
     monkeypatch.setattr(work_module, "advance", real)  # fixed: the next start retries it
     again = run_experiment(parse_experiment(TINY, "tiny.toml"), str(tmp_path / "f.db"), workers=1)
     assert again.finished_now == 1 and not again.failures
+
+
+def test_a_file_runs_only_its_own_runs_of_a_shared_experiment(tmp_path):
+    """Issue 24's study stores each part (GE, PPO, SAC) in one experiment per world: a
+    part's `run` must leave another part's unfinished runs to that part."""
+    mine = parse_experiment(
+        'name = "part"\n[ge]\npopulation = 4\ngenerations = 1\n[[block]]\n'
+        'experiment = "shared"\ntasks = ["goalseek"]\ndims = [2]\ncontrollers = ["primitive"]\n'
+        "seeds = [0]\n"
+    )
+    db = tmp_path / "shared.db"
+    foreign = RunSpec("goalseek", 2, "primitive", 7, GEParams(population=4, generations=1))
+    with Store(db) as store:
+        store.register("shared", "other.toml", {}, [foreign])
+    (part,) = mine.parts()
+    summary = run_experiment(part, str(db), workers=1)
+    assert (summary.runs, summary.finished_now, summary.already_done) == (1, 1, 0)
+    with sqlite3.connect(db) as connection:
+        statuses = dict(connection.execute("SELECT seed, status FROM runs").fetchall())
+    assert statuses == {0: "done", 7: "pending"}

@@ -302,12 +302,14 @@ def cmd_report(args: argparse.Namespace) -> int:
     from fuzzyevo.report import compare_groups, write_report
     from fuzzyevo.report.data import choose_experiment
 
+    if args.worlds:
+        return _worlds_report(args)
+    if args.note:
+        raise UsageError("fuzzyevo report", "--note goes with --worlds")
     if args.out is None and args.compare is None:
         raise UsageError("fuzzyevo report", "give --out DIR, --compare A B, or both")
     if args.robustness:
         return _robustness_report(args)
-    if args.worlds:
-        return _worlds_report(args)
     experiment = choose_experiment(args.db, args.experiment)  # before anything is written
     comparison = None
     if args.compare is not None:  # also before anything is written: the names must match
@@ -330,13 +332,18 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def _worlds_report(args: argparse.Namespace) -> int:
-    from fuzzyevo.report import match_experiments, write_worlds
+    from fuzzyevo.report import check_out, check_worlds, match_experiments, write_worlds
 
     if args.out is None or args.compare is not None or args.experiment is not None:
         raise UsageError(
             "fuzzyevo report", "--worlds takes --out DIR (not --compare or --experiment)"
         )
-    names = match_experiments(args.db, args.worlds)  # before anything is written
+    if args.robustness:
+        raise UsageError("fuzzyevo report", "--worlds and --robustness are two reports: give one")
+    # before anything is written: the names, the directory, one world per experiment
+    names = match_experiments(args.db, args.worlds)
+    check_out(args.out)
+    check_worlds(args.db, names)
     if args.replay:
         from fuzzyevo.experiment.baselines import compute_baselines
         from fuzzyevo.store import Store
@@ -344,7 +351,7 @@ def _worlds_report(args: argparse.Namespace) -> int:
         with Store(args.db, create=False) as store:
             for name in names:
                 compute_baselines(store, name, equal_doa=True)
-    print(f"report: {write_worlds(args.db, args.out, names)}")
+    print(f"report: {write_worlds(args.db, args.out, names, note=args.note)}")
     return 0
 
 

@@ -114,8 +114,10 @@ class Experiment:
         return len(self.specs) + len(self.planned) + len(self.learner_runs)
 
     def parts(self) -> list[Experiment]:
-        """The experiments the file's runs are stored as, in the order their blocks
-        first name them: itself when no block names another (``experiment = ...``)."""
+        """The experiments the file's runs are stored as, in the order their runs first
+        name them (GE runs, then the learners'): itself when no block names another
+        (``experiment = ...``). A learner block may store its runs in another experiment
+        too, such as the one a study's GE part ran in."""
         if not self.stored_as:
             return [self]
         part_of = dict(self.stored_as)

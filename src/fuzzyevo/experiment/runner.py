@@ -106,8 +106,13 @@ def _run(
     with Store(db_path) as store:
         store.register(experiment.name, experiment.source, experiment.config, specs)
         pending = []
+        # only this file's runs: an experiment may also hold another file's (a study's
+        # learner part beside its GE part), which that file's own `run` resumes
+        mine = {s.key() for s in specs}
         for run in store.pending(experiment.name):
             spec, state = RUN_KINDS[run.kind].decode(run)
+            if spec.key() not in mine:
+                continue
             pieces = RUN_KINDS[run.kind].pieces(experiment.generations_per_item)
             pending.append(WorkItem(run.run_id, spec, state, pieces))
         total = len(specs)

@@ -46,6 +46,8 @@ from fuzzyevo.report.why import why_figures
 
 __all__ = [
     "ReportError",
+    "check_out",
+    "check_worlds",
     "compare_groups",
     "load",
     "match_experiments",
@@ -206,41 +208,103 @@ def match_experiments(database: str | Path, patterns: list[str]) -> list[str]:
     return [n for n in names if n in chosen]
 
 
-def write_worlds(database: str | Path, out: str | Path, names: list[str]) -> Path:
+def check_out(out: str | Path) -> Path:
+    """``out`` as a directory a report can be written to, checked without creating
+    anything: it is a directory, or its nearest existing parent is a writable one."""
+    out = Path(out)
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing == out and not out.is_dir():
+        raise ReportError(f"{out}: not a directory")
+    if not existing.is_dir() or not os.access(existing, os.W_OK):
+        raise ReportError(f"{out}: cannot create ({existing} is not a writable directory)")
+    return out
+
+
+def _one_world_each(db, names: list[str]) -> tuple[int, ...]:
+    """The experiments' ids, refusing two that share a world or a world that holds a
+    method's seed twice: the report would pool their runs as one world's."""
+    from fuzzyevo.report.rl import configurations, world_name
+    from fuzzyevo.store import queries
+
+    ids = {e.name: e.id for e in queries.experiments(db) if e.name in names}
+    owner: dict[str, str] = {}
+    for name in names:
+        found = {world_name(r.task, r.dims, r.spec) for r in queries.runs(db, (ids[name],))}
+        found |= {
+            world_name(r.task, r.dims, r.spec) for r in queries.learner_runs(db, (ids[name],))
+        }
+        for where in sorted(found):
+            if where in owner:
+                raise ReportError(
+                    f"experiments {owner[where]!r} and {name!r} are both in the world "
+                    f"'{where}': --worlds reads one world per experiment"
+                )
+            owner[where] = name
+    for config in configurations(db, tuple(ids.values())):
+        seeds = [c.seed for c in config.curves]
+        if len(set(seeds)) < len(seeds):
+            raise ReportError(
+                f"'{config.where}' holds {config.name} runs with the same seed twice (runs "
+                "that differ in a setting the report does not name): compare them apart"
+            )
+    return tuple(ids[n] for n in names)
+
+
+def check_worlds(database: str | Path, names: list[str]) -> None:
+    """Refuse, before anything is written, experiments that a ``--worlds`` report
+    would pool (:func:`_one_world_each`)."""
+    from fuzzyevo.store import queries
+
+    db = queries.connect_read_only(Path(database))
+    try:
+        _one_world_each(db, names)
+    except queries.DatabaseError as error:
+        raise ReportError(f"{database}: cannot read ({error})") from None
+    finally:
+        db.close()
+
+
+def write_worlds(database: str | Path, out: str | Path, names: list[str], note: str = "") -> Path:
     """``out/report.md`` (and its figures) comparing the methods of several experiments
     of ``database``, each a world (issue 24's study: GE's and the learners' runs, a
     world named by its task, dims and preset), by :func:`fuzzyevo.report.rl.rl_section`
-    and its claim rules; GE runs alone are compared as well."""
-    from fuzzyevo.report.rl import rl_section
+    and its claim rules; GE runs alone are compared as well. ``note``: printed under
+    every claim rule's table. Everything is checked before ``out`` is created."""
+    from fuzzyevo.report.rl import configurations, rl_section
     from fuzzyevo.store import queries
 
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise ReportError(f"{out}: cannot create ({error.strerror})") from None
-    scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
+    out = check_out(out)
     db = queries.connect_read_only(Path(database))
     try:
-        ids = tuple(e.id for e in queries.experiments(db) if e.name in names)
-        section = rl_section(db, ids, scratch / "figures", require_learners=False)
-        if section is None:
+        ids = _one_world_each(db, names)
+        if not configurations(db, ids):
             raise ReportError(f"{database}: no finished runs in {', '.join(names)}")
-        listed = ", ".join(f"`{n}`" for n in names)
-        text = f"# fuzzyevo report: {len(names)} worlds\n\nDatabase `{Path(database).name}`; "
-        text += f"experiments {listed}, each a world.\n\n{section}"
-        (scratch / "report.md").write_text(text, encoding="utf-8")
-        if (out / "figures").exists():
-            shutil.rmtree(out / "figures")
-        os.replace(scratch / "figures", out / "figures")
-        os.replace(scratch / "report.md", out / "report.md")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise ReportError(f"{out}: cannot create ({error.strerror})") from None
+        scratch = Path(tempfile.mkdtemp(prefix=".report-", dir=out))
+        try:
+            section = rl_section(db, ids, scratch / "figures", require_learners=False, note=note)
+            assert section is not None  # there are finished runs
+            listed = ", ".join(f"`{n}`" for n in names)
+            text = f"# fuzzyevo report: {len(names)} worlds\n\nDatabase `{Path(database).name}`; "
+            text += f"experiments {listed}, each a world.\n\n{section}"
+            (scratch / "report.md").write_text(text, encoding="utf-8")
+            if (out / "figures").exists():
+                shutil.rmtree(out / "figures")
+            os.replace(scratch / "figures", out / "figures")
+            os.replace(scratch / "report.md", out / "report.md")
+        except OSError as error:
+            raise ReportError(f"{out}: cannot write the report ({error.strerror})") from None
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
     except queries.DatabaseError as error:
         raise ReportError(f"{database}: cannot read ({error})") from None
-    except OSError as error:
-        raise ReportError(f"{out}: cannot write the report ({error.strerror})") from None
     finally:
         db.close()
-        shutil.rmtree(scratch, ignore_errors=True)
     return out / "report.md"
 
 

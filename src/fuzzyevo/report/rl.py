@@ -240,6 +240,9 @@ def learning_figure(
         for (label, level), style in zip((floors or {}).items(), ("-.", (0, (5, 5))), strict=False):
             ax.axhline(level, color="gray", linestyle=style, linewidth=1, label=f"{label} (floor)")
         ax.set_xscale("log")
+        # the runs' span, set: where no step is reached by every run (each run one
+        # generation long), nothing finite is drawn and the log axis has no data to fit
+        ax.set_xlim(max(low, 1.0) / 1.2, max(high, 1.0) * 1.2)
         ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels overlap
         ax.set_xlabel("agent-steps consumed")
         ax.set_title(title)
@@ -262,9 +265,11 @@ def rl_section(
     experiment_ids: tuple[int, ...],
     figures: Path,
     require_learners: bool = True,
+    note: str = "",
 ) -> str | None:
     """The section's markdown (None when the experiments have no learner runs, or with
-    ``require_learners=False`` no finished runs at all: then GE's are compared alone)."""
+    ``require_learners=False`` no finished runs at all: then GE's are compared alone);
+    ``note``: printed under every claim rule's table (a study's caveats)."""
     if require_learners and not queries.has_learner_runs(db, experiment_ids):
         return None
     configs = configurations(db, experiment_ids)
@@ -371,7 +376,7 @@ def rl_section(
         ]
         out += _kinds_table(group)
     rng = np.random.default_rng(20261215)
-    out += [field_section(configs, baselines, figures, rng, baseline_worlds=worlds), ""]
+    out += [field_section(configs, baselines, figures, rng, baseline_worlds=worlds, note=note), ""]
     if versions:
         libraries = ", ".join(f"{k} {v}" for k, v in sorted(json.loads(versions[-1]).items()))
         out += [f"Learner libraries: {libraries}.", ""]

@@ -42,7 +42,7 @@ BETTER, WORSE, NO_DIFFERENCE = "better", "worse", "no difference shown"
 SOONER, LATER = "sooner", "later"
 ABOVE, NOT_SHOWN = "above", "not shown above"
 #: Every pooled comparison's label: the world's name where it is one world.
-ALL_WORLDS = "all worlds"
+ALL_WORLDS = "all worlds both ran in"
 #: One method's scores (or a floor's) by world and seed.
 BySeed = Mapping[str, Mapping[int, float]]
 
@@ -167,6 +167,8 @@ def against_floors(
                 if where not in by_world:
                     continue
                 seeds = sorted(set(by_world[where]) & set(floor[where]))
+                if not seeds:  # nothing to pair: no test, no row
+                    continue
                 x = [by_world[where][s] for s in seeds]
                 y = [floor[where][s] for s in seeds]
                 test = wilcoxon_paired(x, y, alternative="greater")
@@ -196,13 +198,15 @@ def _interval(found: Interval) -> str:
 def claims_part(
     configs: Sequence[Configuration],
     floors: Mapping[str, BySeed],
-    rng: np.random.Generator,
-    reps: int = 10_000,
+    final: Sequence[FinalVerdict],
+    note: str = "",
 ) -> list[str]:
-    """The markdown of C-R1 to C-R3 over ``configs`` (``floors``: label -> world ->
-    seed -> testing fitness, as :func:`fuzzyevo.report.rl_field.floor_seeds` gives)."""
-    from fuzzyevo.report.rl_field import bor_scores
-
+    """The markdown of C-R1 to C-R3 over ``configs``: ``final`` is C-R1's verdicts
+    between the methods (:func:`final_performance`, drawn once with the report's
+    probability-of-improvement matrix), ``floors`` label -> world -> seed -> testing
+    fitness (:func:`fuzzyevo.report.rl_field.floor_seeds`); ``note``, if any, is printed
+    under every rule's table (a study's caveats, such as its tuning)."""
+    said = [note, ""] if note else []
     out = [
         "### The claim rules",
         "",
@@ -220,17 +224,12 @@ def claims_part(
         "| A | B | world | P(A > B) [95% CI] | A is |",
         "|---|---|---|---|---|",
     ]
-    for v in final_performance(bor_scores(configs), rng=rng, reps=reps):
+    for v in final:
         out.append(
             f"| {v.first} | {v.second} | {v.world} | {_interval(v.improvement)} | {v.verdict} |"
         )
-    out += [
-        "",
-        "#### C-R2, speed to an effective controller",
-        "",
-        "| A | B | world | log-rank z | p | p (Holm) | A is |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    out += ["", *said, "#### C-R2, speed to an effective controller", ""]
+    out += ["| A | B | world | log-rank z | p | p (Holm) | A is |", "|---|---|---|---|---|---|---|"]
     times: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     for config in configs:
         times.setdefault(config.where, {})[config.name] = times_to_effective(config)
@@ -243,6 +242,7 @@ def claims_part(
         "",
         "z > 0: more of A's runs reached the level than the pooled rate expects.",
         "",
+        *said,
         "#### C-R3, against the floors",
         "",
     ]
@@ -258,4 +258,13 @@ def claims_part(
             f"| {f.method} | {f.floor} | {f.world} | {f.pairs} | {f.median_difference:+.1f} | "
             f"{f.p:.3g} | {f.p_holm:.3g} | {f.verdict} |"
         )
-    return [*out, ""]
+    fewest = min(f.pairs for f in found)
+    out += [
+        "",
+        f"With n seeds paired the exact one-sided p is at least 1/2^n (here n >= {fewest}: "
+        f"{0.5**fewest:.3g}) before Holm's correction multiplies it by up to the number of "
+        "methods, so with few seeds a method cannot be shown above a floor however far it is.",
+        "",
+        *said,
+    ]
+    return out

@@ -29,10 +29,10 @@ import numpy as np
 from fuzzyevo.report.figures import _pyplot
 from fuzzyevo.report.figures import _save as save_figure
 from fuzzyevo.report.rl import COLORS, Configuration, slug, times_to_effective
+from fuzzyevo.report.rl_claims import ALL_WORLDS, FinalVerdict, claims_part, final_performance
 from fuzzyevo.report.rl_statistics import (
     Interval,
     TaskScores,
-    improvement_matrix,
     iqm,
     kaplan_meier,
     performance_profile,
@@ -206,13 +206,15 @@ def field_section(
     rng: np.random.Generator,
     extra_floors: Mapping[str, Mapping[str, ByWorld]] | None = None,
     baseline_worlds: BaselineWorlds | None = None,
+    note: str = "",
 ) -> str:
     """The markdown (with its figures written to ``figures``) of the statistics above,
     then the claim rules' verdicts (:mod:`fuzzyevo.report.rl_claims`).
     ``extra_floors``: more floors, label -> {"test" | "validation": by world}, as
     :func:`floors` gives them (a study's own: they are in the tables and figures, not
     in C-R3, which pairs floors with runs by seed); ``baseline_worlds``: where each
-    experiment's baselines are (:data:`BaselineWorlds`; None: by task and dims)."""
+    experiment's baselines are (:data:`BaselineWorlds`; None: by task and dims); ``note``:
+    printed under each claim rule's table (a study's caveats)."""
     methods = bor_scores(configs)
     floor_data = {**floors(baselines, baseline_worlds), **(extra_floors or {})}
     worlds = sorted({w for by_world in methods.values() for w in by_world})
@@ -245,7 +247,10 @@ def field_section(
         "runs'. The equal-DOA composite is stored by `fuzzyevo report --worlds ... --replay`.",
         "",
     ]
-    out += _improvement_table(rows, rng)
+    # every pair's P(A > B), per world and over the worlds both ran in, drawn once: the
+    # matrix and C-R1's verdicts print the same intervals
+    final = final_performance(rows, rng=rng, reps=REPS)
+    out += _improvement_table(list(rows), final)
     levels = {label: iqm(data["test"]) for label, data in floor_data.items() if "test" in data}
     name = profile_figure(methods, levels, figures, "rl_profile", rng)
     out += [
@@ -256,17 +261,16 @@ def field_section(
         "",
     ]
     out += _survival_part(configs, floor_data, figures)
-    # a generator of its own, so that adding the verdicts moved no interval above
-    from fuzzyevo.report.rl_claims import claims_part  # it reads this module's floors
-
     seeds = floor_seeds(baselines, baseline_worlds)
-    out += claims_part(configs, seeds, np.random.default_rng(20261216))
+    between_methods = [v for v in final if v.first in methods and v.second in methods]
+    out += claims_part(configs, seeds, between_methods, note)
     return "\n".join(out)
 
 
-def _improvement_table(rows: Mapping[str, ByWorld], rng: np.random.Generator) -> list[str]:
-    """P(row > column) over the worlds the two share, with its 95% interval."""
-    names = list(rows)
+def _improvement_table(names: list[str], final: Sequence[FinalVerdict]) -> list[str]:
+    """P(row > column) over the worlds the two share, with its 95% interval: C-R1's
+    intervals (``final``), the reverse of a pair its complement (``P(B > A) = 1 - P(A > B)``
+    exactly, resample by resample, ties counting one half)."""
     out = [
         "P(row > column): the probability that a run of the row's method scores above one "
         "of the column's on testing, ties counting one half (the Mann-Whitney U / (n m)), "
@@ -275,13 +279,13 @@ def _improvement_table(rows: Mapping[str, ByWorld], rng: np.random.Generator) ->
         "| P(row > column) | " + " | ".join(names) + " |",
         "|---|" + "---|" * len(names),
     ]
-    pairs = {}
-    for a in names:
-        for b in names:
-            shared = sorted(set(rows[a]) & set(rows[b]))
-            if a != b and shared:
-                pair = {a: {w: rows[a][w] for w in shared}, b: {w: rows[b][w] for w in shared}}
-                pairs[(a, b)] = improvement_matrix(pair, rng=rng, reps=REPS)[(a, b)]
+    pairs: dict[tuple[str, str], Interval] = {}
+    for v in final:
+        pooled = v.world == ALL_WORLDS
+        if pooled or (v.first, v.second) not in pairs:  # one world, or all of them
+            found = v.improvement
+            pairs[(v.first, v.second)] = found
+            pairs[(v.second, v.first)] = Interval(1 - found.point, 1 - found.high, 1 - found.low)
     for a in names:
         cells = [
             "—"

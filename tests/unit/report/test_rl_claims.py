@@ -12,7 +12,7 @@ from scipy import stats
 
 from fuzzyevo.report import rl_claims as C
 from fuzzyevo.report.rl import Configuration, Curve, world_name
-from fuzzyevo.report.rl_field import floor_seeds, floors
+from fuzzyevo.report.rl_field import bor_scores, floor_seeds, floors
 from fuzzyevo.report.statistics import holm
 from fuzzyevo.store.queries import BaselineRow
 from fuzzyevo.world.presets import PRESETS
@@ -102,7 +102,15 @@ def test_final_performance_decides_by_the_interval_of_p():
     verdicts = {(v.first, v.second, v.world): v.verdict for v in found}
     assert verdicts[("H", "L", "w1")] == C.BETTER and verdicts[("H", "L", C.ALL_WORLDS)] == C.BETTER
     assert verdicts[("L", "M", "w2")] == C.WORSE
-    assert verdicts[("H", "M", "w1")] == C.NO_DIFFERENCE or verdicts[("H", "M", "w1")] == C.BETTER
+    # H against a copy of itself shifted by half a point: P = 0.45, no difference shown
+    near = C.final_performance(
+        {"H": high, "N": {w: v + 0.5 for w, v in high.items()}}, rng=rng, reps=2000
+    )
+    assert [(v.world, v.improvement.point, v.verdict) for v in near] == [
+        ("w1", 0.45, C.NO_DIFFERENCE),
+        ("w2", 0.45, C.NO_DIFFERENCE),
+        (C.ALL_WORLDS, 0.45, C.NO_DIFFERENCE),
+    ]
     # one pair each way round only, every shared world and then all of them
     assert [(v.first, v.second) for v in found] == [
         p for p in itertools.combinations("HLM", 2) for _ in range(3)
@@ -179,7 +187,9 @@ def test_the_claims_part_names_every_rule(tmp_path):
         config("PPO doa", "w", [10.0 + s for s in range(6)], [False] * 6),
     ]
     floors_ = {"equal-DOA composite": {"w": {s: 100.0 for s in range(6)}}}
-    text = "\n".join(C.claims_part(configs, floors_, np.random.default_rng(0), reps=500))
+    final = C.final_performance(bor_scores(configs), rng=np.random.default_rng(0), reps=500)
+    text = "\n".join(C.claims_part(configs, floors_, final, note="*tuning favors the learners*"))
+    assert text.count("*tuning favors the learners*") == 3  # under each rule's table
     assert "| GE full | PPO doa | w | 1.00 [1.00, 1.00] | better |" in text
     assert "| GE full | PPO doa | w | +" in text and "| sooner |" in text
     assert "| GE full | equal-DOA composite | w | 6 | +42.5 |" in text
