@@ -101,4 +101,6 @@ nav:
       - Multi-agent tasks (widening 6, the first run): multi-agent/widening-6-first-run.md
       - Multi-agent tasks (an exploratory study, winner-take-all, 3D): multi-agent/exploratory-wta-3d.md
       - Multi-agent tasks (the exploratory study measured): multi-agent/exploratory-wta-3d-output.md
+      - Multi-agent tasks (widening 7, COLLISIONAVOIDANCE for winner-take-all): multi-agent/widening-7.md
+      - Multi-agent tasks (widening 7 measured): multi-agent/widening-7-output.md
   - API reference: api.md
