@@ -103,4 +103,5 @@ nav:
       - Multi-agent tasks (the exploratory study measured): multi-agent/exploratory-wta-3d-output.md
       - Multi-agent tasks (widening 7, COLLISIONAVOIDANCE for winner-take-all): multi-agent/widening-7.md
       - Multi-agent tasks (widening 7 measured): multi-agent/widening-7-output.md
+      - Multi-agent tasks (the study under winner-take-all): multi-agent/study-wta.md
   - API reference: api.md

@@ -74,24 +74,32 @@ class Baselines:
     handmade: dict[int, float]
 
 
-def world_scores(task_name: str, rulesets: list, tree) -> np.ndarray:
+def world_scores(task_name: str, rulesets: list, tree, dims: int = DIMS) -> np.ndarray:
     """(rulesets, 40): each ruleset's team fitness in each standard team world."""
     task = get_task(task_name)
     world = task.team_world(replace(WorldParams(), agents=AGENTS))
-    batch = EnvironmentBatch.of(task_environments(task, DIMS, world))
-    result = Controller(task, DIMS, "hierarchy", tree).run(rulesets, batch, world)
+    batch = EnvironmentBatch.of(task_environments(task, dims, world))
+    result = Controller(task, dims, "hierarchy", tree).run(rulesets, batch, world)
     # the batch holds one entry per agent, a team world's agents side by side
     worlds = len(batch) // AGENTS
     return result.fitness.reshape(len(rulesets), worlds, AGENTS).mean(axis=2)
 
 
-def baselines(task_name: str, folds: Mapping[int, tuple[int, int, int]]) -> Baselines:
-    """The seeds' baselines; ``folds``: seed -> (training, validation, testing)."""
+def baselines(
+    task_name: str,
+    folds: Mapping[int, tuple[int, int, int]],
+    dims: int = DIMS,
+    hierarchy: Path | None = None,
+) -> Baselines:
+    """The seeds' baselines; ``folds``: seed -> (training, validation, testing), over
+    ``hierarchy`` (this study's: the sixth step's of the task) in ``dims``."""
     task = get_task(task_name)
-    tree = resolve_hierarchy(HERE / "wta" / f"{TASKS[task_name]}.toml")
+    tree = resolve_hierarchy(hierarchy or HERE / "wta" / f"{TASKS[task_name]}.toml")
     terms = constant_terms(task)
-    constants = world_scores(task_name, [constant_ruleset(task, DIMS, t) for t in terms], tree)
-    (hand,) = world_scores(task_name, [example_composite(task, DIMS, tree)], tree)
+    constants = world_scores(
+        task_name, [constant_ruleset(task, dims, t) for t in terms], tree, dims
+    )
+    (hand,) = world_scores(task_name, [example_composite(task, dims, tree)], tree, dims)
     equal = constants[terms.index(("FULL",) * len(task.primitives))]
     best, best_terms, equal_by, hand_by = {}, {}, {}, {}
     for seed, (train, validation, test) in folds.items():
