@@ -104,4 +104,5 @@ nav:
       - Multi-agent tasks (widening 7, COLLISIONAVOIDANCE for winner-take-all): multi-agent/widening-7.md
       - Multi-agent tasks (widening 7 measured): multi-agent/widening-7-output.md
       - Multi-agent tasks (the study under winner-take-all): multi-agent/study-wta.md
+      - Multi-agent tasks (the study measured): multi-agent/study-wta-output.md
   - API reference: api.md
