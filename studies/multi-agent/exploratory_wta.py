@@ -192,6 +192,39 @@ def describe(values: Sequence[float]) -> str:
     return f"{np.mean(v):.1f} (median {np.median(v):.1f}, {share:.0%} effective)"
 
 
+def verdict_lines(
+    by: Mapping[str, Mapping[int, tuple[float, tuple[int, int, int]]]],
+    seeds: Sequence[int],
+    base: Baselines,
+    rule: str,
+    handmade: str,
+) -> list[str]:
+    """One case's table and its verdicts under the rules named ``rule``1 to 3 (this
+    study's E, the confirmatory study's S): ``by`` controller -> seed -> (fitness, folds)."""
+    fitness = {c: [by[c][s][0] for s in seeds] for c in EVOLVED}
+    constant = [base.best_constant[s] for s in seeds]
+    lines = ["| controller | BoR testing fitness: mean (median, share effective) |", "|---|---|"]
+    lines += [f"| {c} | {describe(fitness[c])} |" for c in EVOLVED]
+    lines += [
+        f"| best constant (chosen per seed) | {describe(constant)} |",
+        f"| equal DOAs | {describe([base.equal[s] for s in seeds])} |",
+        f"| {handmade} | {describe([base.handmade[s] for s in seeds])} |",
+    ]
+    chosen = sorted({base.best_terms[s] for s in seeds})
+    lines.append(
+        f"\nBest constants chosen: {', '.join('(' + ', '.join(t) + ')' for t in chosen)}.\n"
+    )
+    margin = equivalence_margin(len(seeds))
+    lines.append(f"{rule}1 (against the best constant, margin +-{margin:.1f}):")
+    lines += [f"- {c}: {verdict}" for c, verdict in e1(fitness, constant).items()]
+    verdict, p = e2({c: fitness[c] for c in LEVELS})
+    lines.append(f"\n{rule}2 (the four levels): {verdict} (Friedman p = {p:.3g}).\n")
+    lines.append(f"{rule}3 (each level above the monolithic controller):")
+    above = e3({c: fitness[c] for c in LEVELS}, fitness["monolithic"])
+    lines += [f"- {c}: {'yes' if yes else 'no'}" for c, yes in above.items()]
+    return [*lines, ""]
+
+
 def main(argv: list[str]) -> int:
     if len(argv) != 1 or not Path(argv[0]).is_file():
         print("exploratory_wta.py: give one results database or runs CSV", file=sys.stderr)
@@ -210,30 +243,9 @@ def main(argv: list[str]) -> int:
         if not seeds:
             print(f"## {task_name} 3D\n\nNo seed has every configuration finished.\n")
             continue
-        folds = {s: by["full"][s][1] for s in seeds}
-        base = baselines(task_name, folds)
-        fitness = {c: [by[c][s][0] for s in seeds] for c in EVOLVED}
-        constant = [base.best_constant[s] for s in seeds]
+        base = baselines(task_name, {s: by["full"][s][1] for s in seeds})
         print(f"## {task_name} 3D, K = {AGENTS}: {len(seeds)} seeds\n")
-        print("| controller | BoR testing fitness: mean (median, share effective) |")
-        print("|---|---|")
-        for c in EVOLVED:
-            print(f"| {c} | {describe(fitness[c])} |")
-        print(f"| best constant (chosen per seed) | {describe(constant)} |")
-        print(f"| equal DOAs | {describe([base.equal[s] for s in seeds])} |")
-        print(f"| hand-made (widening 6) | {describe([base.handmade[s] for s in seeds])} |")
-        chosen = sorted({base.best_terms[s] for s in seeds})
-        print(f"\nBest constants chosen: {', '.join('(' + ', '.join(t) + ')' for t in chosen)}.\n")
-        margin = equivalence_margin(len(seeds))
-        print(f"E1 (against the best constant, margin +-{margin:.1f}):")
-        for c, verdict in e1(fitness, constant).items():
-            print(f"- {c}: {verdict}")
-        verdict, p = e2({c: fitness[c] for c in LEVELS})
-        print(f"\nE2 (the four levels): {verdict} (Friedman p = {p:.3g}).\n")
-        print("E3 (each level above the monolithic controller):")
-        for c, above in e3({c: fitness[c] for c in LEVELS}, fitness["monolithic"]).items():
-            print(f"- {c}: {'yes' if above else 'no'}")
-        print()
+        print("\n".join(verdict_lines(by, seeds, base, "E", "hand-made (widening 6)")))
     return 0
 
 

@@ -27,19 +27,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from exploratory_wta import (  # noqa: E402
-    AGENTS,
-    EFFECTIVE,
-    EVOLVED,
-    LEVELS,
-    baselines,
-    describe,
-    e1,
-    e2,
-    e3,
-)
-
-from fuzzyevo.report.protocol import equivalence_margin  # noqa: E402
+from exploratory_wta import AGENTS, EFFECTIVE, EVOLVED, baselines, verdict_lines  # noqa: E402
 
 STUDIES = HERE.parent
 #: (task, dims) -> the hierarchy its runs and baselines use
@@ -99,30 +87,9 @@ def main(argv: list[str]) -> int:
         if not seeds:
             print(f"## {title}\n\nNo seed has every configuration finished.\n")
             continue
-        folds = {s: by["full"][s][1] for s in seeds}
-        base = baselines(task_name, folds, dims, hierarchy)
-        fitness = {c: [by[c][s][0] for s in seeds] for c in EVOLVED}
-        constant = [base.best_constant[s] for s in seeds]
+        base = baselines(task_name, {s: by["full"][s][1] for s in seeds}, dims, hierarchy)
         print(f"## {title}: {len(seeds)} seeds (`{hierarchy.relative_to(STUDIES)}`)\n")
-        print("| controller | BoR testing fitness: mean (median, share effective) |")
-        print("|---|---|")
-        for c in EVOLVED:
-            print(f"| {c} | {describe(fitness[c])} |")
-        print(f"| best constant (chosen per seed) | {describe(constant)} |")
-        print(f"| equal DOAs | {describe([base.equal[s] for s in seeds])} |")
-        print(f"| hand-made | {describe([base.handmade[s] for s in seeds])} |")
-        chosen = sorted({base.best_terms[s] for s in seeds})
-        print(f"\nBest constants chosen: {', '.join('(' + ', '.join(t) + ')' for t in chosen)}.\n")
-        margin = equivalence_margin(len(seeds))
-        print(f"S1 (against the best constant, margin +-{margin:.1f}):")
-        for c, verdict in e1(fitness, constant).items():
-            print(f"- {c}: {verdict}")
-        verdict, p = e2({c: fitness[c] for c in LEVELS})
-        print(f"\nS2 (the four levels): {verdict} (Friedman p = {p:.3g}).\n")
-        print("S3 (each level above the monolithic controller):")
-        for c, above in e3({c: fitness[c] for c in LEVELS}, fitness["monolithic"]).items():
-            print(f"- {c}: {'yes' if above else 'no'}")
-        print()
+        print("\n".join(verdict_lines(by, seeds, base, "S", "hand-made")))
     return 0
 
 

@@ -222,9 +222,10 @@ def check_out(out: str | Path) -> Path:
     return out
 
 
-def _one_world_each(db, names: list[str]) -> tuple[int, ...]:
-    """The experiments' ids, refusing two that share a world or a world that holds a
-    method's seed twice: the report would pool their runs as one world's."""
+def _one_world_each(db, names: list[str]) -> tuple[tuple[int, ...], bool]:
+    """The experiments' ids and whether they hold finished runs, refusing two that share
+    a world or a world that holds a method's seed twice: the report would pool their
+    runs as one world's."""
     from fuzzyevo.report.rl import configurations, world_name
     from fuzzyevo.store import queries
 
@@ -242,14 +243,15 @@ def _one_world_each(db, names: list[str]) -> tuple[int, ...]:
                     f"'{where}': --worlds reads one world per experiment"
                 )
             owner[where] = name
-    for config in configurations(db, tuple(ids.values())):
+    configs = configurations(db, tuple(ids.values()))
+    for config in configs:
         seeds = [c.seed for c in config.curves]
         if len(set(seeds)) < len(seeds):
             raise ReportError(
                 f"'{config.where}' holds {config.name} runs with the same seed twice (runs "
                 "that differ in a setting the report does not name): compare them apart"
             )
-    return tuple(ids[n] for n in names)
+    return tuple(ids[n] for n in names), bool(configs)
 
 
 def check_worlds(database: str | Path, names: list[str]) -> None:
@@ -272,14 +274,14 @@ def write_worlds(database: str | Path, out: str | Path, names: list[str], note: 
     world named by its task, dims and preset), by :func:`fuzzyevo.report.rl.rl_section`
     and its claim rules; GE runs alone are compared as well. ``note``: printed under
     every claim rule's table. Everything is checked before ``out`` is created."""
-    from fuzzyevo.report.rl import configurations, rl_section
+    from fuzzyevo.report.rl import rl_section
     from fuzzyevo.store import queries
 
     out = check_out(out)
     db = queries.connect_read_only(Path(database))
     try:
-        ids = _one_world_each(db, names)
-        if not configurations(db, ids):
+        ids, finished = _one_world_each(db, names)
+        if not finished:
             raise ReportError(f"{database}: no finished runs in {', '.join(names)}")
         try:
             out.mkdir(parents=True, exist_ok=True)
