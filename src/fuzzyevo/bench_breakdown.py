@@ -14,7 +14,7 @@ alone. The pieces:
   - ``inference``: the rulesets over their blocks of states
     (:func:`~fuzzyevo.fuzzy.blocks.block_sums`), within which
   - ``placement``: placing each input on its breakpoints
-    (:func:`~fuzzyevo.fuzzy.kernels.locate`, which reads the gathered states);
+    (:func:`~fuzzyevo.fuzzy.kernels.place`, which reads the gathered states);
 - ``commands``: the fused motor commands from the accumulators;
 - ``acting``: moving, then ending the episodes that end (:func:`~fuzzyevo.world.step.act`).
 
@@ -82,7 +82,7 @@ def kernel_with(piece: str) -> Any:
     first call, not cached on disk); ``"whole"``: a fresh copy of the loop itself,
     compiled the same way, so that every figure compares like with like."""
     from fuzzyevo.fuzzy import blocks
-    from fuzzyevo.fuzzy.kernels import locate
+    from fuzzyevo.fuzzy.kernels import place
     from fuzzyevo.world import control, episode, step
     from fuzzyevo.world.episode import _rebound, run_range, step_episodes
 
@@ -95,7 +95,7 @@ def kernel_with(piece: str) -> Any:
         inner = (
             twice(blocks.block_sums)
             if piece == "inference"
-            else _rebound(blocks.block_sums, locate=twice(locate, "x", "r[0]"))
+            else _rebound(blocks.block_sums, place=twice(place, "x", "r[0]"))
         )
         loop["control_block"] = _rebound(control.control_block, block_sums=inner)
     elif piece == "commands":

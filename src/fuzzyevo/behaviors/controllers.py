@@ -197,18 +197,14 @@ class Controller:
             check_roles(len(roles), int(params.agents))
         self._check_dims(environments)
         # a ruleset in several teams (one role's constant beside many others) is
-        # compiled once: which pack entry an agent runs is all that differs
-        distinct: dict[int, int] = {}
-        for ruleset in (r for roles in teams for r in roles):
-            distinct.setdefault(id(ruleset), len(distinct))
-        by_id = {id(r): r for roles in teams for r in roles}
-        pack, tree, first = self.compiled([by_id[i] for i in distinct])
+        # compiled once
+        pack, tree, entry = self._compiled_once([r for roles in teams for r in roles])
         n_env = len(environments)
         member = np.arange(n_env) % int(params.agents)
-        chosen = [
-            first + np.array([distinct[id(r)] for r in roles])[member % len(roles)]
-            for roles in teams
-        ]
+        chosen, used = [], 0
+        for roles in teams:
+            chosen.append(entry[used : used + len(roles)][member % len(roles)])
+            used += len(roles)
         job = _Job(
             pack,
             tree,
@@ -250,20 +246,34 @@ class Controller:
         self._check_dims(environments)
         if as_roles:
             check_roles(len(rulesets), int(params.agents))
-        pack, tree, first = self.compiled(rulesets)
+        pack, tree, entry = self._compiled_once(rulesets)
         n_env = len(environments)
         if as_roles:  # member m of a team (agent a, a % K = m) runs role m % R
             agents = np.arange(n_env)
             member = agents % int(params.agents)
-            chosen = member % len(rulesets) + first
-            return _Job(pack, tree, self.task.scored(params), agents, chosen)
+            return _Job(pack, tree, self.task.scored(params), agents, entry[member % len(rulesets)])
         return _Job(
             pack,
             tree,
             self.task.scored(params),
             np.tile(np.arange(n_env), len(rulesets)),
-            np.repeat(np.arange(len(rulesets)) + first, n_env),
+            np.repeat(entry, n_env),
         )
+
+    def _compiled_once(
+        self, rulesets: Sequence[Ruleset]
+    ) -> tuple[CompiledPack, TreeArrays, np.ndarray]:
+        """:meth:`compiled` with each ruleset object compiled once however often it is
+        given (one composite over many copies of the environments, a role in many
+        teams), and the pack entry of each of ``rulesets``: which entry an agent runs is
+        all that differs, since each entry's arrays are its ruleset's alone."""
+        distinct: dict[int, int] = {}
+        for ruleset in rulesets:
+            distinct.setdefault(id(ruleset), len(distinct))
+        by_id = {id(r): r for r in rulesets}
+        pack, tree, first = self.compiled([by_id[i] for i in distinct])
+        entry = np.array([distinct[id(r)] for r in rulesets], np.int64) + first
+        return pack, tree, entry
 
     def compiled(self, rulesets: Sequence[Ruleset]) -> tuple[CompiledPack, TreeArrays, int]:
         """The pack (the fixed rulesets, then ``rulesets``), the tree, and the pack

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fuzzyevo.fuzzy.compiled import HEDGE_NOT, OP_AND, OP_ATOM, OP_NOT, PackArrays
-from fuzzyevo.fuzzy.kernels import locate
+from fuzzyevo.fuzzy.kernels import place, placement
 from fuzzyevo.jit import njit
 
 #: States per block: big enough to amortize each rule's loop overhead, small enough
@@ -76,10 +76,15 @@ def block_sums(
     den = w.den
     coef = p.coef
     flat_vterm = p.flat_vterm
+    cell_interval = p.cell_interval
+    bp_x = p.bp_x
     for k in range(p.used_col_start[s], p.used_col_start[s + 1]):
         c = p.used_cols[k]
+        col = placement(p, c)
         for t in range(m):
-            fractions[c, t], base[c, t] = locate(p, c, states[rows[first + t], c])
+            fractions[c, t], base[c, t] = place(
+                cell_interval, bp_x, col, states[rows[first + t], c]
+            )
     for k in range(p.used_vterm_start[s], p.used_vterm_start[s + 1]):
         c = p.entry_col[k]
         v = p.entry_vterm[k]

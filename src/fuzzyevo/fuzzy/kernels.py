@@ -8,6 +8,8 @@ The layout of the arrays and the order of evaluation are in
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from fuzzyevo.fuzzy.compiled import (
@@ -35,26 +37,60 @@ def make_scratch(p: PackArrays, n_outputs: int) -> Scratch:
     )
 
 
+class Placement(NamedTuple):
+    """Column ``c``'s placement constants, read once for many values (a loop over a
+    block then keeps them in registers: the compiler cannot know that the stores of
+    the fractions leave the pack's arrays alone, so it would reload them per state)."""
+
+    low: float
+    high: float
+    inv_cell: float
+    cell_start: int
+    last_cell: int
+    bp: int
+    last_interval: int
+    coef_start: int
+    terms: int
+
+
 @njit(inline="always")
-def locate(p: PackArrays, c: int, x: float) -> tuple[float, int]:
-    """Where ``x`` lies on column ``c``'s merged breakpoints: ``(fraction, base)``, the
-    fraction ``t`` of the way along its interval ``[a, b]`` (or ``t - 1`` in the upper
-    half) and the index of the interval's coefficients, anchored at the nearer end
-    (see :mod:`fuzzyevo.fuzzy.compiled`). Every kernel places a value with this."""
-    low = p.col_low[c]
+def placement(p: PackArrays, c: int) -> Placement:
+    """The constants :func:`place` needs for column ``c``."""
+    cell_start = p.col_cell_start[c]
+    bp = p.col_bp_start[c]
+    return Placement(
+        p.col_low[c],
+        p.col_high[c],
+        p.col_inv_cell[c],
+        cell_start,
+        p.col_cell_start[c + 1] - cell_start - 1,
+        bp,
+        p.col_bp_start[c + 1] - bp - 2,
+        p.col_coef_start[c],
+        p.col_terms[c],
+    )
+
+
+@njit(inline="always")
+def place(
+    cell_interval: np.ndarray, bp_x: np.ndarray, col: Placement, x: float
+) -> tuple[float, int]:
+    """Where ``x`` lies on a column's merged breakpoints: ``(fraction, base)``, the
+    fraction ``t = (x - a) / (b - a)`` of the way along its interval ``[a, b]`` (or
+    ``t - 1`` in the upper half) and the index of the interval's coefficients,
+    anchored at the nearer end (see :mod:`fuzzyevo.fuzzy.compiled`). ``cell_interval``
+    and ``bp_x``: the pack's arrays of those names."""
+    low = col.low
     if not x >= low:  # below the range, or NaN: memberships hold their low-end values
         x = low
-    elif x > p.col_high[c]:
-        x = p.col_high[c]
-    cell_start = p.col_cell_start[c]
-    cell = int((x - low) * p.col_inv_cell[c])
-    last_cell = p.col_cell_start[c + 1] - cell_start - 1
-    if cell > last_cell:
-        cell = last_cell
-    j = p.cell_interval[cell_start + cell]
-    bp = p.col_bp_start[c]
-    last_interval = p.col_bp_start[c + 1] - bp - 2
-    bp_x = p.bp_x
+    elif x > col.high:
+        x = col.high
+    cell = int((x - low) * col.inv_cell)
+    if cell > col.last_cell:
+        cell = col.last_cell
+    j = cell_interval[col.cell_start + cell]
+    bp = col.bp
+    last_interval = col.last_interval
     while j < last_interval and x > bp_x[bp + j + 1]:
         j += 1
     # The grid's guess can be one interval too far: x one ulp below a breakpoint
@@ -65,7 +101,14 @@ def locate(p: PackArrays, c: int, x: float) -> tuple[float, int]:
     left = bp_x[bp + j]
     t = (x - left) / (bp_x[bp + j + 1] - left)
     upper = 1 if t > 0.5 else 0  # anchor at the nearer end; t - 1 is exact there
-    return t - upper, 4 * (p.col_coef_start[c] + j * p.col_terms[c]) + 2 * upper
+    return t - upper, 4 * (col.coef_start + j * col.terms) + 2 * upper
+
+
+@njit(inline="always")
+def locate(p: PackArrays, c: int, x: float) -> tuple[float, int]:
+    """:func:`place` ``x`` on column ``c``. Every kernel places a value with
+    :func:`place`; the block kernels read the column's :func:`placement` once per block."""
+    return place(p.cell_interval, p.bp_x, placement(p, c), x)
 
 
 @njit(inline="always")

@@ -230,3 +230,20 @@ def test_a_team_reading_priorities_beside_one_that_does_not_is_each_its_own_run(
     n = len(batch)
     for i, roles in enumerate(teams):
         same(part(together, i, n), controller.run_roles(roles, batch, params, record=True))
+
+
+def test_roles_given_as_one_object_are_compiled_once_and_run_as_distinct_copies():
+    import copy
+
+    controller = Controller(TASK, 2, "hierarchy")
+    composite = example_composite(TASK, 2)
+    constant = constant_ruleset(TASK, 2, ("HIGH", "LOW"))
+    params = world(4, 300)
+    batch = EnvironmentBatch.of([e for team in scenes(4, 2) for e in team])
+    roles = [composite, constant, composite]
+    same(
+        controller.run_roles(roles, batch, params, record=True),
+        controller.run_roles([copy.deepcopy(r) for r in roles], batch, params, record=True),
+    )
+    fixed = controller._job([], batch, params).pack.size
+    assert controller._job(roles, batch, params, as_roles=True).pack.size == fixed + 2
