@@ -7,6 +7,7 @@ and every argument error is printed as one line on stderr, with exit status 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -464,6 +465,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fuzzyevo: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader left (`fuzzyevo ... | head`): no traceback, and Python's own advice
+        # so that the flush at exit does not fail on the closed pipe again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -203,7 +203,45 @@ def plan(experiment) -> list[str]:
             f"  {block}: {len(specs)} runs ({sizes[0]} tasks x {sizes[1]} dims x {sizes[2]} "
             f"controllers x {seeds} seeds); world: {', '.join(sorted(worlds))}; {where}"
         )
+    return lines + learner_plan(experiment.learner_runs)
+
+
+def learner_plan(runs: Any) -> list[str]:
+    """``run --dry-run``'s lines of an experiment's learner runs: one per learner,
+    action, task, dims, world and schedule (what a learner block gives), with its seeds,
+    budget and settings over the learner's defaults."""
+    from fuzzyevo.experiment.learners import get_learner
+    from fuzzyevo.world.presets import preset_name
+
+    groups: dict[tuple, list[int]] = {}
+    for run in runs:
+        world = preset_name(run.world) or world_note(run.world)
+        key = (run.algorithm, run.action, run.task, run.dims, world, run.rl)
+        groups.setdefault(key, []).append(run.seed)
+    lines = []
+    for (algorithm, action, task, dims, world, rl), seeds in groups.items():
+        chosen = dict(rl.hyperparameters)
+        named = [n for n, v in get_learner(algorithm).settings.items() if v == chosen]
+        over = (
+            f"setting {named[0]}"
+            if named
+            else ", ".join(f"{k} {v}" for k, v in rl.hyperparameters) or "the learner's defaults"
+        )
+        lines.append(
+            f"  {algorithm} on {action}: {len(seeds)} runs ({task} {dims}D, seeds "
+            f"{seed_list(seeds)}); budget {rl.budget:,} agent-steps in {rl.evaluations} "
+            f"evaluations, {rl.n_envs} agents, action repeat {rl.action_repeat}; "
+            f"{over}; world: {world}"
+        )
     return lines
+
+
+def seed_list(seeds: list[int]) -> str:
+    """``0-9`` for a run of consecutive seeds, else the seeds with commas."""
+    ordered = sorted(seeds)
+    if len(ordered) > 2 and ordered == list(range(ordered[0], ordered[-1] + 1)):
+        return f"{ordered[0]}-{ordered[-1]}"
+    return ", ".join(map(str, ordered))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
