@@ -14,7 +14,7 @@ alone. The pieces:
   - ``inference``: the rulesets over their blocks of states
     (:func:`~fuzzyevo.fuzzy.blocks.block_sums`), within which
   - ``placement``: placing each input on its breakpoints
-    (:func:`~fuzzyevo.fuzzy.kernels.place`, which reads the gathered states);
+    (:func:`~fuzzyevo.fuzzy.kernels.place`, each gathered state's value);
 - ``commands``: the fused motor commands from the accumulators;
 - ``acting``: moving, then ending the episodes that end (:func:`~fuzzyevo.world.step.act`).
 

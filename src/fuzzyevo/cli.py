@@ -455,7 +455,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     # entry points when first looked up: nothing here imports more than the parser needs.
     try:
         args = build_parser().parse_args(argv)
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        sys.stdout.flush()  # here, so that a reader who left is met inside this try
+        return status
     except UsageError as error:
         print(f"{error.prog}: error: {error}", file=sys.stderr)
         return 2
@@ -466,9 +468,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("fuzzyevo: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
-        # the reader left (`fuzzyevo ... | head`): no traceback, and Python's own advice
-        # so that the flush at exit does not fail on the closed pipe again
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        # the reader left (`fuzzyevo ... | head`): no traceback; and, as Python's
+        # documentation advises, stdout onto devnull so that the interpreter's own flush
+        # at exit does not fail on the closed pipe again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
         return 1
 
 

@@ -14,6 +14,7 @@ keeps it).
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 import numpy as np
@@ -44,13 +45,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("cases", nargs="*", metavar="CASE")
     parser.add_argument("--pairs", type=int, default=25)
     args = parser.parse_args(argv)
-    unknown = sorted(set(args.cases) - set(SIMULATOR_CASES))
+    unknown = [c for c in args.cases if c not in SIMULATOR_CASES]
     if unknown or args.pairs < 1:
-        parser.error(
-            f"no bench case {unknown[0]!r}; the cases are {', '.join(SIMULATOR_CASES)}"
+        problem = (
+            f"no bench case {', '.join(map(repr, unknown))}; the cases are "
+            f"{', '.join(SIMULATOR_CASES)}"
             if unknown
             else "--pairs must be at least 1"
         )
+        print(f"paired_shares.py: {problem}", file=sys.stderr)
+        raise SystemExit(2)
     for case in args.cases or [c for c in SIMULATOR_CASES if c.startswith("hierarchy")]:
         checksum, shares = paired_shares(case, args.pairs)
         print(

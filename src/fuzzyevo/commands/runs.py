@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from fuzzyevo.commands.plans import plan, world_note
 from fuzzyevo.commands.tools import check_writable, write_atomically
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
@@ -176,72 +177,6 @@ def with_progress(quiet: bool, call):
     finally:
         if bar:
             bar.stop()
-
-
-def plan(experiment) -> list[str]:
-    """What ``run --dry-run`` prints: the experiment's runs, block by block, with each
-    block's world and environments."""
-    from fuzzyevo.world.presets import preset_name
-
-    lines = [f"{experiment.name}: {experiment.run_count} runs"]
-    for block, specs in experiment.block_runs:
-        sizes = [len({getattr(s, k) for s in specs}) for k in ("task", "dims", "controller")]
-        seeds = len({s.seed for s in specs})
-        worlds = {preset_name(s.world) or world_note(s.world) for s in specs}
-        sets = {s.environments for s in specs}
-        where = "; ".join(
-            sorted(
-                {
-                    f"{e.origin or 'environments'}, folds of {e.fold_size}"
-                    if e
-                    else "the standard environments, folds of 4"
-                    for e in sets
-                }
-            )
-        )
-        lines.append(
-            f"  {block}: {len(specs)} runs ({sizes[0]} tasks x {sizes[1]} dims x {sizes[2]} "
-            f"controllers x {seeds} seeds); world: {', '.join(sorted(worlds))}; {where}"
-        )
-    return lines + learner_plan(experiment.learner_runs)
-
-
-def learner_plan(runs: Any) -> list[str]:
-    """``run --dry-run``'s lines of an experiment's learner runs: one per learner,
-    action, task, dims, world and schedule (what a learner block gives), with its seeds,
-    budget and settings over the learner's defaults."""
-    from fuzzyevo.experiment.learners import get_learner
-    from fuzzyevo.world.presets import preset_name
-
-    groups: dict[tuple, list[int]] = {}
-    for run in runs:
-        world = preset_name(run.world) or world_note(run.world)
-        key = (run.algorithm, run.action, run.task, run.dims, world, run.rl)
-        groups.setdefault(key, []).append(run.seed)
-    lines = []
-    for (algorithm, action, task, dims, world, rl), seeds in groups.items():
-        chosen = dict(rl.hyperparameters)
-        named = [n for n, v in get_learner(algorithm).settings.items() if v == chosen]
-        over = (
-            f"setting {named[0]}"
-            if named
-            else ", ".join(f"{k} {v}" for k, v in rl.hyperparameters) or "the learner's defaults"
-        )
-        lines.append(
-            f"  {algorithm} on {action}: {len(seeds)} runs ({task} {dims}D, seeds "
-            f"{seed_list(seeds)}); budget {rl.budget:,} agent-steps in {rl.evaluations} "
-            f"evaluations, {rl.n_envs} agents, action repeat {rl.action_repeat}; "
-            f"{over}; world: {world}"
-        )
-    return lines
-
-
-def seed_list(seeds: list[int]) -> str:
-    """``0-9`` for a run of consecutive seeds, else the seeds with commas."""
-    ordered = sorted(seeds)
-    if len(ordered) > 2 and ordered == list(range(ordered[0], ordered[-1] + 1)):
-        return f"{ordered[0]}-{ordered[-1]}"
-    return ", ".join(map(str, ordered))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -573,20 +508,6 @@ def cmd_environments(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(text)
     return 0
-
-
-def world_note(world) -> str:
-    """The world as command-line arguments: the nearest preset and the fields that differ."""
-    from fuzzyevo.world.presets import DEFAULT_PRESET, PRESETS
-
-    def changed(name: str) -> list[str]:
-        preset = PRESETS[name].as_dict()
-        return [f"{k}={v}" for k, v in world.as_dict().items() if preset[k] != v]
-
-    name = min(PRESETS, key=lambda n: (len(changed(n)), n != DEFAULT_PRESET))
-    words = [] if name == DEFAULT_PRESET else [f"--world-preset {name}"]
-    words += [f"--world {c}" for c in changed(name)]
-    return " ".join(words) if words else "the default"
 
 
 def cmd_protocol(args: argparse.Namespace) -> int:

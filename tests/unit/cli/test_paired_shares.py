@@ -34,4 +34,5 @@ def test_bad_arguments_are_one_line_and_exit_2(argv, says, capsys):
     with pytest.raises(SystemExit) as stop:
         paired.main(argv)
     assert stop.value.code == 2
-    assert says in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert says in err and err.count("\n") == 1, err

@@ -7,6 +7,7 @@ recording records the same run; and bad roles are refused with one line."""
 
 from __future__ import annotations
 
+import copy
 from types import SimpleNamespace
 
 import numpy as np
@@ -233,8 +234,6 @@ def test_a_team_reading_priorities_beside_one_that_does_not_is_each_its_own_run(
 
 
 def test_roles_given_as_one_object_are_compiled_once_and_run_as_distinct_copies():
-    import copy
-
     controller = Controller(TASK, 2, "hierarchy")
     composite = example_composite(TASK, 2)
     constant = constant_ruleset(TASK, 2, ("HIGH", "LOW"))
