@@ -105,4 +105,5 @@ nav:
       - Multi-agent tasks (widening 7 measured): multi-agent/widening-7-output.md
       - Multi-agent tasks (the study under winner-take-all): multi-agent/study-wta.md
       - Multi-agent tasks (the study measured): multi-agent/study-wta-output.md
+      - Multi-agent tasks (the study, teams of 8): multi-agent/study-wta-k8.md
   - API reference: api.md

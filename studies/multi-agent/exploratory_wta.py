@@ -74,15 +74,18 @@ class Baselines:
     handmade: dict[int, float]
 
 
-def world_scores(task_name: str, rulesets: list, tree, dims: int = DIMS) -> np.ndarray:
-    """(rulesets, 40): each ruleset's team fitness in each standard team world."""
+def world_scores(
+    task_name: str, rulesets: list, tree, dims: int = DIMS, agents: int = AGENTS
+) -> np.ndarray:
+    """(rulesets, 40): each ruleset's team fitness in each standard team world of
+    ``agents`` agents."""
     task = get_task(task_name)
-    world = task.team_world(replace(WorldParams(), agents=AGENTS))
+    world = task.team_world(replace(WorldParams(), agents=agents))
     batch = EnvironmentBatch.of(task_environments(task, dims, world))
     result = Controller(task, dims, "hierarchy", tree).run(rulesets, batch, world)
     # the batch holds one entry per agent, a team world's agents side by side
-    worlds = len(batch) // AGENTS
-    return result.fitness.reshape(len(rulesets), worlds, AGENTS).mean(axis=2)
+    worlds = len(batch) // agents
+    return result.fitness.reshape(len(rulesets), worlds, agents).mean(axis=2)
 
 
 def baselines(
@@ -90,16 +93,18 @@ def baselines(
     folds: Mapping[int, tuple[int, int, int]],
     dims: int = DIMS,
     hierarchy: Path | None = None,
+    agents: int = AGENTS,
 ) -> Baselines:
     """The seeds' baselines; ``folds``: seed -> (training, validation, testing), over
-    ``hierarchy`` (this study's: the sixth step's of the task) in ``dims``."""
+    ``hierarchy`` (this study's: the sixth step's of the task) in ``dims``, in teams of
+    ``agents``."""
     task = get_task(task_name)
     tree = resolve_hierarchy(hierarchy or HERE / "wta" / f"{TASKS[task_name]}.toml")
     terms = constant_terms(task)
     constants = world_scores(
-        task_name, [constant_ruleset(task, dims, t) for t in terms], tree, dims
+        task_name, [constant_ruleset(task, dims, t) for t in terms], tree, dims, agents
     )
-    (hand,) = world_scores(task_name, [example_composite(task, dims, tree)], tree, dims)
+    (hand,) = world_scores(task_name, [example_composite(task, dims, tree)], tree, dims, agents)
     equal = constants[terms.index(("FULL",) * len(task.primitives))]
     best, best_terms, equal_by, hand_by = {}, {}, {}, {}
     for seed, (train, validation, test) in folds.items():

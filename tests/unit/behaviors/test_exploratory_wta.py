@@ -73,8 +73,8 @@ def test_the_baselines_choose_on_training_and_validation_and_score_on_testing(st
     scores[3, 28:32], scores[4, 28:32] = 11.0, 12.0
     scores[624, :] = -20.0  # every DOA FULL: the equal-DOA composite
 
-    def fake(task_name, rulesets, tree, dims=3):
-        assert dims == 3  # the exploratory study is 3D
+    def fake(task_name, rulesets, tree, dims=3, agents=4):
+        assert dims == 3 and agents == 4  # the exploratory study is 3D, teams of 4
         assert len(rulesets) in (1, 625)
         if len(rulesets) == 1:
             return np.full((1, 40), 55.0)

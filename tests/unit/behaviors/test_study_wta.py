@@ -13,6 +13,7 @@ from repo import REPO, load_script
 from fuzzyevo.experiment.grid import load_experiment
 
 FILE = REPO / "experiments" / "multi-agent-wta.toml"
+K8 = REPO / "experiments" / "multi-agent-wta-k8.toml"
 
 
 @pytest.fixture(scope="module")
@@ -56,4 +57,46 @@ def test_the_analysis_reads_finished_runs_of_the_studys_seeds(study, tmp_path):
 
 def test_a_missing_file_is_one_line_and_status_two(study, capsys):
     assert study.main(["/nonexistent.db"]) == 2
+    assert capsys.readouterr().err.strip().count("\n") == 0
+
+
+def test_the_teams_of_8_are_the_study_with_k_8_and_nothing_else(study):
+    four, eight = load_experiment(str(FILE)), load_experiment(str(K8))
+    assert eight.name == "multi-agent-wta-k8" and len(eight.specs) == 600
+    assert {s.world.agents for s in eight.specs} == {8}
+    assert study.TEAM_SIZES == (4, 8)
+
+    def same_but_k(spec):
+        data = spec.as_dict()
+        data["world"] = {k: v for k, v in data["world"].items() if k != "agents"}
+        return data
+
+    assert sorted(map(str, map(same_but_k, four.specs))) == sorted(
+        map(str, map(same_but_k, eight.specs))
+    )
+
+
+def test_a_database_gives_the_runs_of_the_team_size_asked_for(study, tmp_path):
+    import json
+    import sqlite3
+
+    db = tmp_path / "runs.db"
+    with sqlite3.connect(db) as connection:
+        connection.execute(
+            "CREATE TABLE runs (task, dims, controller, seed, bor_test, train_fold,"
+            " validation_fold, test_fold, spec, status)"
+        )
+        for agents, fitness in ((4, 140.5), (8, 120.25)):
+            spec = json.dumps({"world": {"agents": agents}})
+            connection.execute(
+                "INSERT INTO runs VALUES ('ca-gs-ma', 2, 'full', 30, ?, 0, 1, 2, ?, 'done')",
+                (fitness, spec),
+            )
+    assert study.read_runs(db) == {("ca-gs-ma", 2): {"full": {30: (140.5, (0, 1, 2))}}}
+    assert study.read_runs(db, 8) == {("ca-gs-ma", 2): {"full": {30: (120.25, (0, 1, 2))}}}
+
+
+@pytest.mark.parametrize("argv", [["--agents", "6", "x.db"], ["--agents"], ["--agents", "8"]])
+def test_a_bad_team_size_or_no_file_is_one_line_and_status_two(study, capsys, argv):
+    assert study.main(argv) == 2
     assert capsys.readouterr().err.strip().count("\n") == 0
