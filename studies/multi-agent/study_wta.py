@@ -97,9 +97,12 @@ def main(argv: list[str]) -> int:
     runs = read_runs(Path(argv[0]), agents)
     teams = "" if agents == AGENTS else f", teams of {agents}"
     print(f"# The multi-agent study under winner-take-all{teams}: output\n")
+    command, page = (
+        ("DB", "study-wta.md") if agents == AGENTS else (f"--agents {agents} DB", "study-wta-k8.md")
+    )
     print(
-        "Made by `python studies/multi-agent/study_wta.py DB` (its docstring and "
-        "docs/multi-agent/study-wta.md state the rules, fixed before the run). "
+        f"Made by `python studies/multi-agent/study_wta.py {command}` (its docstring and "
+        f"docs/multi-agent/{page} state the rules, fixed before the run). "
         "Winner-take-all fusion and the 2D COLLISIONAVOIDANCE (v3, keep-right) are ours, "
         "not the paper's. Fitness: BoR testing fitness (team fitness, mean over the "
         f"testing fold's team worlds); effective: >= {EFFECTIVE:g}.\n"
