@@ -7,25 +7,30 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["learner_plan", "plan", "seed_list", "world_note"]
+__all__ = ["learner_plan", "plan", "seed_list", "world_name", "world_note"]
 
 
 def plan(experiment: Any) -> list[str]:
     """The experiment's runs, block by block, with each block's world and environments,
     then its learner runs (:func:`learner_plan`)."""
-    from fuzzyevo.world.presets import preset_name
-
     lines = [f"{experiment.name}: {experiment.run_count} runs"]
     for block, specs in experiment.block_runs:
         sizes = [len({getattr(s, k) for s in specs}) for k in ("task", "dims", "controller")]
         seeds = len({s.seed for s in specs})
-        worlds = {preset_name(s.world) or world_note(s.world) for s in specs}
+        worlds = {world_name(s.world) for s in specs}
         where = "; ".join(sorted({environments_note(s.environments) for s in specs}))
         lines.append(
             f"  {block}: {len(specs)} runs ({sizes[0]} tasks x {sizes[1]} dims x {sizes[2]} "
             f"controllers x {seeds} seeds); world: {', '.join(sorted(worlds))}; {where}"
         )
     return lines + learner_plan(experiment.learner_runs)
+
+
+def world_name(world: Any) -> str:
+    """A world by its preset's name, or else as the arguments that give it."""
+    from fuzzyevo.world.presets import preset_name
+
+    return preset_name(world) or world_note(world)
 
 
 def environments_note(environments: Any) -> str:
@@ -41,11 +46,10 @@ def learner_plan(runs: Sequence[Any]) -> list[str]:
     gives), with its seeds, budget, training folds and settings over the learner's
     defaults (a named setting by its name)."""
     from fuzzyevo.experiment.learners import get_learner
-    from fuzzyevo.world.presets import preset_name
 
     groups: dict[tuple, list[int]] = {}
     for run in runs:
-        world = preset_name(run.world) or world_note(run.world)
+        world = world_name(run.world)
         key = (run.algorithm, run.action, run.task, run.dims, world, run.environments, run.rl)
         groups.setdefault(key, []).append(run.seed)
     lines = []

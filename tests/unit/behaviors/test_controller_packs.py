@@ -8,6 +8,7 @@ import copy
 
 import numpy as np
 import pytest
+from science import assert_same_results
 
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
@@ -18,11 +19,7 @@ from fuzzyevo.world.params import WorldParams
 TASK = get_task("ca-gs-ra")
 
 
-def same(a, b) -> None:
-    assert np.array_equal(a.outcome, b.outcome)
-    assert np.array_equal(a.steps, b.steps)
-    assert np.array_equal(a.fitness, b.fitness)
-    assert np.array_equal(a.trajectories, b.trajectories, equal_nan=True)
+same = assert_same_results
 
 
 @pytest.mark.parametrize("dims", [2, 3])

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from science import assert_same_results
 from test_reference_team import AWARE
 from test_team_kernel import BLIND, assert_same, kernel, scenes, world
 
@@ -40,12 +41,7 @@ def roles_of(dims: int) -> list:
     ]
 
 
-def same(a, b) -> None:
-    """Two SimulationResults, to the bit (the paths too, NaN after each end)."""
-    assert np.array_equal(a.outcome, b.outcome)
-    assert np.array_equal(a.steps, b.steps)
-    assert np.array_equal(a.fitness, b.fitness)
-    assert np.array_equal(a.trajectories, b.trajectories, equal_nan=True)
+same = assert_same_results
 
 
 @pytest.mark.parametrize("dims", [2, 3])
