@@ -12,16 +12,20 @@ import sys
 from collections.abc import Sequence
 
 from fuzzyevo import __version__
-from fuzzyevo.commands.parser import Parser
-from fuzzyevo.commands.runs import (
-    cmd_environments,
-    cmd_evolve,
-    cmd_protocol,
-    cmd_report,
-    cmd_reproduce,
-    cmd_run,
-    cmd_simulate,
+from fuzzyevo.commands.arguments import (
+    agents_argument,
+    environments_argument,
+    fusion_arguments,
+    grid_arguments,
+    hierarchy_arguments,
+    simulation_arguments,
+    task_arguments,
+    world_arguments,
 )
+from fuzzyevo.commands.evolve import cmd_evolve
+from fuzzyevo.commands.parser import Parser
+from fuzzyevo.commands.runs import cmd_protocol, cmd_report, cmd_reproduce, cmd_run
+from fuzzyevo.commands.simulate import cmd_environments, cmd_simulate
 from fuzzyevo.commands.tools import (
     cmd_bench,
     cmd_demo,
@@ -34,127 +38,6 @@ from fuzzyevo.commands.viz import cmd_plot_rules, cmd_view
 from fuzzyevo.errors import FuzzyevoError, UsageError
 
 __all__ = ["UsageError", "build_parser", "main"]
-
-
-CONTROLLERS = ["monolithic", "full", "large", "medium", "small", "primitive", "primitive-priority"]
-
-
-def _world_arguments(p: argparse.ArgumentParser, overrides: bool = True) -> None:
-    """--world-preset NAME, and (for one run) --world NAME=VALUE overrides."""
-    from fuzzyevo.world.presets import DEFAULT_PRESET, PRESETS
-
-    p.add_argument(
-        "--world-preset",
-        choices=list(PRESETS),
-        default=DEFAULT_PRESET,
-        help=f"the world (default {DEFAULT_PRESET}; see docs/worlds.md, World presets)",
-    )
-    if overrides:
-        p.add_argument(
-            "--world",
-            action="append",
-            metavar="NAME=VALUE",
-            help="override a world parameter of the preset (repeatable)",
-        )
-
-
-def _hierarchy_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--hierarchy",
-        metavar="FILE",
-        help="a behavior hierarchy (TOML, or a shipped name: ca-gs, ca-gs-ra, gs-aa, "
-        "ca-gs-aa, ca-gs-ra-aa) instead of the task's",
-    )
-    p.add_argument(
-        "--primitive",
-        action="append",
-        metavar="NODE=FILE",
-        help="swap one primitive of the hierarchy: a definition (.toml) or its rules "
-        "(.rules, .json) with the node's state and priority (repeatable)",
-    )
-
-
-def _fusion_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--fusion",
-        metavar="NAME",
-        help="fuse the primitives' outputs by this method instead of the hierarchy's "
-        "(center-of-sums, unit-area, threshold, winner-take-all, weighted-crisp, "
-        "first-primitive)",
-    )
-    p.add_argument(
-        "--fusion-cut",
-        type=float,
-        metavar="X",
-        help="the cut of --fusion threshold, in [0, 1]",
-    )
-
-
-def _agents_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--agents",
-        type=int,
-        metavar="K",
-        help="a multi-agent task's team size, 2 to 16 (default: the task's)",
-    )
-
-
-def _environments_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--environments",
-        metavar="FILE",
-        help="an environment file (see fuzzyevo environments) in place of the task's "
-        "standard environments",
-    )
-
-
-def _task_arguments(p: argparse.ArgumentParser) -> None:
-    """TASK --dims --controller, as the grammar and evolve commands take them."""
-    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
-    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
-    p.add_argument("--controller", required=True, choices=CONTROLLERS)
-
-
-def _grid_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=int, help="worker processes (default: all cores)")
-    p.add_argument(
-        "--scheduler",
-        metavar="tcp://HOST:PORT",
-        help="run the work on this Dask distributed scheduler instead",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def _simulation_arguments(p: argparse.ArgumentParser) -> None:
-    """What simulate runs (task, controller, rules, hierarchy, environments, world): the
-    commands that draw episodes take the same."""
-    p.add_argument("task", help="ca-gs, ca-gs-ra or goalseek")
-    p.add_argument("--dims", type=int, choices=[2, 3], default=2)
-    p.add_argument(
-        "--controller",
-        choices=["hierarchy", "monolithic", "primitive", "orca"],
-        default="hierarchy",
-        help="hierarchy: RULES is the composite over the shipped primitives; orca: "
-        "van den Berg et al.'s reciprocal collision avoidance driving every agent (2D)",
-    )
-    p.add_argument(
-        "--rules",
-        action="append",
-        metavar="FILE",
-        help="ruleset file (default: the hierarchy's example composite, or the task's "
-        "primitive for --controller primitive); repeated, one per role of a heterogeneous "
-        "team: team member m runs the (m mod R)-th of R files (R at most --agents)",
-    )
-    _hierarchy_arguments(p)
-    _fusion_arguments(p)
-    _agents_argument(p)
-    p.add_argument(
-        "--envs",
-        help="which environments, e.g. 0-39 or 0,5,8-11 (default: all; of the file with "
-        "--environments)",
-    )
-    _environments_argument(p)
-    _world_arguments(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -220,12 +103,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_export)
 
     p = commands.add_parser("grammar", help="print the grammar of a task's controller")
-    _task_arguments(p)
-    _hierarchy_arguments(p)
+    task_arguments(p)
+    hierarchy_arguments(p)
     p.set_defaults(handler=cmd_grammar)
 
     p = commands.add_parser("simulate", help="run a ruleset in a task's standard environments")
-    _simulation_arguments(p)
+    simulation_arguments(p)
     p.add_argument(
         "--plot",
         metavar="PATH",
@@ -249,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser(
         "view", help="an HTML page of simulated episodes (3D or 2D, with a time slider)"
     )
-    _simulation_arguments(p)
+    simulation_arguments(p)
     p.add_argument(
         "--html", required=True, metavar="OUT.html", help="write the page here (self-contained)"
     )
@@ -269,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="how the task runs RULES (default hierarchy: RULES is the composite)",
     )
     p.add_argument("--envs", metavar="N", help="the episode's environment (default 0)")
-    _world_arguments(p, overrides=False)
+    world_arguments(p, overrides=False)
     p.set_defaults(handler=cmd_plot_rules)
 
     p = commands.add_parser("run", help="run an experiment grid into a results database")
@@ -289,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the claim rules written by fuzzyevo protocol, stored with the first run and "
         "checked at every later one (default: this version's rules, stored the same way)",
     )
-    _grid_arguments(p)
+    grid_arguments(p)
     p.set_defaults(handler=cmd_run)
 
     p = commands.add_parser(
@@ -315,8 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="directory for results.db and the report (default results/paper or "
         "results/quick, with -PRESET for another world preset)",
     )
-    _world_arguments(p, overrides=False)
-    _grid_arguments(p)
+    world_arguments(p, overrides=False)
+    grid_arguments(p)
     p.set_defaults(handler=cmd_reproduce)
 
     p = commands.add_parser("report", help="figures, statistics and report.md from a database")
@@ -369,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=cmd_report)
 
     p = commands.add_parser("evolve", help="one evolution run, with a table per generation")
-    _task_arguments(p)
+    task_arguments(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--generations", type=int)
     p.add_argument("--population", type=int)
@@ -381,9 +264,9 @@ def build_parser() -> argparse.ArgumentParser:
         "fold but the validation and testing folds (the two readings of the paper's "
         "cross-validation; ge.training_folds in an experiment file)",
     )
-    _hierarchy_arguments(p)
-    _fusion_arguments(p)
-    _agents_argument(p)
+    hierarchy_arguments(p)
+    fusion_arguments(p)
+    agents_argument(p)
     p.add_argument("--db", help="also store the run in this results database (resumable)")
     p.add_argument(
         "--out",
@@ -391,8 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the Best-of-Run ruleset to FILE, a standalone ruleset file that "
         "simulate --rules and export read",
     )
-    _environments_argument(p)
-    _world_arguments(p)
+    environments_argument(p)
+    world_arguments(p)
     p.set_defaults(handler=cmd_evolve)
 
     p = commands.add_parser(
@@ -407,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
         "its standard environments; resampled: new ones from the same generator; or a "
         "registered one)",
     )
-    _agents_argument(p)
+    agents_argument(p)
     p.add_argument("--seed", type=int, default=0, help="the generator's seed (default 0)")
     p.add_argument(
         "--count",
@@ -416,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="how many environments the generator makes (a multiple of 10: folds of N/10; "
         "default: its own, 40 for resampled)",
     )
-    _world_arguments(p)
+    world_arguments(p)
     p.add_argument("--out", metavar="FILE", help="write to FILE (default: standard output)")
     p.set_defaults(handler=cmd_environments)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from fuzzyevo.commands.runs import simulation_report
+from fuzzyevo.commands.simulate import simulation_report
 from fuzzyevo.errors import FuzzyevoError
 
 

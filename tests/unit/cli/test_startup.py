@@ -110,3 +110,12 @@ def test_importing_the_package_and_the_tables_compiles_nothing():
     # the probe can fail: building one variable compiles the quadrature
     made = _run("-c", COMPILED.replace("sensors.named()", "fuzzyevo.behaviors.catalog.catalog()"))
     assert "clipped_integrals" in made.stdout, made.stderr
+
+
+def test_the_parser_offers_the_controllers_the_tasks_know():
+    """The parser spells the controller kinds itself (importing the task registry would
+    load numba); they are the registry's, in its order."""
+    from fuzzyevo.behaviors.tasks import CONTROLLERS
+    from fuzzyevo.commands.arguments import CONTROLLERS as PARSER_CONTROLLERS
+
+    assert tuple(PARSER_CONTROLLERS) == CONTROLLERS
