@@ -15,13 +15,12 @@ import numpy as np
 import pytest
 
 from fuzzyevo.world.orca import (
-    linear_program_2,
-    linear_program_3,
     orca_half_planes,
     orca_step,
     orca_velocity,
     preferred_velocities,
 )
+from fuzzyevo.world.orca_linear_programs import linear_program_2, linear_program_3
 
 TAU = 30.0  # time horizon, in steps of dt = 1
 DT = 1.0
