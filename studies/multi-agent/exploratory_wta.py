@@ -47,8 +47,8 @@ import numpy as np
 from scipy import stats
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.experiment.baselines import constant_ruleset, constant_terms
 from fuzzyevo.report.protocol import equivalence_margin
 from fuzzyevo.report.statistics import holm, tost_paired, wilcoxon_paired

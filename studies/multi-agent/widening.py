@@ -33,8 +33,9 @@ sys.path.insert(0, str(HERE))
 
 from criteria import TASKS, TEAM_SIZES, Measure, evaluate, row  # noqa: E402
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy  # noqa: E402
+from fuzzyevo.behaviors.tree import Hierarchy  # noqa: E402
 
 ALWAYS = HERE / "always"
 #: the designs in widening.md's order, and what each changes

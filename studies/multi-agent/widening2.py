@@ -29,8 +29,8 @@ sys.path.insert(0, str(HERE))
 from criteria import TEAM_SIZES, evaluate  # noqa: E402
 from widening import decide, table  # noqa: E402
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
-from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
 
 STUDY = HERE / "bottleneck"
 #: the bottleneck task -> its hierarchy (with the hand-made composite as example)

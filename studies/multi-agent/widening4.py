@@ -33,8 +33,8 @@ sys.path.insert(0, str(HERE))
 from criteria import evaluate  # noqa: E402
 from widening import decide, table, team_sizes  # noqa: E402
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
-from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
 from fuzzyevo.world import sensors  # noqa: E402
 
 STUDY = HERE / "passage"

@@ -40,13 +40,14 @@ from widening import table, verdicts  # noqa: E402
 from widening4 import HIERARCHIES, passage_sensor  # noqa: E402
 
 from fuzzyevo.behaviors.controllers import Controller  # noqa: E402
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import (  # noqa: E402
     Task,
     example_composite,
     get_task,
     task_environments,
 )
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy  # noqa: E402
+from fuzzyevo.behaviors.tree import Hierarchy  # noqa: E402
 from fuzzyevo.experiment.baselines import constant_ruleset, constant_terms  # noqa: E402
 from fuzzyevo.fuzzy.language import parse_ruleset  # noqa: E402
 from fuzzyevo.fuzzy.rules import Ruleset  # noqa: E402

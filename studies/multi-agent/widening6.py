@@ -34,8 +34,8 @@ sys.path.insert(0, str(HERE))
 from criteria import TASKS, evaluate  # noqa: E402
 from widening import decide, table, team_sizes  # noqa: E402
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
-from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
 
 WTA = HERE / "wta"
 CRITERIA_OUTPUT = HERE.parent.parent / "docs" / "multi-agent" / "criteria-output.md"

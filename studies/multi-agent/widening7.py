@@ -29,8 +29,8 @@ sys.path.insert(0, str(HERE))
 from criteria import evaluate  # noqa: E402
 from widening import TEAM_SIZES, table, verdicts  # noqa: E402
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy  # noqa: E402
 from fuzzyevo.behaviors.tasks import get_task  # noqa: E402
-from fuzzyevo.behaviors.tree import resolve_hierarchy  # noqa: E402
 
 VARIANTS = HERE.parent / "coordination" / "wta_ca"
 WIDENING_6 = HERE.parent.parent / "docs" / "multi-agent" / "widening-6-output.md"

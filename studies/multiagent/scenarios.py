@@ -26,8 +26,8 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import shipped_hierarchy
 from fuzzyevo.behaviors.tasks import Task, example_composite
-from fuzzyevo.behaviors.tree import shipped_hierarchy
 from fuzzyevo.fuzzy.rules import Ruleset
 from fuzzyevo.world.environments import Environment, EnvironmentBatch
 from fuzzyevo.world.params import WorldParams

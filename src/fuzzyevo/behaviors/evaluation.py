@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import DefinitionError, load_primitive, replaced
 from fuzzyevo.behaviors.rule_files import load_controller_ruleset, primitive_cause
 from fuzzyevo.behaviors.simulation_report import SimulationReport
@@ -21,7 +22,7 @@ from fuzzyevo.behaviors.tasks import (
     get_task,
     task_environments,
 )
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import FuzzyevoError, UnknownVariableError
 from fuzzyevo.fuzzy.language import format_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset

@@ -29,8 +29,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from fuzzyevo.behaviors.abstractions import LEVELS
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import Primitive, shipped_primitive
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.errors import FuzzyevoError
 from fuzzyevo.fuzzy.compiled import Schema

@@ -35,10 +35,7 @@ At most one composite has no rules: the one evolution evolves (or ``simulate
 from __future__ import annotations
 
 import functools
-import tomllib
 from dataclasses import dataclass, replace
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,14 +44,11 @@ from fuzzyevo.behaviors.abstractions import LEVELS, abstraction
 from fuzzyevo.behaviors.primitives import (
     DefinitionError,
     Primitive,
-    load_primitive,
-    primitive_from_table,
 )
 from fuzzyevo.behaviors.variables import variables
 from fuzzyevo.fuzzy.compiled import Schema
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.fuzzy.rules import Ruleset
-from fuzzyevo.registry import did_you_mean
 from fuzzyevo.world.control import TreeArrays
 from fuzzyevo.world.features import features, motors
 from fuzzyevo.world.fusion import CUT_METHODS, DEFAULT_FUSION, FUSIONS, FusionError, check_cut
@@ -178,7 +172,7 @@ class Hierarchy:
         if node.primitive is None:
             raise DefinitionError(f"{self.source}: node {name!r} is a composite, not a primitive")
         nodes = tuple(replace(n, primitive=primitive) if n.name == name else n for n in self.nodes)
-        return _checked(replace(self, nodes=nodes))
+        return checked(replace(self, nodes=nodes))
 
     def fused(self, method: str, cut: float | None = None) -> Hierarchy:
         """This hierarchy fusing by ``method`` (a name of world.fusion.FUSIONS), with
@@ -230,7 +224,7 @@ class Hierarchy:
             )
             for n in data["nodes"]
         )
-        return _checked(
+        return checked(
             cls(
                 data["name"],
                 nodes,
@@ -294,196 +288,38 @@ def _layout(hierarchy: Hierarchy, dims: int, needs_priorities: bool) -> Layout:
 # ------------------------------------------------------------------ reading files
 
 
-def _fail(source: str, key: str, message: str) -> DefinitionError:
+def definition_error(source: str, key: str, message: str) -> DefinitionError:
     return DefinitionError(f"{source}: {key}: {message}")
 
 
-def _texts(pattern: Any, directory: Path, source: str, key: str) -> tuple[tuple[int, str], ...]:
-    if not isinstance(pattern, str) or not pattern:
-        raise _fail(source, key, "must be a file name (with {dims} for 2 or 3)")
-    found = []
-    for dims in (2, 3):
-        path = directory / pattern.replace("{dims}", str(dims))
-        if path.is_file():
-            try:
-                found.append((dims, path.read_text(encoding="utf-8")))
-            except (OSError, UnicodeDecodeError) as error:
-                raise _fail(source, key, f"cannot read {str(path)!r} ({error})") from None
-    if not found:
-        raise _fail(source, key, f"no file {pattern!r} (for 2 or 3 dims) next to the hierarchy")
-    return tuple(found)
-
-
-def parse_hierarchy(text: str, source: str, directory: Path) -> Hierarchy:
-    """A hierarchy from TOML text; files are relative to ``directory``."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise DefinitionError(f"{source}: {error}") from None
-    top = ("description", "fusion", "fusion_cut", "name", "nodes", "root")
-    for key in data:
-        if key not in top:
-            raise _fail(
-                source, key, f"unknown key{did_you_mean(key, top)} (allowed: {', '.join(top)})"
-            )
-    fusion = data.get("fusion", DEFAULT_FUSION)
-    if not isinstance(fusion, str) or fusion not in FUSIONS:
-        raise _fail(
-            source,
-            "fusion",
-            f"unknown fusion method {fusion!r}{did_you_mean(str(fusion), FUSIONS.names())} "
-            f"(one of: {', '.join(FUSIONS.names())})",
-        )
-    name = data.get("name")
-    if not isinstance(name, str) or not name:
-        raise _fail(source, "name", "a non-empty string is required")
-    root = data.get("root")
-    tables = data.get("nodes")
-    if not isinstance(tables, dict) or not tables:
-        raise _fail(source, "nodes", "at least one [nodes.NAME] table is required")
-    if not isinstance(root, str) or root not in tables:
-        raise _fail(source, "root", f"must name one of the nodes ({', '.join(tables)})")
-    built: dict[str, Node] = {}
-    for node_name, table in tables.items():
-        key = f"nodes.{node_name}"
-        if not isinstance(table, dict):
-            raise _fail(source, key, "must be a table")
-        if "children" in table:
-            built[node_name] = _composite(node_name, table, directory, source, key)
-        elif "primitive" in table:
-            if set(table) != {"primitive"}:
-                raise _fail(source, key, "a node with primitive = ... has no other keys")
-            reference = table["primitive"]
-            if not isinstance(reference, str):
-                raise _fail(source, f"{key}.primitive", "must be a name or a file")
-            primitive = load_primitive(reference, directory, f"{source}: {key}.primitive")
-            built[node_name] = Node(node_name, primitive=primitive)
-        else:  # a misspelt children or primitive lands here: suggest them too
-            primitive = primitive_from_table(
-                table, node_name, source, f"{key}.", directory, ("children", "primitive")
-            )
-            built[node_name] = Node(node_name, primitive=primitive)
-    order: list[Node] = []
-    seen: set[str] = set()
-
-    def visit(node_name: str, path: tuple[str, ...]) -> None:
-        if node_name in path:
-            raise _fail(source, f"nodes.{path[-1]}.children", f"cycle through {node_name!r}")
-        if node_name in seen:
-            raise _fail(
-                source, f"nodes.{path[-1]}.children", f"{node_name!r} has two parents (not a tree)"
-            )
-        seen.add(node_name)
-        node = built[node_name]
-        order.append(node)
-        for child in node.children:
-            if child not in built:
-                raise _fail(source, f"nodes.{node_name}.children", f"no node {child!r}")
-            visit(child, (*path, node_name))
-
-    if not built[root].composite:
-        raise _fail(source, "root", "must be a composite (a node with children)")
-    visit(root, ())
-    for node_name in built:
-        if node_name not in seen:
-            raise _fail(source, f"nodes.{node_name}", "is not under the root")
-    description = data.get("description", "")
-    cut = data.get("fusion_cut")
-    if isinstance(cut, int) and not isinstance(cut, bool):
-        cut = float(cut)  # 1 and 1.0 are one cut, and one stored record
-    return _checked(Hierarchy(name, tuple(order), source, str(description), fusion, cut))
-
-
-def _composite(name: str, table: dict, directory: Path, source: str, key: str) -> Node:
-    allowed = ("children", "example", "rules")
-    for k in table:
-        if k not in allowed:
-            near = did_you_mean(k, allowed)
-            raise _fail(source, f"{key}.{k}", f"unknown key{near} (allowed: {', '.join(allowed)})")
-    children = table["children"]
-    if (
-        not isinstance(children, list)
-        or not children
-        or not all(isinstance(c, str) for c in children)
-    ):
-        raise _fail(source, f"{key}.children", "must be a non-empty list of node names")
-    if len(set(children)) != len(children):
-        raise _fail(source, f"{key}.children", "names a child twice")
-    rules = _texts(table["rules"], directory, source, f"{key}.rules") if "rules" in table else None
-    example = (
-        _texts(table["example"], directory, source, f"{key}.example") if "example" in table else ()
-    )
-    return Node(name, tuple(children), rules=rules, example=example)
-
-
-def _checked(hierarchy: Hierarchy) -> Hierarchy:
+def checked(hierarchy: Hierarchy) -> Hierarchy:
     """Names must not clash: a DOA with a feature, a command or a priority; two
     primitives with one priority; more than one evolved composite."""
     source = hierarchy.source
     if hierarchy.fusion not in FUSIONS:
-        raise _fail(source, "fusion", f"unknown fusion method {hierarchy.fusion!r}")
+        raise definition_error(source, "fusion", f"unknown fusion method {hierarchy.fusion!r}")
     try:
         check_cut(hierarchy.fusion, hierarchy.fusion_cut)
     except FusionError as error:
-        raise _fail(source, "fusion_cut", str(error)) from None
+        raise definition_error(source, "fusion_cut", str(error)) from None
     taken = set(features(2)) | set(features(3)) | set(motors(2)) | set(motors(3))
     priorities = [p.priority for p in hierarchy.primitives() if p.priority]
     duplicate = next((p for p in priorities if priorities.count(p) > 1), None)
     if duplicate:
-        raise _fail(source, "nodes", f"two primitives give the priority {duplicate!r}")
+        raise definition_error(source, "nodes", f"two primitives give the priority {duplicate!r}")
     for node in hierarchy.nodes[1:]:
         if node.doa in taken or node.doa in priorities:
-            raise _fail(
+            raise definition_error(
                 source, f"nodes.{node.name}", f"its DOA {node.doa!r} clashes with a variable"
             )
     for p in priorities:
         if p in taken - set(features(2)) - set(features(3)):
-            raise _fail(source, "nodes", f"priority {p!r} clashes with a command")
+            raise definition_error(source, "nodes", f"priority {p!r} clashes with a command")
     evolved = [n.name for n in hierarchy.nodes if n.composite and n.rules is None]
     if len(evolved) > 1:
-        raise _fail(
+        raise definition_error(
             source,
             "nodes",
             f"composites {', '.join(evolved)} have no rules: at most one is evolved",
         )
     return hierarchy
-
-
-def load_hierarchy(path: str | Path) -> Hierarchy:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise DefinitionError(f"{path}: cannot read ({error})") from None
-    return parse_hierarchy(text, str(path), path.parent)
-
-
-#: The hierarchies shipped with the package, by name: the paper's, then those of the
-#: multi-agent tasks (issue 23), which add AGENTAVOIDANCE.
-SHIPPED = ("ca-gs", "ca-gs-ra", "gs-aa", "ca-gs-aa", "ca-gs-ra-aa")
-
-
-@functools.cache
-def shipped_hierarchy(name: str) -> Hierarchy:
-    if name not in SHIPPED:
-        raise DefinitionError(
-            f"no shipped hierarchy {name!r}{did_you_mean(name, SHIPPED)} "
-            f"(there are: {', '.join(SHIPPED)})"
-        )
-    directory = Path(str(resources.files("fuzzyevo.behaviors").joinpath("data", "hierarchies")))
-    path = directory / f"{name}.toml"
-    return parse_hierarchy(path.read_text(encoding="utf-8"), f"hierarchies/{name}.toml", directory)
-
-
-def resolve_hierarchy(reference: str | Path) -> Hierarchy:
-    """A shipped hierarchy by name, or a hierarchy file."""
-    if isinstance(reference, str) and reference in SHIPPED:
-        return shipped_hierarchy(reference)
-    path = Path(reference)
-    if not path.suffix and not path.exists():
-        # a bare name that is no file: a shipped name misspelt, more likely than a file
-        raise DefinitionError(
-            f"{path}: no such file, nor a shipped hierarchy{did_you_mean(path.name, SHIPPED)}"
-            f" (there are: {', '.join(SHIPPED)})"
-        )
-    return load_hierarchy(path)

@@ -43,8 +43,9 @@ from typing import Any
 import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import Task, get_task
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.envs.actions import action_of_doa
 from fuzzyevo.envs.team_spaces import agent_names
 from fuzzyevo.fuzzy.rules import Ruleset

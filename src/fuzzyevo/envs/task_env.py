@@ -104,8 +104,9 @@ from gymnasium import spaces
 
 from fuzzyevo.behaviors.catalog import catalog
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import Task, TaskError, get_task, task_environments
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.envs.actions import ACTION_HIGH, ACTION_LOW, ACTIONS, doa_of_action
 from fuzzyevo.envs.splits import SplitError, split_environments
 from fuzzyevo.experiment.folds import DEFAULT_TRAINING_FOLDS

@@ -10,10 +10,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from fuzzyevo.behaviors.evaluation import swap_primitives
+from fuzzyevo.behaviors.hierarchy_files import SHIPPED as SHIPPED_HIERARCHIES
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import replaced
 from fuzzyevo.behaviors.tasks import PRIMITIVE_CONTROLLERS, get_task
-from fuzzyevo.behaviors.tree import SHIPPED as SHIPPED_HIERARCHIES
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.errors import ExperimentError, FuzzyevoError
 from fuzzyevo.experiment.parameters import RunSpec
 

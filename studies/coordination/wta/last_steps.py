@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import controller_variables, get_task, task_environments
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams

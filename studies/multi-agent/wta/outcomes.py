@@ -15,8 +15,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams
 from fuzzyevo.world.simulator import OUTCOMES

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import SHIPPED as SHIPPED_HIERARCHIES
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy, shipped_hierarchy
 from fuzzyevo.behaviors.primitives import SHIPPED, shipped_primitive
 from fuzzyevo.behaviors.tasks import Task, example_composite
-from fuzzyevo.behaviors.tree import SHIPPED as SHIPPED_HIERARCHIES
-from fuzzyevo.behaviors.tree import resolve_hierarchy, shipped_hierarchy
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.fuzzy.rules import Ruleset, used_inputs
 from fuzzyevo.world.environments import Environment, EnvironmentBatch

@@ -14,9 +14,10 @@ import pytest
 from repo import REPO
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import load_primitive, shipped_primitive
 from fuzzyevo.behaviors.tasks import controller_variables, example_composite, get_task
-from fuzzyevo.behaviors.tree import Hierarchy, resolve_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.fuzzy.rules import used_inputs
 from fuzzyevo.world.features import motors

@@ -9,8 +9,8 @@ from __future__ import annotations
 import pytest
 from repo import REPO, load_script
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import controller_variables, get_task
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.fuzzy.language import parse_ruleset
 

@@ -11,8 +11,8 @@ import itertools
 import pytest
 from repo import REPO, load_script
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import example_composite, get_task
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.fuzzy.inference import infer
 
 STUDIES = REPO / "studies"

@@ -14,9 +14,10 @@ import pytest
 from fuzzyevo.behaviors.controllers import Controller
 from fuzzyevo.behaviors.evaluation import run_simulation
 from fuzzyevo.behaviors.grammars import decode
+from fuzzyevo.behaviors.hierarchy_files import load_hierarchy, shipped_hierarchy
 from fuzzyevo.behaviors.primitives import DefinitionError
 from fuzzyevo.behaviors.tasks import get_task, task_environments
-from fuzzyevo.behaviors.tree import Hierarchy, load_hierarchy, shipped_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.cli import main
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.features import features

@@ -13,9 +13,9 @@ from types import ModuleType
 import pytest
 from repo import REPO, load_script
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import load_primitive, shipped_primitive
 from fuzzyevo.behaviors.tasks import example_composite, get_task
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.world import sensors
 

@@ -14,8 +14,8 @@ from types import ModuleType
 import pytest
 from repo import REPO, load_script
 
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.tasks import example_composite, get_task
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.fuzzy.inference import infer
 from fuzzyevo.fuzzy.language import parse_ruleset
 from fuzzyevo.world import sensors

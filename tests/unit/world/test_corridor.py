@@ -16,9 +16,9 @@ import pytest
 from repo import REPO
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
 from fuzzyevo.behaviors.primitives import shipped_primitive
 from fuzzyevo.behaviors.tasks import controller_variables, example_composite, get_task
-from fuzzyevo.behaviors.tree import resolve_hierarchy
 from fuzzyevo.cli import main
 from fuzzyevo.world.bottleneck import bottleneck
 from fuzzyevo.world.corridor import (

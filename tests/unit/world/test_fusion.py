@@ -13,8 +13,9 @@ import pytest
 from test_hierarchies import copy_shipped, random_rulesets, reference_tree
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import load_hierarchy
 from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
-from fuzzyevo.behaviors.tree import Hierarchy, load_hierarchy
+from fuzzyevo.behaviors.tree import Hierarchy
 from fuzzyevo.world import fusion
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams

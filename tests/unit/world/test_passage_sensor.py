@@ -212,8 +212,8 @@ def test_the_kernel_reads_the_clearances_as_the_reference_and_the_definition(dim
     from test_team_kernel import kernel
 
     from fuzzyevo.behaviors.controllers import Controller
+    from fuzzyevo.behaviors.hierarchy_files import resolve_hierarchy
     from fuzzyevo.behaviors.tasks import example_composite, get_task, task_environments
-    from fuzzyevo.behaviors.tree import resolve_hierarchy
     from fuzzyevo.world import sensors
     from fuzzyevo.world.reference_team import run_team_episode
     from fuzzyevo.world.simulator import OUTCOMES

@@ -13,8 +13,8 @@ import pytest
 from test_hierarchies import random_rulesets, reference_tree, write_three_levels
 
 from fuzzyevo.behaviors.controllers import Controller
+from fuzzyevo.behaviors.hierarchy_files import load_hierarchy
 from fuzzyevo.behaviors.tasks import get_task, task_environments
-from fuzzyevo.behaviors.tree import load_hierarchy
 from fuzzyevo.fuzzy.inference import firing_strengths
 from fuzzyevo.world.environments import EnvironmentBatch
 from fuzzyevo.world.params import WorldParams
