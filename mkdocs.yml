@@ -106,4 +106,5 @@ nav:
       - Multi-agent tasks (the study under winner-take-all): multi-agent/study-wta.md
       - Multi-agent tasks (the study measured): multi-agent/study-wta-output.md
       - Multi-agent tasks (the study, teams of 8): multi-agent/study-wta-k8.md
+      - Multi-agent tasks (the evolved teams beside ORCA): multi-agent/orca-comparison.md
   - API reference: api.md
