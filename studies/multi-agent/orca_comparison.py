@@ -2,7 +2,8 @@
 this script before the comparison was first computed): 2D, ``ca-gs-ma`` and
 ``ca-gs-ra-ma``, teams of 4 or 8, seeds 30 to 59, on each seed's testing fold, every
 evolved configuration's Best-of-Run, the hand-made composite and the seed's best
-constant composite against ORCA, by the page's rule O1.
+constant composite beside ORCA; the first six against ORCA by the page's rule O1 (the
+best constant is shown, not judged).
 
     NUMBA_NUM_THREADS=1 python studies/multi-agent/orca_comparison.py \\
         docs/multi-agent/study-wta-runs/runs.csv > docs/multi-agent/orca-comparison-k4-output.md
@@ -11,7 +12,9 @@ constant composite against ORCA, by the page's rule O1.
 
 A results database instead of the runs CSV gives the same output. Each BoR is replayed
 from its phenotype over its run's specification (from the study's experiment file),
-and the replay must give the stored testing fitness within 1e-9, or the script stops.
+and the replay must give the stored testing fitness within 1e-9, and the hand-made and
+best constant composites the study's baselines (``exploratory_wta.baselines``), or the
+script stops.
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ MEASURES = (
     ("agent_collisions", 0.05, "below"),
     ("fitness", None, "above"),
 )
+#: The compared controllers whose values depend on the testing fold only.
+DETERMINISTIC = ("hand-made",)
 #: How far a replayed BoR may be from the stored testing fitness.
 REPLAY_TOLERANCE = 1e-9
 
@@ -76,6 +81,7 @@ class Outcomes:
     makespan: float
     completed_makespan: float  # nan when no team world was completed
     completed: int  # team worlds in which every agent reached its goal
+    worlds: int  # team worlds in the fold
 
 
 def outcomes(outcome: np.ndarray, steps: np.ndarray, fitness: np.ndarray, k: int) -> Outcomes:
@@ -91,6 +97,7 @@ def outcomes(outcome: np.ndarray, steps: np.ndarray, fitness: np.ndarray, k: int
         float(np.mean([t.makespan for t in teams])),
         float(np.mean(done)) if done else math.nan,
         len(done),
+        len(teams),
     )
 
 
@@ -164,12 +171,22 @@ def measure_case(
                 )
             found[controller][seed] = got
         hierarchy_controller = Controller(task, DIMS, "hierarchy", tree)
-        for name, ruleset in (
-            ("hand-made", hand),
-            ("best constant", constant_ruleset(task, DIMS, base.best_terms[seed])),
+        for name, ruleset, study in (
+            ("hand-made", hand, base.handmade[seed]),
+            (
+                "best constant",
+                constant_ruleset(task, DIMS, base.best_terms[seed]),
+                base.best_constant[seed],
+            ),
         ):
             result = hierarchy_controller.run([ruleset], ctx.test, world)
-            found[name][seed] = outcomes(result.outcome, result.steps, result.fitness, agents)
+            got = outcomes(result.outcome, result.steps, result.fitness, agents)
+            if abs(got.fitness - study) > REPLAY_TOLERANCE:
+                raise SystemExit(
+                    f"orca_comparison.py: {task_name} {name} seed {seed}: the replay gives "
+                    f"{got.fitness!r}, the study's baseline {study!r}"
+                )
+            found[name][seed] = got
         outcome, steps, fitness = run_orca(ctx.test, task.scored(world))
         found["ORCA"][seed] = outcomes(outcome, steps, fitness, agents)
     return found
@@ -197,7 +214,10 @@ def _share(x: float) -> str:
     return f"{100 * x:.0f}%"
 
 
-def case_lines(title: str, found: Mapping[str, Mapping[int, Outcomes]]) -> list[str]:
+def case_lines(
+    title: str, found: Mapping[str, Mapping[int, Outcomes]], test_folds: Mapping[int, int]
+) -> list[str]:
+    """The case's table and O1's verdicts; ``test_folds``: seed -> its testing fold."""
     seeds = sorted(found["ORCA"])
     if not seeds:
         return [f"## {title}", "", "No seed has every configuration finished.", ""]
@@ -205,17 +225,17 @@ def case_lines(title: str, found: Mapping[str, Mapping[int, Outcomes]]) -> list[
         f"## {title}: {len(seeds)} seeds",
         "",
         "| controller | team fitness | at goal | agent coll. | obstacle coll. | time-outs "
-        "| makespan (median) | completed worlds: makespan (worlds) |",
+        "| makespan (median) | completed worlds: makespan (median; seeds, worlds) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, by in found.items():
         o = [by[s] for s in seeds]
         done = [x.completed_makespan for x in o if x.completed]
-        worlds = sum(x.completed for x in o)
+        of = f"{sum(x.completed for x in o)} of {sum(x.worlds for x in o)} worlds"
         completed = (
-            f"{np.mean(done):.0f} ({worlds} of {4 * len(seeds)})"
+            f"{np.mean(done):.0f} ({np.median(done):.0f}; {len(done)} seeds, {of})"
             if done
-            else f"- (0 of {4 * len(seeds)})"
+            else f"- (0 seeds, {of})"
         )
         lines.append(
             f"| {name} | {np.mean([x.fitness for x in o]):.1f} "
@@ -228,19 +248,33 @@ def case_lines(title: str, found: Mapping[str, Mapping[int, Outcomes]]) -> list[
         )
     lines += [
         "",
-        "Means over the seeds; shares of the testing folds' agents. Completed worlds: team "
-        "worlds in which every agent reached its goal (their makespan is the mean over the "
-        "seeds' completed worlds, weighted by seed).",
+        "Means (medians) over the seeds; shares of the testing folds' agents. Completed "
+        "worlds: team worlds in which every agent reached its goal; their makespan is, per "
+        "seed, the mean over the seed's completed worlds, then the mean (median) of that "
+        "over the seeds that have one.",
         "",
     ]
     orca = found["ORCA"]
+    distinct = len({test_folds[s] for s in seeds})
     for key, margin, better in MEASURES:
         m = equivalence_margin(len(seeds)) if margin is None else margin
         values = {n: [getattr(found[n][s], key) for s in seeds] for n in COMPARED}
         verdicts = o1(values, [getattr(orca[s], key) for s in seeds], m, better)
         lines.append(f"O1, {key.replace('_', ' ')} (margin +-{m:.3g}):")
-        lines += [f"- {n}: {v}" for n, v in verdicts.items()]
+        lines += [
+            f"- {n}: {v}"
+            + (f"; pseudo-replicated ({distinct} folds)" if n in DETERMINISTIC else "")
+            for n, v in verdicts.items()
+        ]
         lines.append("")
+    lines += [
+        f"The hand-made composite and ORCA are deterministic: their {len(seeds)} values are "
+        f"those of {distinct} testing folds, each counted once per seed that tests on it, so "
+        "the hand-made composite's O1 tests count "
+        f"{distinct} differences as {len(seeds)} (its verdicts are marked pseudo-replicated); "
+        "the evolved runs differ from seed to seed.",
+        "",
+    ]
     return lines
 
 
@@ -263,11 +297,13 @@ def main(argv: list[str]) -> int:
         "before the first computation). 2D; winner-take-all fusion and COLLISIONAVOIDANCE "
         "v3 are ours, not the paper's; ORCA ignores hazards, which `ca-gs-ra-ma`'s "
         "fitness charges. Every evolved BoR was replayed and gave its stored testing "
-        "fitness.\n"
+        "fitness, and the hand-made and best constant composites the study's baselines.\n"
     )
     for task_name in TASKS:
         found = measure_case(task_name, agents, runs)
-        print("\n".join(case_lines(f"{task_name} {DIMS}D, K = {agents}", found)))
+        test_folds = {s: r[2][2] for (t, c, s), r in runs.items() if t == task_name and c == "full"}
+        title = f"{task_name} {DIMS}D, K = {agents}"
+        print("\n".join(case_lines(title, found, test_folds)))
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Behavior hierarchies as data: a tree of composites over primitives, from a TOML file.
+"""Behavior hierarchies as data: a tree of composites over primitives (read from a TOML
+file by :mod:`fuzzyevo.behaviors.hierarchy_files`).
 
 A hierarchy file names its nodes; the shipped ones (the paper's CA-GS and CA-GS-RA)
 are in ``behaviors/data/hierarchies/``::

@@ -33,7 +33,7 @@ def test_the_measures_of_two_team_worlds_by_hand(comparison):
     assert (got.at_goal, got.agent_collisions) == (0.75, 0.25)
     assert (got.obstacle_collisions, got.timeouts) == (0.0, 0.0)
     assert got.makespan == 100.0  # (120 + 80) / 2: a world ends with its last agent
-    assert (got.completed, got.completed_makespan) == (1, 120.0)
+    assert (got.completed, got.completed_makespan, got.worlds) == (1, 120.0, 2)
 
 
 def test_no_completed_world_has_no_completed_makespan(comparison):
@@ -75,6 +75,53 @@ def test_it_reads_the_2d_runs_of_the_studys_seeds(comparison, tmp_path):
     stored, phenotype, folds = runs[(row["task"], row["controller"], int(row["seed"]))]
     assert stored == float(row["bor_test"]) and phenotype == row["bor_phenotype"]
     assert folds == tuple(int(row[k]) for k in ("train_fold", "validation_fold", "test_fold"))
+
+
+def _outcome(comparison, at_goal, agent_collisions, fitness, completed=0, makespan=500.0):
+    return comparison.Outcomes(
+        fitness,
+        at_goal,
+        agent_collisions,
+        0.0,
+        1.0 - at_goal - agent_collisions,
+        makespan,
+        makespan if completed else math.nan,
+        completed,
+        4,
+    )
+
+
+def test_the_case_table_applies_each_measures_margin_and_direction(comparison):
+    seeds = range(30, 60)
+    rng = np.random.default_rng(1)
+    noise = {s: rng.normal(0, 0.005) for s in seeds}
+    orca = {s: _outcome(comparison, 0.5 + noise[s], 0.02, 80.0 + 10 * noise[s], 1) for s in seeds}
+    # every evolved configuration: more at goal, more agent collisions, fitness +-1 about ORCA's
+    evolved = {
+        s: _outcome(
+            comparison, 0.9 + noise[s], 0.2 + noise[s], 80.0 + 10 * noise[s] + (-1) ** s, 2, 700.0
+        )
+        for s in seeds
+    }
+    found = {c: dict(evolved) for c in comparison.EVOLVED}
+    found["hand-made"] = dict(orca)
+    found["best constant"] = {s: _outcome(comparison, 0.0, 0.0, -30.0) for s in seeds}
+    found["ORCA"] = orca
+    lines = comparison.case_lines("case", found, {s: s % 10 for s in seeds})
+    text = "\n".join(lines)
+    assert lines[0] == "## case: 30 seeds"
+    at_goal = text.split("O1, at goal (margin +-0.1):")[1].split("O1,")[0]
+    collisions = text.split("O1, agent collisions (margin +-0.05):")[1].split("O1,")[0]
+    fitness = text.split("O1, fitness (margin +-21.9):")[1]
+    assert "- full: above ORCA (better)" in at_goal
+    assert "- full: above ORCA (worse)" in collisions  # more collisions is the worse
+    assert "- full: equivalent (within +-21.9)" in fitness
+    assert "- hand-made: equivalent (within +-0.1); pseudo-replicated (10 folds)" in at_goal
+    assert "best constant" not in at_goal  # shown, not judged
+    row = next(line for line in lines if line.startswith("| full |"))
+    assert "| 90% |" in row and "(700; 30 seeds, 60 of 120 worlds) |" in row
+    none = next(line for line in lines if line.startswith("| best constant |"))
+    assert none.endswith("| - (0 seeds, 0 of 120 worlds) |")
 
 
 @pytest.mark.slow
