@@ -80,6 +80,7 @@ nav:
       - Against reinforcement learning (the study's runs so far): rl-comparison/study-runs/README.md
       - Coordination worlds (criteria): coordination/criteria.md
       - Coordination worlds (the search): coordination/search.md
+      - Multi-agent tasks (the answers): multi-agent/README.md
       - Multi-agent worlds (the model): multi-agent/model.md
       - Multi-agent tasks (criteria): multi-agent/criteria.md
       - Multi-agent tasks (AGENTAVOIDANCE): multi-agent/primitives.md
@@ -108,4 +109,5 @@ nav:
       - Multi-agent tasks (the study, teams of 8): multi-agent/study-wta-k8.md
       - Multi-agent tasks (the evolved teams beside ORCA): multi-agent/orca-comparison.md
       - Multi-agent tasks (beside ORCA, teams of 4 measured): multi-agent/orca-comparison-k4-output.md
+      - Multi-agent tasks (beside ORCA, teams of 8 measured): multi-agent/orca-comparison-k8-output.md
   - API reference: api.md
