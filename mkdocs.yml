@@ -107,6 +107,7 @@ nav:
       - Multi-agent tasks (the study under winner-take-all): multi-agent/study-wta.md
       - Multi-agent tasks (the study measured): multi-agent/study-wta-output.md
       - Multi-agent tasks (the study, teams of 8): multi-agent/study-wta-k8.md
+      - Multi-agent tasks (teams of 8 measured): multi-agent/study-wta-k8-output.md
       - Multi-agent tasks (the evolved teams beside ORCA): multi-agent/orca-comparison.md
       - Multi-agent tasks (beside ORCA, teams of 4 measured): multi-agent/orca-comparison-k4-output.md
       - Multi-agent tasks (beside ORCA, teams of 8 measured): multi-agent/orca-comparison-k8-output.md
