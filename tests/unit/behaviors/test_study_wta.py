@@ -100,3 +100,17 @@ def test_a_database_gives_the_runs_of_the_team_size_asked_for(study, tmp_path):
 def test_a_bad_team_size_or_no_file_is_one_line_and_status_two(study, capsys, argv):
     assert study.main(argv) == 2
     assert capsys.readouterr().err.strip().count("\n") == 0
+
+
+def test_the_whole_study_file_is_the_two_studies_runs_stored_as_theirs():
+    """experiments/multi-agent.toml (both team sizes in one file) runs exactly the runs
+    of the two studies' files, with their keys, each stored in its study's experiment."""
+    whole = load_experiment(str(REPO / "experiments" / "multi-agent.toml"))
+    parts = {part.name: part for part in whole.parts()}
+    assert list(parts) == ["multi-agent-wta", "multi-agent-wta-k8"]
+    for path in (FILE, K8):
+        study = load_experiment(str(path))
+        assert sorted(s.key() for s in parts[study.name].specs) == sorted(
+            s.key() for s in study.specs
+        )
+    assert whole.run_count == 1200
