@@ -136,6 +136,15 @@ def read_runs(path: Path, agents: int) -> dict[tuple[str, str, int], Row]:
     return found
 
 
+def _held(got: Outcomes, expected: float, what: str, source: str) -> Outcomes:
+    """``got``, once its team fitness is ``expected`` within the tolerance; else stop."""
+    if abs(got.fitness - expected) > REPLAY_TOLERANCE:
+        raise SystemExit(
+            f"orca_comparison.py: {what}: the replay gives {got.fitness!r}, {source} {expected!r}"
+        )
+    return got
+
+
 def measure_case(
     task_name: str, agents: int, runs: Mapping[tuple[str, str, int], Row]
 ) -> dict[str, dict[int, Outcomes]]:
@@ -156,6 +165,7 @@ def measure_case(
     folds = {s: runs[(task_name, "full", s)][2] for s in seeds}
     base = baselines(task_name, folds, DIMS, hierarchy, agents)
     hand = example_composite(task, DIMS, tree)
+    hierarchy_controller = Controller(task, DIMS, "hierarchy", tree)
     for seed in seeds:
         ctx = context(specs[(task_name, "full", seed)])
         world = ctx.world
@@ -163,14 +173,12 @@ def measure_case(
             stored, phenotype, _ = runs[(task_name, controller, seed)]
             run_ctx = context(specs[(task_name, controller, seed)])
             result = run_ctx.controller.run([run_ctx.ruleset(phenotype)], run_ctx.test, world)
-            got = outcomes(result.outcome, result.steps, result.fitness, agents)
-            if abs(got.fitness - stored) > REPLAY_TOLERANCE:
-                raise SystemExit(
-                    f"orca_comparison.py: {task_name} {controller} seed {seed}: the replay "
-                    f"gives {got.fitness!r}, the run stored {stored!r}"
-                )
-            found[controller][seed] = got
-        hierarchy_controller = Controller(task, DIMS, "hierarchy", tree)
+            found[controller][seed] = _held(
+                outcomes(result.outcome, result.steps, result.fitness, agents),
+                stored,
+                f"{task_name} {controller} seed {seed}",
+                "the run stored",
+            )
         for name, ruleset, study in (
             ("hand-made", hand, base.handmade[seed]),
             (
@@ -180,13 +188,12 @@ def measure_case(
             ),
         ):
             result = hierarchy_controller.run([ruleset], ctx.test, world)
-            got = outcomes(result.outcome, result.steps, result.fitness, agents)
-            if abs(got.fitness - study) > REPLAY_TOLERANCE:
-                raise SystemExit(
-                    f"orca_comparison.py: {task_name} {name} seed {seed}: the replay gives "
-                    f"{got.fitness!r}, the study's baseline {study!r}"
-                )
-            found[name][seed] = got
+            found[name][seed] = _held(
+                outcomes(result.outcome, result.steps, result.fitness, agents),
+                study,
+                f"{task_name} {name} seed {seed}",
+                "the study's baseline",
+            )
         outcome, steps, fitness = run_orca(ctx.test, task.scored(world))
         found["ORCA"][seed] = outcomes(outcome, steps, fitness, agents)
     return found
